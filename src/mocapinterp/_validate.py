@@ -1,0 +1,86 @@
+"""One place that checks public parameters, so every function fails the same way.
+
+Every public function calls these first, before any work. Each raises
+:class:`ValueError` (or :class:`KeyError` for unknown labels) with a message
+that names the parameter, what it got, and what would be valid. The command
+line turns these messages into ``error: FILE: message`` lines.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+__all__ = [
+    "check_choice",
+    "check_int",
+    "check_labels",
+    "check_positive_float",
+]
+
+
+def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
+    """``value`` must be one of ``choices``.
+
+    >>> check_choice("method", "cr", ["cr", "bp"])
+    'cr'
+    """
+    choices = list(choices)
+    if value not in choices:
+        raise ValueError(f"unknown {name} {value!r}; choose one of: {', '.join(choices)}")
+    return value
+
+
+def check_int(name: str, value: object, *, minimum: int | None = None, allow_none: bool = False
+              ) -> int | None:
+    """``value`` must be an integer (not a bool) no smaller than ``minimum``.
+
+    >>> check_int("max_gap", 10, minimum=1)
+    10
+    """
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or (
+        isinstance(value, float) and not value.is_integer()
+    ):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be at least {minimum}, got {value}")
+    return value
+
+
+def check_positive_float(name: str, value: object, *, allow_none: bool = False) -> float | None:
+    """``value`` must be a finite number greater than 0.
+
+    >>> check_positive_float("rate", 200)
+    200.0
+    """
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number greater than 0, got {value:g}")
+    return value
+
+
+def check_labels(name: str, wanted: Sequence[str] | None, labels: Sequence[str]) -> list[int]:
+    """Indices of the ``wanted`` labels in ``labels`` (all markers when ``wanted`` is None).
+
+    >>> check_labels("markers", ["B"], ["A", "B"])
+    [1]
+    """
+    if wanted is None:
+        return list(range(len(labels)))
+    if isinstance(wanted, str):
+        wanted = [wanted]
+    out = []
+    for w in wanted:
+        if w not in labels:
+            raise KeyError(
+                f"no marker {w!r} ({name}); markers are: {', '.join(labels) or '(none)'}"
+            )
+        out.append(list(labels).index(w))
+    return out

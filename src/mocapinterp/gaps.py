@@ -1,0 +1,160 @@
+"""Gap detection: maximal runs of missing samples, per marker, found in one pass.
+
+A *gap* is a maximal run of missing frames of one marker. Indices are 0-based
+sample indices with ``stop`` exclusive, as in Python slices. A gap is
+``"leading"`` when it starts at frame 0, ``"trailing"`` when it ends at the last
+frame, ``"interior"`` otherwise, and ``"never"`` when it covers the whole trial
+(the marker is never visible).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["Gap", "GapSet", "find_gaps", "missing_mask"]
+
+
+def missing_mask(points: np.ndarray) -> np.ndarray:
+    """Missing samples of a ``frames x markers x 3`` array (any coordinate NaN).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.zeros((3, 1, 3)); p[1, 0, 2] = np.nan
+    >>> missing_mask(p)[:, 0].tolist()
+    [False, True, False]
+    """
+    points = np.asarray(points)
+    if points.ndim != 3 or points.shape[2] != 3:
+        raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
+    return np.isnan(points).any(axis=2)
+
+
+@dataclass(frozen=True)
+class Gap:
+    """One gap: ``marker`` index, ``label``, ``start``/``stop`` (0-based, stop exclusive)."""
+
+    marker: int
+    label: str
+    start: int
+    stop: int
+    kind: str
+
+    @property
+    def length(self) -> int:
+        """Number of missing frames."""
+        return self.stop - self.start
+
+    def as_dict(self) -> dict:
+        """The gap as a plain dict (with ``length``)."""
+        d = asdict(self)
+        d["length"] = self.length
+        return d
+
+
+@dataclass(frozen=True)
+class GapSet:
+    """All gaps of a trial as parallel int64 arrays (the vectorised form).
+
+    Attributes
+    ----------
+    marker, start, stop : ndarray of int64
+        Sorted by marker, then start.
+    n_frames : int
+        Length of the trial the gaps were found in.
+    """
+
+    marker: np.ndarray
+    start: np.ndarray
+    stop: np.ndarray
+    n_frames: int
+
+    def __len__(self) -> int:
+        return int(self.marker.size)
+
+    @property
+    def length(self) -> np.ndarray:
+        """Length of each gap in frames."""
+        return self.stop - self.start
+
+    @property
+    def kind(self) -> np.ndarray:
+        """``"interior"``, ``"leading"``, ``"trailing"`` or ``"never"`` per gap."""
+        lead = self.start == 0
+        trail = self.stop == self.n_frames
+        kind = np.full(len(self), "interior", dtype=object)
+        kind[lead] = "leading"
+        kind[trail] = "trailing"
+        kind[lead & trail] = "never"
+        return kind
+
+    def select(self, keep: np.ndarray) -> GapSet:
+        """The gaps where the boolean or index array ``keep`` selects."""
+        return GapSet(self.marker[keep], self.start[keep], self.stop[keep], self.n_frames)
+
+    def to_list(self, labels: list[str] | None = None) -> list[Gap]:
+        """The gaps as :class:`Gap` objects."""
+        kinds = self.kind
+        out = []
+        for i in range(len(self)):
+            m = int(self.marker[i])
+            label = labels[m] if labels is not None else str(m)
+            out.append(Gap(m, label, int(self.start[i]), int(self.stop[i]), str(kinds[i])))
+        return out
+
+    def sample_index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Frame, marker and gap number of every missing sample inside the gaps.
+
+        Returns
+        -------
+        frames, markers, gap : ndarray of int64
+            Concatenated in gap order; ``gap[k]`` is the gap sample ``k`` belongs to.
+        """
+        lengths = self.length
+        total = int(lengths.sum())
+        gap = np.repeat(np.arange(len(self)), lengths)
+        offsets = np.arange(total) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        frames = self.start[gap] + offsets
+        return frames, self.marker[gap], gap
+
+
+def find_gaps(points_or_mask: np.ndarray) -> GapSet:
+    """Find every gap of every marker.
+
+    Parameters
+    ----------
+    points_or_mask : ndarray
+        Either ``frames x markers x 3`` points (NaN = missing) or a boolean
+        ``frames x markers`` mask (True = missing).
+
+    Returns
+    -------
+    GapSet
+        All gaps, sorted by marker then start.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> mask = np.array([[1, 0], [0, 0], [1, 0], [1, 1]], dtype=bool)
+    >>> g = find_gaps(mask)
+    >>> g.marker.tolist(), g.start.tolist(), g.stop.tolist(), g.kind.tolist()
+    ([0, 0, 1], [0, 2, 3], [1, 4, 4], ['leading', 'trailing', 'trailing'])
+    """
+    arr = np.asarray(points_or_mask)
+    if arr.ndim == 3:
+        mask = missing_mask(arr)
+    elif arr.ndim == 2:
+        mask = arr.astype(bool, copy=False)
+    else:
+        raise ValueError(f"expected points (frames x markers x 3) or a mask, got shape {arr.shape}")
+    n_frames, n_markers = mask.shape
+    # Pad with a valid frame on both ends; edges of runs are where the mask changes.
+    padded = np.zeros((n_markers, n_frames + 2), dtype=np.int8)
+    padded[:, 1:-1] = mask.T
+    d = np.diff(padded, axis=1)
+    sm, ss = np.nonzero(d == 1)
+    em, ee = np.nonzero(d == -1)
+    # np.nonzero walks row-major: both are sorted by marker then frame, and pair up.
+    return GapSet(sm.astype(np.int64), ss.astype(np.int64), ee.astype(np.int64), n_frames)

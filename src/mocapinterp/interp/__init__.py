@@ -1,0 +1,1 @@
+"""Interpolation: one cubic-segment evaluator and the methods that feed it."""
