@@ -1,0 +1,287 @@
+"""Gap filling: choose the gaps, hand them to a method, record what was invented.
+
+Every method is a *filler*: a function that receives the whole point array and a
+batch of gaps and returns the filled samples of each gap (see
+:class:`FillerResult`). This module owns everything around it: which gaps are
+eligible (``max_gap``, ``markers``, leading/trailing gaps), writing the values
+into a new :class:`~mocapinterp.Trial`, flagging every filled sample (stored
+with residual 0 in a C3D file), and the per-gap report.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ._validate import check_choice, check_int, check_labels, check_positive_float
+from .gaps import GapSet, find_gaps
+from .trial import Trial
+
+__all__ = [
+    "FillRecord",
+    "FillerResult",
+    "available_methods",
+    "fill",
+    "register_filler",
+]
+
+
+@dataclass
+class FillerResult:
+    """What a filler returns for a batch of gaps.
+
+    Attributes
+    ----------
+    values : ndarray, shape (total gap samples, 3)
+        The filled samples of every gap, concatenated in gap order (the order of
+        :meth:`GapSet.sample_index`); NaN rows for gaps that were not filled.
+    reasons : list of (str or None)
+        Per gap: None when filled, else a short reason why not.
+    estimate : ndarray or None
+        Per gap: estimated RMSE of the fill in the trial's units (NaN if unknown).
+    estimate_how : list of (str or None) or None
+        Per gap: how ``estimate`` was obtained.
+    used : list of (str or None) or None
+        Per gap: the method actually used (for methods that choose, like ``auto``).
+    """
+
+    values: np.ndarray
+    reasons: list
+    estimate: np.ndarray | None = None
+    estimate_how: list | None = None
+    used: list | None = None
+
+
+Filler = Callable[..., FillerResult]
+
+
+@dataclass(frozen=True)
+class _Method:
+    func: Filler
+    multi_marker: bool
+    description: str
+
+
+_REGISTRY: dict[str, _Method] = {}
+
+
+def register_filler(name: str, func: Filler, *, multi_marker: bool, description: str) -> None:
+    """Make ``func`` available as ``fill(..., method=name)`` and ``fill --method name``.
+
+    Parameters
+    ----------
+    name : str
+        Method name, e.g. ``"cr"``.
+    func : callable
+        ``func(points, gaps, *, rate, labels) -> FillerResult``.
+    multi_marker : bool
+        True when the method uses other markers (only those may extrapolate
+        leading/trailing gaps).
+    description : str
+        One line for ``--help`` and the docs.
+    """
+    _REGISTRY[name] = _Method(func, multi_marker, description)
+
+
+def _load_methods() -> None:
+    # Methods live in their own modules and register themselves on import.
+    # Imported lazily so that importing mocapinterp stays cheap.
+    import importlib
+
+    for mod in ("interp._paper", "interp._single", "multi", "auto"):
+        try:
+            importlib.import_module(f"{__package__}.{mod}")
+        except ModuleNotFoundError as exc:  # a method family not built yet
+            if exc.name is None or not exc.name.startswith(__package__):
+                raise
+
+
+def available_methods() -> dict[str, str]:
+    """Names of the fill methods with a one-line description each.
+
+    Examples
+    --------
+    >>> "cr" in available_methods()
+    True
+    """
+    _load_methods()
+    return {k: v.description for k, v in sorted(_REGISTRY.items())}
+
+
+def default_method() -> str:
+    """``"auto"`` when it is available, else ``"cr"``."""
+    _load_methods()
+    return "auto" if "auto" in _REGISTRY else "cr"
+
+
+@dataclass
+class FillRecord:
+    """One row of the fill report: what happened to one gap."""
+
+    marker: str
+    start: int
+    stop: int
+    length: int
+    kind: str
+    method: str | None
+    filled: bool
+    reason: str | None = None
+    estimated_rmse: float | None = None
+    estimate_how: str | None = None
+    first_frame: int = field(default=1, repr=False)
+
+    def as_dict(self) -> dict:
+        """The record as a JSON-ready dict; frame numbers in the file's own numbering too."""
+        d = asdict(self)
+        ff = d.pop("first_frame")
+        d["start_frame"] = self.start + ff
+        d["stop_frame"] = self.stop + ff  # exclusive, like stop
+        return d
+
+
+def fill(
+    trial: Trial,
+    method: str | None = None,
+    *,
+    max_gap: int | None = None,
+    markers: Sequence[str] | None = None,
+    max_error: float | None = None,
+    extrapolate: bool = False,
+) -> tuple[Trial, list[FillRecord]]:
+    """Fill the gaps of a trial.
+
+    Parameters
+    ----------
+    trial : Trial
+        The trial; it is not modified.
+    method : str, optional
+        A name from :func:`available_methods`; default ``"auto"`` when built,
+        else ``"cr"``.
+    max_gap : int, optional
+        Longest gap to fill, in frames; longer gaps stay missing.
+    markers : list of str, optional
+        Only fill these markers (default: all).
+    max_error : float, optional
+        Leave a gap unfilled when the method's own error estimate (in the
+        trial's units) is larger. Gaps without an estimate are left unfilled
+        too: the option asks for evidence.
+    extrapolate : bool
+        Also fill leading and trailing gaps. Only multi-marker methods can do
+        this; the filled samples are flagged like any other.
+
+    Returns
+    -------
+    filled : Trial
+        A new trial; every filled sample has ``filled`` True and residual 0.
+    report : list of FillRecord
+        One record per gap of the selected markers, filled or not, with why.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp import Trial
+    >>> t = np.arange(10.0)
+    >>> p = np.stack([t, 2 * t, t * 0], axis=1)[:, None, :].copy()
+    >>> p[4:6] = np.nan
+    >>> trial = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["M"], rate=100.0)
+    >>> out, report = fill(trial, "cr")
+    >>> bool(np.isnan(out.points).any()), report[0].filled
+    (False, True)
+    """
+    _load_methods()
+    if method is None:
+        method = default_method()
+    check_choice("method", method, _REGISTRY)
+    max_gap = check_int("max_gap", max_gap, minimum=1, allow_none=True)
+    max_error = check_positive_float("max_error", max_error, allow_none=True)
+    chosen = set(check_labels("markers", markers, trial.labels))
+    spec = _REGISTRY[method]
+    if extrapolate and not spec.multi_marker:
+        multi = [k for k, v in sorted(_REGISTRY.items()) if v.multi_marker]
+        raise ValueError(
+            f"method {method!r} uses one marker and cannot extrapolate leading or trailing gaps; "
+            f"methods that can: {', '.join(multi) or '(none built)'}"
+        )
+
+    gaps = find_gaps(trial.points)
+    kinds = gaps.kind
+    n = len(gaps)
+    reasons: list[str | None] = [None] * n
+    eligible = np.zeros(n, dtype=bool)
+    for i in range(n):  # per gap bookkeeping only; the filling itself is batched
+        if int(gaps.marker[i]) not in chosen:
+            continue
+        if kinds[i] == "never":
+            reasons[i] = "marker is never visible"
+        elif kinds[i] in ("leading", "trailing") and not extrapolate:
+            reasons[i] = f"{kinds[i]} gap: not extrapolated (use --extrapolate with a multi-marker method)"
+        elif max_gap is not None and gaps.length[i] > max_gap:
+            reasons[i] = f"longer than max_gap ({int(gaps.length[i])} > {max_gap} frames)"
+        else:
+            eligible[i] = True
+
+    points = trial.points.copy()
+    filled_mask = trial.filled.copy()
+    residuals = trial.residuals.copy()
+    estimate = np.full(n, np.nan)
+    how: list[str | None] = [None] * n
+    used: list[str | None] = [None] * n
+    idx = np.flatnonzero(eligible)
+    if idx.size:
+        batch = gaps.select(idx)
+        res = spec.func(trial.points, batch, rate=trial.rate, labels=list(trial.labels))
+        values = np.asarray(res.values, dtype=np.float64)
+        if values.shape != (int(batch.length.sum()), 3):
+            raise RuntimeError(f"method {method!r} returned {values.shape} values")
+        frames, mk, g = batch.sample_index()
+        ok = np.array([r is None for r in res.reasons], dtype=bool)
+        est = (np.asarray(res.estimate, dtype=np.float64) if res.estimate is not None
+               else np.full(len(batch), np.nan))
+        if max_error is not None:
+            worse = ok & ~(est <= max_error)
+            for j in np.flatnonzero(worse):
+                res.reasons[j] = (
+                    f"estimated error {est[j]:.3g} exceeds max_error {max_error:g}"
+                    if np.isfinite(est[j]) else "no error estimate (max_error asks for one)"
+                )
+            ok &= ~worse
+        # A filler must not claim a gap it left with NaN in it.
+        bad = np.zeros(len(batch), dtype=bool)
+        np.logical_or.at(bad, g, np.isnan(values).any(axis=1))
+        for j in np.flatnonzero(ok & bad):
+            res.reasons[j] = f"method {method!r} produced no value for some samples"
+        ok &= ~bad
+        take = ok[g]
+        points[frames[take], mk[take]] = values[take]
+        filled_mask[frames[take], mk[take]] = True
+        residuals[frames[take], mk[take]] = 0.0
+        for j, i in enumerate(idx):
+            reasons[i] = res.reasons[j]
+            estimate[i] = est[j]
+            how[i] = res.estimate_how[j] if res.estimate_how is not None else None
+            used[i] = res.used[j] if res.used is not None else method
+
+    report = []
+    for i in range(n):
+        m = int(gaps.marker[i])
+        if m not in chosen:
+            continue
+        done = bool(eligible[i]) and reasons[i] is None
+        report.append(FillRecord(
+            marker=trial.labels[m], start=int(gaps.start[i]), stop=int(gaps.stop[i]),
+            length=int(gaps.length[i]), kind=str(kinds[i]),
+            method=used[i] if eligible[i] else None, filled=done, reason=reasons[i],
+            estimated_rmse=float(estimate[i]) if np.isfinite(estimate[i]) else None,
+            estimate_how=how[i], first_frame=trial.first_frame,
+        ))
+    out = trial.replace(points=points, filled=filled_mask, residuals=residuals)
+    return out, report
+
+
+def _gapset(marker: Sequence[int], start: Sequence[int], stop: Sequence[int], n_frames: int
+            ) -> GapSet:
+    """Build a GapSet by hand (for tests and fillers that split batches)."""
+    return GapSet(np.asarray(marker, np.int64), np.asarray(start, np.int64),
+                  np.asarray(stop, np.int64), int(n_frames))
