@@ -1,0 +1,474 @@
+"""Evaluation harness: hide artificial gaps in truly valid data, fill them, measure the error.
+
+For every file and every gap length, gaps are placed at random but reproducible
+positions (seeded by ``seed``, the file's name and the length) where the marker is
+valid over the gap *and* a margin of samples on each side. Each gap is hidden on its
+own (all other data as recorded, real gaps included), filled by each method, and
+compared with the hidden truth: per gap the 3-D RMSE and the maximum 3-D error.
+Statistics are pooled over files and also given per file; for methods that estimate
+their own error (``auto``), the fraction of gaps whose estimate is within a factor 2
+of the actual RMSE is reported too.
+
+Markers only: points that C3D files list as angles, forces, moments, powers, scalars
+or reactions are never used as targets (they remain in the data, as in a real fill).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._validate import check_int, check_positive_float
+from .gaps import GapSet
+
+__all__ = [
+    "DEFAULT_LENGTHS",
+    "EvalTrial",
+    "add_commands",
+    "available_methods",
+    "evaluate",
+    "evaluate_trial",
+    "hide_positions",
+    "load_trial",
+]
+
+DEFAULT_LENGTHS = (0.05, 0.1, 0.25, 0.5, 1.0, 2.0)
+_NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+
+
+@dataclass
+class EvalTrial:
+    """What the harness needs from a trial: points, rate, labels and the eligible targets."""
+
+    name: str
+    points: np.ndarray
+    rate: float
+    labels: list[str]
+    targets: np.ndarray  # bool per marker: may be used as an artificial-gap target
+    units: str = "mm"
+    extra: dict = field(default_factory=dict)
+
+
+def _non_marker_labels(parameters) -> set[str]:
+    out: set[str] = set()
+    try:
+        point = parameters["POINT"]
+    except (KeyError, TypeError):
+        return out
+    for group in _NON_MARKER_GROUPS:
+        try:
+            val = point[group]
+        except (KeyError, TypeError):
+            continue
+        val = getattr(val, "value", val)
+        if isinstance(val, dict):
+            val = val.get("value", [])
+        try:
+            out.update(str(v).strip() for v in np.ravel(val))
+        except TypeError:
+            pass
+    return out
+
+
+def load_trial(path: str | os.PathLike) -> EvalTrial:
+    """Read a C3D trial for evaluation (``mocapinterp.read`` when available, else ezc3d).
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> t = load_trial(files("mocapinterp") / "data" / "Eb015pi.c3d")
+    >>> t.points.shape, t.rate
+    ((450, 26, 3), 50.0)
+    """
+    path = Path(path)
+    try:
+        from . import read  # type: ignore[attr-defined]
+    except ImportError:
+        read = None
+    if read is not None:
+        trial = read(path)
+        points = np.asarray(trial.points, dtype=float)
+        labels = [str(s).strip() for s in trial.labels]
+        rate = float(trial.rate)
+        units = str(getattr(trial, "units", "mm") or "mm")
+        drop = _non_marker_labels(getattr(trial, "parameters", None))
+    else:  # pragma: no cover - fallback before the reader existed
+        import ezc3d
+
+        c = ezc3d.c3d(str(path))
+        points = np.asarray(c["data"]["points"][:3].transpose(2, 1, 0), dtype=float)
+        zero = (points == 0).all(axis=2)
+        points[zero] = np.nan  # some files code missing as x = y = z = 0
+        n = points.shape[1]
+        labels = [str(s).strip() for s in c["parameters"]["POINT"]["LABELS"]["value"][:n]]
+        rate = float(c["header"]["points"]["frame_rate"])
+        try:
+            units = str(c["parameters"]["POINT"]["UNITS"]["value"][0]).strip() or "mm"
+        except (KeyError, IndexError):
+            units = "mm"
+        drop = _non_marker_labels(c["parameters"])
+    targets = np.array([lab not in drop for lab in labels], dtype=bool)
+    return EvalTrial(path.name, points, rate, labels, targets, units)
+
+
+def _scale_to_mm(units: str) -> float:
+    u = units.strip().lower()
+    return {"m": 1000.0, "cm": 10.0, "mm": 1.0}.get(u, 1.0)
+
+
+def hide_positions(valid: np.ndarray, length: int, n: int, margin: int, rng: np.random.Generator,
+                   targets: np.ndarray | None = None) -> GapSet:
+    """Random positions for ``n`` artificial gaps of ``length`` frames inside valid data.
+
+    A position (marker, start) qualifies when the marker is valid on
+    ``[start - margin, start + length + margin)``. Positions are drawn uniformly
+    without replacement among all qualifying ones.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.ones((20, 2), bool); v[:, 1] = False
+    >>> g = hide_positions(v, 4, 3, 2, np.random.default_rng(0))
+    >>> len(g), set(g.marker.tolist()), bool(((g.start >= 2) & (g.stop <= 18)).all())
+    (3, {0}, True)
+    """
+    n_frames, n_markers = valid.shape
+    width = length + 2 * margin
+    if width > n_frames:
+        return GapSet(*(np.zeros(0, np.int64),) * 3, n_frames)
+    c = np.concatenate([np.zeros((1, n_markers), np.int64), np.cumsum(valid, axis=0)])
+    ok = (c[width:] - c[:-width]) == width  # (n_frames - width + 1) x markers
+    if targets is not None:
+        ok &= np.asarray(targets, bool)[None, :]
+    t, m = np.nonzero(ok)
+    if t.size == 0:
+        return GapSet(*(np.zeros(0, np.int64),) * 3, n_frames)
+    pick = rng.choice(t.size, size=min(n, t.size), replace=False)
+    start = t[pick] + margin
+    order = np.lexsort((start, m[pick]))
+    mk = m[pick][order].astype(np.int64)
+    st = start[order].astype(np.int64)
+    return GapSet(mk, st, st + length, n_frames)
+
+
+def available_methods() -> dict[str, Callable]:
+    """Name -> filler of every registered method (fill registry plus this package's own)."""
+    out: dict[str, Callable] = {}
+    try:
+        from . import fill as _fill  # type: ignore[attr-defined]
+    except ImportError:
+        _fill = None
+    if _fill is not None:
+        for attr in ("FILLERS", "_FILLERS", "REGISTRY", "_REGISTRY", "_registry", "fillers"):
+            reg = getattr(_fill, attr, None)
+            if isinstance(reg, dict) and reg:
+                for k, v in reg.items():
+                    func = getattr(v, "func", None) or (v[0] if isinstance(v, tuple) else v)
+                    if callable(func):
+                        out[str(k)] = func
+                break
+    from .interp._single import SINGLE_METHODS
+
+    for k, (f, _d) in SINGLE_METHODS.items():
+        out.setdefault(k, f)
+    try:
+        from .multi import MULTI_METHODS
+
+        for k, (f, _d) in MULTI_METHODS.items():
+            out.setdefault(k, f)
+    except ImportError:  # pragma: no cover
+        pass
+    try:
+        from .auto import fill_auto
+
+        out.setdefault("auto", fill_auto)
+    except ImportError:  # pragma: no cover
+        pass
+    return out
+
+
+def _rng_for(seed: int, name: str, length: int) -> np.random.Generator:
+    h = int(hashlib.sha256(f"{name}\0{length}".encode()).hexdigest()[:12], 16)
+    return np.random.default_rng([int(seed), h])
+
+
+def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dict[str, Callable],
+                   *, per_length: int = 30, seed: int = 0, margin: int = 3,
+                   labels_for_seed: str | None = None) -> list[dict]:
+    """Hide, fill and score artificial gaps in one trial; one record per (gap, method).
+
+    Returns a list of dicts with keys ``file, method, length, marker, start, rmse,
+    max_error, estimate, used, seconds`` (errors in mm; NaN when the method did not
+    fill the gap).
+    """
+    points = np.array(trial.points, dtype=float)  # our own copy: we hide in place
+    valid = ~np.isnan(points).any(axis=2)
+    scale = _scale_to_mm(trial.units)
+    records: list[dict] = []
+    for length in lengths_frames:
+        rng = _rng_for(seed, labels_for_seed or trial.name, int(length))
+        gaps = hide_positions(valid, int(length), per_length, margin, rng, trial.targets)
+        for i in range(len(gaps)):
+            m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+            truth = points[s:e, m].copy()
+            points[s:e, m] = np.nan
+            one = gaps.select([i])
+            for name, func in methods.items():
+                t0 = time.perf_counter()
+                try:
+                    res = func(points, one, rate=trial.rate, labels=trial.labels)
+                    vals = np.asarray(res.values, dtype=float)
+                    est = None if res.estimate is None else float(np.asarray(res.estimate)[0])
+                    used = None if not res.used else res.used[0]
+                except (ValueError, np.linalg.LinAlgError) as exc:  # a method that refuses
+                    vals = np.full_like(truth, np.nan)
+                    est, used = None, f"error: {exc}"
+                dt = time.perf_counter() - t0
+                err = np.linalg.norm(vals - truth, axis=1) * scale
+                rmse = float(np.sqrt(np.mean(err**2)))
+                records.append(dict(
+                    file=trial.name, method=name, length=int(length),
+                    seconds_length=int(length) / trial.rate, marker=trial.labels[m], start=s,
+                    rmse=rmse, max_error=float(np.max(err)),
+                    estimate=(est * scale if est is not None else float("nan")),
+                    used=used, seconds=dt,
+                ))
+            points[s:e, m] = truth
+    return records
+
+
+def _stats(recs: list[dict]) -> dict:
+    r = np.array([x["rmse"] for x in recs], float)
+    mx = np.array([x["max_error"] for x in recs], float)
+    ok = np.isfinite(r)
+    out = dict(n=int(r.size), n_unfilled=int((~ok).sum()))
+    if ok.any():
+        out.update(median=float(np.median(r[ok])), mean=float(np.mean(r[ok])),
+                   p90=float(np.percentile(r[ok], 90)), median_max=float(np.median(mx[ok])))
+    else:
+        out.update(median=float("nan"), mean=float("nan"), p90=float("nan"),
+                   median_max=float("nan"))
+    est = np.array([x["estimate"] for x in recs], float)
+    has = np.isfinite(est) & ok
+    if has.any():
+        ratio = est[has] / np.maximum(r[has], 1e-9)
+        out["estimate_within_2x"] = float(np.mean((ratio >= 0.5) & (ratio <= 2.0)))
+        out["estimate_median_ratio"] = float(np.median(ratio))
+    out["seconds"] = float(sum(x["seconds"] for x in recs))
+    return out
+
+
+def summarise(records: list[dict], lengths_label: dict[int, str] | None = None) -> dict:
+    """Pooled and per-file statistics of :func:`evaluate_trial` records."""
+    by: dict[tuple, list] = {}
+    for x in records:
+        key = (x["method"], x.get("length_key", x["length"]))
+        by.setdefault(key, []).append(x)
+    pooled = [dict(method=k[0], length=k[1], **_stats(v)) for k, v in by.items()]
+    per_file: dict[tuple, list] = {}
+    for x in records:
+        key = (x["file"], x["method"], x.get("length_key", x["length"]))
+        per_file.setdefault(key, []).append(x)
+    files = [dict(file=k[0], method=k[1], length=k[2], **_stats(v)) for k, v in per_file.items()]
+    used: dict[tuple, dict] = {}
+    for x in records:
+        if x["used"]:
+            d = used.setdefault((x["method"], x.get("length_key", x["length"])), {})
+            d[x["used"]] = d.get(x["used"], 0) + 1
+    return dict(pooled=pooled, per_file=files,
+                chosen=[dict(method=k[0], length=k[1], counts=v) for k, v in used.items()])
+
+
+def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | None = None,
+             frames: Sequence[int] | None = None, methods: Sequence[str] | None = None,
+             per_length: int = 30, seed: int = 0, margin: int = 3) -> dict:
+    """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records"}``.
+
+    ``lengths`` are in seconds (converted per file with its rate, at least one frame);
+    ``frames`` gives lengths in frames instead. The ``length`` key of every result is
+    the length in seconds (or in frames when ``frames`` was given).
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> f = files("mocapinterp") / "data" / "Eb015pi.c3d"
+    >>> r = evaluate([f], lengths=[0.1], methods=["linear"], per_length=5)
+    >>> r["pooled"][0]["method"], r["pooled"][0]["n"]
+    ('linear', 5)
+    """
+    per_length = check_int("per_length", per_length, minimum=1)
+    margin = check_int("margin", margin, minimum=1)
+    seed = check_int("seed", seed)
+    if frames is not None and lengths is not None:
+        raise ValueError("give lengths (seconds) or frames, not both")
+    if frames is not None:
+        frames = [check_int("frames", f, minimum=1) for f in frames]
+    else:
+        lengths = list(DEFAULT_LENGTHS if lengths is None else lengths)
+        lengths = [check_positive_float("lengths", x) for x in lengths]
+    reg = available_methods()
+    if methods is None:
+        methods = list(reg)
+    for name in methods:
+        if name not in reg:
+            raise ValueError(f"unknown method {name!r}; choose one of: {', '.join(reg)}")
+    chosen = {name: reg[name] for name in methods}
+    records: list[dict] = []
+    for f in files:
+        trial = load_trial(f)
+        if frames is not None:
+            lf = list(frames)
+            keys = lf
+        else:
+            lf = [max(1, int(round(x * trial.rate))) for x in lengths]
+            keys = list(lengths)
+        key_of = dict(zip(lf, keys, strict=False))
+        recs = evaluate_trial(trial, sorted(set(lf)), chosen, per_length=per_length, seed=seed,
+                              margin=margin)
+        for x in recs:
+            x["length_key"] = key_of[x["length"]]
+        records.extend(recs)
+    out = summarise(records)
+    out["records"] = records
+    out["unit"] = "frames" if frames is not None else "s"
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# command line
+
+
+def _fmt(v: float) -> str:
+    return "-" if not np.isfinite(v) else f"{v:.2f}"
+
+
+def format_table(result: dict) -> str:
+    """A plain-text table of the pooled results (one row per method, one block per length)."""
+    unit = result.get("unit", "s")
+    lines = []
+    rows = sorted(result["pooled"], key=lambda r: (r["length"], r["median"]
+                                                    if np.isfinite(r["median"]) else 1e99))
+    lines.append(f"{'length':>8} {'method':<10} {'n':>5} {'unfilled':>8} {'median':>8} "
+                 f"{'mean':>8} {'p90':>8} {'med.max':>8} {'est<=2x':>8}")
+    for r in rows:
+        est = r.get("estimate_within_2x")
+        lines.append(
+            f"{str(r['length']) + unit:>8} {r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
+            f"{_fmt(r['median']):>8} {_fmt(r['mean']):>8} {_fmt(r['p90']):>8} "
+            f"{_fmt(r['median_max']):>8} {('-' if est is None else f'{100 * est:.0f}%'):>8}")
+    lines.append("3-D RMSE per gap in mm; est<=2x: share of gaps whose own error estimate is "
+                 "within a factor 2 of the actual RMSE")
+    return "\n".join(lines)
+
+
+def _csv(result: dict) -> str:
+    cols = ["scope", "file", "method", "length", "n", "n_unfilled", "median", "mean", "p90",
+            "median_max", "estimate_within_2x"]
+    lines = [",".join(cols)]
+    for scope, rows in (("pooled", result["pooled"]), ("file", result["per_file"])):
+        for r in rows:
+            vals = [scope, r.get("file", ""), r["method"], r["length"], r["n"], r["n_unfilled"],
+                    r["median"], r["mean"], r["p90"], r["median_max"],
+                    r.get("estimate_within_2x", "")]
+            lines.append(",".join(str(v) for v in vals))
+    return "\n".join(lines)
+
+
+def _atomic_write(path: Path, write, force: bool) -> None:
+    if path.exists() and not force:
+        raise ValueError(f"{path} exists; use --force to overwrite")
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
+                               suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
+    """Median RMSE against gap length, one line per method (log-log), written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    methods = sorted({r["method"] for r in result["pooled"]})
+    for mth in methods:
+        rows = sorted((r for r in result["pooled"] if r["method"] == mth),
+                      key=lambda r: r["length"])
+        ax.plot([r["length"] for r in rows], [r["median"] for r in rows], marker="o", label=mth)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"gap length ({result.get('unit', 's')})")
+    ax.set_ylabel("median 3-D RMSE (mm)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    path = Path(path)
+    _atomic_write(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".") or "png"),
+                  force)
+    plt.close(fig)
+
+
+def _handler(args: argparse.Namespace) -> int:
+    for f in args.files:
+        if not Path(f).is_file():
+            args.file = f
+            raise ValueError("no such file")
+    res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
+                   frames=args.frames, methods=args.methods, per_length=args.per_length,
+                   seed=args.seed, margin=args.margin)
+    if args.plot:
+        plot(res, args.plot, force=args.force)
+    if args.json:
+        res = {k: v for k, v in res.items() if k != "records" or args.records}
+        json.dump(res, sys.stdout, indent=1, default=float)
+        sys.stdout.write("\n")
+    elif args.csv:
+        sys.stdout.write(_csv(res) + "\n")
+    else:
+        sys.stdout.write(format_table(res) + "\n")
+    return 0
+
+
+def add_commands(subparsers) -> None:
+    """Add the ``evaluate`` command to the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "evaluate", help="measure gap-filling accuracy on artificial gaps in real trials",
+        description="Hide artificial gaps at reproducible random positions in truly valid "
+                    "data, fill them with each method and report the 3-D RMSE.")
+    p.add_argument("files", nargs="+", metavar="FILE", help="C3D trials")
+    p.add_argument("--lengths", nargs="+", type=float, default=list(DEFAULT_LENGTHS),
+                   metavar="S", help="gap lengths in seconds (default: %(default)s)")
+    p.add_argument("--frames", nargs="+", type=int, default=None, metavar="N",
+                   help="gap lengths in frames instead of seconds")
+    p.add_argument("--methods", nargs="+", default=None, metavar="NAME",
+                   help="methods to evaluate (default: all)")
+    p.add_argument("--per-length", type=int, default=30, metavar="N",
+                   help="artificial gaps per file and length (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.add_argument("--margin", type=int, default=3, metavar="N",
+                   help="valid samples required on each side of a hidden gap "
+                        "(default: %(default)s)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="JSON output")
+    out.add_argument("--csv", action="store_true", help="CSV output (pooled and per file)")
+    p.add_argument("--records", action="store_true", help="with --json: every gap's record too")
+    p.add_argument("--plot", metavar="P.png", help="write a plot of median RMSE vs length")
+    p.add_argument("--force", action="store_true", help="overwrite the plot file")
+    p.set_defaults(func=_handler)

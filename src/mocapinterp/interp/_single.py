@@ -1,0 +1,370 @@
+"""Single-marker gap fillers: each gap is filled from the same marker's samples only.
+
+Methods (all registered with :mod:`mocapinterp.fill`):
+
+``linear``
+    Straight line between the last sample before and the first sample after the gap.
+``spline``
+    Not-a-knot cubic spline through a local window of valid samples on each side.
+``pchip``
+    Shape-preserving piecewise cubic (Fritsch-Carlson) through the same local window.
+``akima``
+    Akima's cubic (modified, "makima") through the same local window.
+``gcv``
+    Cubic smoothing spline whose smoothing parameter is chosen by generalised
+    cross-validation (in the spirit of Woltring's GCVSPL), fitted to a wider window.
+``hermite``
+    Time-aware cubic Hermite between the two boundary samples, whose tangents are the
+    neighbours' velocities (a local quadratic fit over up to three samples per side)
+    scaled to the gap's duration.
+
+None of them extrapolates: leading and trailing gaps are left unfilled with a reason.
+Every method reproduces a straight constant-speed line exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..gaps import GapSet
+
+__all__ = [
+    "SINGLE_METHODS",
+    "fill_akima",
+    "fill_gcv",
+    "fill_hermite",
+    "fill_linear",
+    "fill_pchip",
+    "fill_spline",
+    "hermite_segments",
+]
+
+try:  # the one cubic-segment evaluator, when the interp engineer's module is there
+    from ._evaluator import hermite as _shared_hermite  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - depends on the other module's progress
+    _shared_hermite = None
+
+
+def hermite_segments(p0: np.ndarray, p1: np.ndarray, m0: np.ndarray, m1: np.ndarray,
+                     u: np.ndarray) -> np.ndarray:
+    """Evaluate cubic Hermite segments at ``u`` in [0, 1] (vectorised, broadcasting).
+
+    ``p0``/``p1`` are the end values and ``m0``/``m1`` the end tangents in units per
+    unit of ``u``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> hermite_segments(np.array(0.0), np.array(1.0), np.array(1.0), np.array(1.0),
+    ...                  np.array([0.0, 0.5, 1.0])).tolist()
+    [0.0, 0.5, 1.0]
+    """
+    if _shared_hermite is not None:
+        try:
+            return _shared_hermite(p0, p1, m0, m1, u)
+        except TypeError:  # pragma: no cover - signature mismatch: use ours
+            pass
+    u = np.asarray(u, dtype=float)
+    u2 = u * u
+    u3 = u2 * u
+    h00 = 2 * u3 - 3 * u2 + 1
+    h10 = u3 - 2 * u2 + u
+    h01 = -2 * u3 + 3 * u2
+    h11 = u3 - u2
+    return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1
+
+
+# --------------------------------------------------------------------------------------
+# result type: the lead's FillerResult when it exists, else an identical local one
+
+
+try:
+    from ..fill import FillerResult  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - fill.py not written yet
+
+    @dataclass
+    class FillerResult:  # type: ignore[no-redef]
+        """Stand-in for :class:`mocapinterp.fill.FillerResult` (same fields)."""
+
+        values: np.ndarray
+        reasons: list
+        estimate: np.ndarray | None = None
+        estimate_how: list | None = None
+        used: list | None = None
+        extra: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------------------
+# helpers shared by the single-marker methods
+
+
+def side_run(valid: np.ndarray, start: int, stop: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Frames of the contiguous valid runs just before ``start`` and just after ``stop``.
+
+    At most ``width`` frames on each side; a run ends at the next missing sample.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.array([1, 0, 1, 1, 0, 0, 1, 1, 1], bool)
+    >>> [r.tolist() for r in side_run(v, 4, 6, 5)]
+    [[2, 3], [6, 7, 8]]
+    """
+    n = valid.size
+    lo = max(0, start - width)
+    before = valid[lo:start]
+    bad = np.flatnonzero(~before)
+    first = lo + (bad[-1] + 1 if bad.size else 0)
+    hi = min(n, stop + width)
+    after = valid[stop:hi]
+    bad = np.flatnonzero(~after)
+    last = stop + (bad[0] if bad.size else after.size)
+    return np.arange(first, start), np.arange(stop, last)
+
+
+def end_velocity(points: np.ndarray, frames: np.ndarray, at_end: bool) -> np.ndarray:
+    """Velocity (units per frame) at one end of ``frames`` from a quadratic fit over <= 3 samples.
+
+    ``at_end`` True: velocity at ``frames[-1]`` (the sample before a gap); False: at
+    ``frames[0]`` (the sample after a gap). With two samples it is their difference.
+    """
+    y = points[frames]
+    k = len(frames)
+    if k >= 3:
+        if at_end:  # second-order backward difference
+            return (3 * y[-1] - 4 * y[-2] + y[-3]) / 2.0
+        return (-3 * y[0] + 4 * y[1] - y[2]) / 2.0
+    if k == 2:
+        return y[1] - y[0]
+    return np.zeros(y.shape[1:])
+
+
+def _edge_reason(gaps: GapSet, i: int) -> str | None:
+    if gaps.start[i] == 0 and gaps.stop[i] == gaps.n_frames:
+        return "the marker is never visible"
+    if gaps.start[i] == 0:
+        return "leading gap: a single-marker method does not extrapolate"
+    if gaps.stop[i] == gaps.n_frames:
+        return "trailing gap: a single-marker method does not extrapolate"
+    return None
+
+
+def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -> FillerResult:
+    """Call ``fit(t_known, y_known, t_gap) -> values`` on each gap's local window."""
+    points = np.asarray(points, dtype=float)
+    lengths = gaps.length
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    reasons: list[str | None] = []
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    valid = ~np.isnan(points).any(axis=2)
+    for i in range(len(gaps)):
+        reason = _edge_reason(gaps, i)
+        if reason is None:
+            m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+            before, after = side_run(valid[:, m], s, e, max(int(width), 1))
+            if before.size < need:
+                reason = f"needs {need} valid samples before the gap, has {before.size}"
+            elif after.size < need:
+                reason = f"needs {need} valid samples after the gap, has {after.size}"
+            else:
+                t = np.concatenate([before, after])
+                out[offsets[i]:offsets[i + 1]] = fit(t, points[t, m], np.arange(s, e), points[:, m])
+        reasons.append(reason)
+    return FillerResult(out, reasons)
+
+
+def _check(points: np.ndarray, gaps: GapSet) -> np.ndarray:
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 3 or points.shape[2] != 3:
+        raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
+    if not isinstance(gaps, GapSet):
+        raise ValueError("gaps must be a GapSet (see mocapinterp.find_gaps)")
+    return points
+
+
+# --------------------------------------------------------------------------------------
+# the methods
+
+
+def fill_linear(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+                labels: list[str] | None = None) -> FillerResult:
+    """Fill each interior gap with the straight line between its two boundary samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> p = np.arange(15.0).reshape(5, 1, 3); p[1:3] = np.nan
+    >>> fill_linear(p, find_gaps(p)).values[:, 0].tolist()
+    [3.0, 6.0]
+    """
+    points = _check(points, gaps)
+    frames, markers, g = gaps.sample_index()
+    s, e = gaps.start[g], gaps.stop[g]
+    ok = (s > 0) & (e < gaps.n_frames)
+    out = np.full((frames.size, 3), np.nan)
+    p0 = points[np.where(ok, s - 1, 0), markers]
+    p1 = points[np.where(ok, e, 0), markers]
+    u = ((frames - s + 1) / (e - s + 1))[:, None]
+    vals = p0 + (p1 - p0) * u
+    good = ok & ~np.isnan(vals).any(axis=1)
+    out[good] = vals[good]
+    reasons = [_edge_reason(gaps, i) for i in range(len(gaps))]
+    return FillerResult(out, reasons)
+
+
+def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+                 labels: list[str] | None = None) -> FillerResult:
+    """Time-aware cubic Hermite: tangents are the boundary velocities times the gap's duration.
+
+    Velocities come from a second-order one-sided difference over up to three valid
+    samples on each side, so a constant-speed line is reproduced exactly.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.arange(8.0); p = np.stack([t, t**2, 0*t], 1)[:, None]; p[3:5] = np.nan
+    >>> np.round(fill_hermite(p, find_gaps(p)).values[:, 1], 6).tolist()
+    [9.0, 16.0]
+    """
+    points = _check(points, gaps)
+
+    def fit(t, y, tg, col):
+        s, e = tg[0], tg[-1] + 1
+        before = t[t < s]
+        after = t[t >= e]
+        v0 = end_velocity(col, before, at_end=True)
+        v1 = end_velocity(col, after, at_end=False)
+        dur = float(e - (s - 1))
+        u = ((tg - (s - 1)) / dur)[:, None]
+        return hermite_segments(col[s - 1], col[e], v0 * dur, v1 * dur, u)
+
+    return _run_per_gap(points, gaps, 3, 1, fit)
+
+
+def _scipy_fit(kind: str):
+    from scipy import interpolate
+
+    def fit(t, y, tg, col):
+        if kind == "spline":
+            if t.size < 4:
+                f = interpolate.CubicSpline(t, y, axis=0, bc_type="natural")
+            else:
+                f = interpolate.CubicSpline(t, y, axis=0)
+        elif kind == "pchip":
+            f = interpolate.PchipInterpolator(t, y, axis=0)
+        else:
+            f = interpolate.Akima1DInterpolator(t, y, axis=0, method="makima")
+        return f(tg)
+
+    return fit
+
+
+def fill_spline(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+                labels: list[str] | None = None, window: int = 6) -> FillerResult:
+    """Not-a-knot cubic spline through up to ``window`` valid samples on each side of a gap.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.arange(10.0); p = np.stack([t, t**3, 0*t], 1)[:, None]; p[4:6] = np.nan
+    >>> np.round(fill_spline(p, find_gaps(p)).values[:, 1], 6).tolist()
+    [64.0, 125.0]
+    """
+    points = _check(points, gaps)
+    return _run_per_gap(points, gaps, window, 2, _scipy_fit("spline"))
+
+
+def fill_pchip(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+               labels: list[str] | None = None, window: int = 6) -> FillerResult:
+    """Shape-preserving piecewise cubic (PCHIP) through a local window of valid samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> p = np.arange(24.0).reshape(8, 1, 3); p[3:5] = np.nan
+    >>> fill_pchip(p, find_gaps(p)).values[:, 0].tolist()
+    [9.0, 12.0]
+    """
+    points = _check(points, gaps)
+    return _run_per_gap(points, gaps, window, 2, _scipy_fit("pchip"))
+
+
+def fill_akima(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+               labels: list[str] | None = None, window: int = 6) -> FillerResult:
+    """Modified Akima cubic ("makima") through a local window of valid samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> p = np.arange(24.0).reshape(8, 1, 3); p[3:5] = np.nan
+    >>> np.round(fill_akima(p, find_gaps(p)).values[:, 0], 9).tolist()
+    [9.0, 12.0]
+    """
+    points = _check(points, gaps)
+    return _run_per_gap(points, gaps, window, 2, _scipy_fit("akima"))
+
+
+def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+             labels: list[str] | None = None, window: int = 20) -> FillerResult:
+    """Cubic smoothing spline with the smoothing chosen by generalised cross-validation.
+
+    The spline (in the spirit of Woltring's GCVSPL; here scipy's
+    ``make_smoothing_spline``) is fitted to up to ``max(window, gap length)`` valid
+    samples on each side and evaluated inside the gap. It suits noisy data where an
+    interpolating spline would follow the noise at the gap's edges.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> p = np.arange(90.0).reshape(30, 1, 3); p[10:14] = np.nan
+    >>> np.round(fill_gcv(p, find_gaps(p)).values[:, 0], 6).tolist()
+    [30.0, 33.0, 36.0, 39.0]
+    """
+    points = _check(points, gaps)
+    from scipy.interpolate import make_smoothing_spline
+
+    def fit(t, y, tg, col):
+        if t.size < 5:
+            return _scipy_fit("spline")(t, y, tg, col)
+        # centre and scale so GCV works on well-conditioned numbers
+        mu = y.mean(axis=0)
+        sd = y.std(axis=0)
+        sd[sd == 0] = 1.0
+        f = make_smoothing_spline(t.astype(float), (y - mu) / sd, axis=0)
+        return f(tg.astype(float)) * sd + mu
+
+    longest = int(gaps.length.max()) if len(gaps) else 0
+    return _run_per_gap(points, gaps, max(window, longest), 2, fit)
+
+
+SINGLE_METHODS = {
+    "linear": (fill_linear, "straight line between the gap's boundary samples"),
+    "spline": (fill_spline, "cubic spline through a local window of valid samples"),
+    "pchip": (fill_pchip, "shape-preserving piecewise cubic (PCHIP), local window"),
+    "akima": (fill_akima, "modified Akima cubic, local window"),
+    "gcv": (fill_gcv, "GCV smoothing spline (Woltring GCVSPL style), local window"),
+    "hermite": (fill_hermite, "time-aware cubic Hermite with boundary velocities"),
+}
+
+
+def _register() -> None:
+    try:
+        from ..fill import register_filler  # type: ignore[attr-defined]
+    except ImportError:  # pragma: no cover - fill.py not written yet
+        return
+    for name, (func, desc) in SINGLE_METHODS.items():
+        try:
+            register_filler(name, func, multi_marker=False, description=desc)
+        except ValueError:  # already registered (module re-imported)
+            pass
+
+
+_register()
