@@ -1,1 +1,36 @@
-"""Interpolation: one cubic-segment evaluator and the methods that feed it."""
+"""Interpolation: one cubic-segment evaluator and the methods that feed it.
+
+The evaluator (:func:`evaluate`, :func:`hermite`) computes ``P(u) = Uᵀ M B`` for
+many segments, parameters, markers and axes at once. The paper's methods
+(:func:`paper_segments`: ``cr``, ``bp``, ``cmp``, ``cmp-published``) build the
+geometry ``B`` from the four samples around a segment; :func:`fill_paper` is the
+paper's gap filler.
+"""
+
+from ._evaluator import HERMITE_M, basis_weights, evaluate, hermite, power_basis
+from ._paper import (
+    BP_M,
+    CR_M,
+    PAPER_METHODS,
+    bp_matrix,
+    cmp_tangents,
+    fill_paper,
+    paper_segments,
+    zero_denominators,
+)
+
+__all__ = [
+    "BP_M",
+    "CR_M",
+    "HERMITE_M",
+    "PAPER_METHODS",
+    "basis_weights",
+    "bp_matrix",
+    "cmp_tangents",
+    "evaluate",
+    "fill_paper",
+    "hermite",
+    "paper_segments",
+    "power_basis",
+    "zero_denominators",
+]

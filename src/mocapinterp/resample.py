@@ -1,0 +1,341 @@
+"""Resampling marker trajectories with the paper's cubic methods.
+
+Two ways of choosing the new samples:
+
+By frame count (the paper's procedure)
+    ``Δa = (n_o - 1) / (n_d - 1)``; new sample ``d`` lies at original position
+    ``Δa·d``, in the segment ``i = ⌊Δa·d⌋`` at ``u = Δa·d - i``. The first and
+    the last sample are kept unchanged. The new rate is
+    ``rate · (n_d - 1) / (n_o - 1)`` so that the first and last sample keep their
+    times.
+By rate
+    New sample ``k`` is at time ``k / new_rate`` from the first frame, exactly
+    (its original position is computed as ``k · rate / new_rate``, so positions
+    that fall on original frames are exact). Samples run up to the last
+    original frame's time.
+
+Each sample comes from the segment of four samples around it (see
+:mod:`mocapinterp.interp`). Missing data stay missing: a sample between two
+original frames is computed only when both are present; a sample that falls on
+an original frame is that frame's value.
+
+Boundaries: at the end of a run of present samples (the trial's ends, or a
+gap) a segment lacks its outer neighbour. ``boundary="linear"`` (the default)
+puts a phantom point on the line through the last two samples
+(``P[-1] = 2 P[0] - P[1]``), so that a constant-speed line is reproduced up to
+the ends; ``boundary="clamp"`` repeats the end sample (``P[-1] = P[0]``), which
+is what reproduces the paper's published tables. Either way no value is ever
+computed from across a gap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._validate import check_choice, check_int, check_positive_float
+from .interp._paper import PAPER_METHODS, paper_segments
+from .trial import Trial
+
+__all__ = [
+    "BOUNDARIES",
+    "frame_positions",
+    "interpolate_at",
+    "rate_positions",
+    "resample",
+    "resample_points",
+]
+
+#: Boundary rules for the missing outer neighbour of a run's first and last segment.
+BOUNDARIES = ("linear", "clamp")
+
+_CHUNK = 4096  # output frames evaluated at once (bounds memory for wide trials)
+
+
+def frame_positions(n_in: int, n_out: int) -> np.ndarray:
+    """Original positions (in frames) of the paper's resampled samples.
+
+    Examples
+    --------
+    >>> frame_positions(5, 3).tolist()
+    [0.0, 2.0, 4.0]
+    """
+    n_in = check_int("number of input frames", n_in, minimum=1)
+    n_out = check_int("n_frames", n_out, minimum=2 if n_in > 1 else 1)
+    if n_out == 1 or n_in == 1:
+        return np.zeros(n_out)
+    da = (n_in - 1) / (n_out - 1)
+    s = da * np.arange(n_out, dtype=np.float64)
+    s[-1] = n_in - 1  # the last sample is kept: no rounding at the end
+    return s
+
+
+def rate_positions(n_in: int, rate: float, new_rate: float, n_out: int | None = None
+                   ) -> np.ndarray:
+    """Original positions (in frames) of samples at ``new_rate``, on an exact time axis.
+
+    Sample ``k`` is at time ``k / new_rate``, i.e. at position ``k · rate / new_rate``.
+    By default the samples run up to the last original frame.
+
+    Examples
+    --------
+    >>> rate_positions(3, 50.0, 100.0).tolist()
+    [0.0, 0.5, 1.0, 1.5, 2.0]
+    """
+    n_in = check_int("number of input frames", n_in, minimum=1)
+    rate = check_positive_float("rate", rate)
+    new_rate = check_positive_float("new_rate", new_rate)
+    if n_out is None:
+        n_out = int(math.floor((n_in - 1) * new_rate / rate + 1e-9)) + 1
+    k = np.arange(n_out, dtype=np.float64)
+    return k * rate / new_rate
+
+
+def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr", *,
+                   boundary: str = "linear") -> np.ndarray:
+    """Evaluate trajectories at fractional frame positions.
+
+    Parameters
+    ----------
+    points : ndarray, shape (frames, markers, 3) or (frames, 3)
+        NaN = missing.
+    positions : ndarray, shape (n,)
+        Positions in frames, within ``[0, frames - 1]``.
+    method : {"cr", "bp", "cmp", "cmp-published"}
+    boundary : {"linear", "clamp"}
+        Phantom outer neighbour at the ends of runs of present samples:
+        ``2 P[0] - P[1]`` ("linear") or ``P[0]`` ("clamp", the paper's tables).
+
+    Returns
+    -------
+    ndarray, shape (n, markers, 3) (or (n, 3))
+        NaN where a sample would need a missing neighbour on either side of its
+        segment (missing stays missing).
+
+    Examples
+    --------
+    >>> p = np.array([[0.0, 0, 0], [1, 1, 0], [2, 4, 0], [3, 9, 0]])
+    >>> interpolate_at(p, np.array([1.5]), "cr").tolist()
+    [[1.5, 2.25, 0.0]]
+    """
+    check_choice("method", method, PAPER_METHODS)
+    check_choice("boundary", boundary, BOUNDARIES)
+    pts = np.asarray(points, dtype=np.float64)
+    squeeze = pts.ndim == 2
+    if squeeze:
+        pts = pts[:, None, :]
+    if pts.ndim != 3 or pts.shape[2] != 3:
+        raise ValueError(f"points must be frames x markers x 3, got shape {pts.shape}")
+    s = np.asarray(positions, dtype=np.float64).ravel()
+    n_frames = pts.shape[0]
+    if s.size and (not np.all(np.isfinite(s)) or s.min() < 0 or s.max() > n_frames - 1 + 1e-9):
+        raise ValueError(f"positions must lie within [0, {n_frames - 1}]")
+    out = np.empty((s.size, pts.shape[1], 3))
+    if n_frames == 1:
+        out[:] = pts[0]
+        return out[:, 0] if squeeze else out
+    valid = ~np.isnan(pts).any(axis=2)
+    for a in range(0, s.size, _CHUNK):
+        sc = s[a:a + _CHUNK]
+        i = np.clip(np.floor(sc).astype(np.int64), 0, n_frames - 2)
+        u = np.clip(sc - i, 0.0, 1.0)
+        p0 = pts[i]
+        p1 = pts[i + 1]
+        im1 = np.maximum(i - 1, 0)
+        ip2 = np.minimum(i + 2, n_frames - 1)
+        # Clamped boundary at the ends of every run of present samples.
+        use_m1 = (i >= 1)[:, None] & valid[im1]
+        use_p2 = (i + 2 <= n_frames - 1)[:, None] & valid[ip2]
+        if boundary == "clamp":
+            out_m1, out_p2 = p0, p1
+        else:
+            out_m1, out_p2 = 2.0 * p0 - p1, 2.0 * p1 - p0
+        pm1 = np.where(use_m1[..., None], pts[im1], out_m1)
+        p2 = np.where(use_p2[..., None], pts[ip2], out_p2)
+        with np.errstate(invalid="ignore"):
+            v = paper_segments(method, pm1, p0, p1, p2, u[:, None, None])
+        # Samples on an original frame are that frame (even next to a gap).
+        v = np.where((u == 0.0)[:, None, None], p0, v)
+        v = np.where((u == 1.0)[:, None, None], p1, v)
+        out[a:a + _CHUNK] = v
+    return out[:, 0] if squeeze else out
+
+
+def resample_points(points: np.ndarray, n_frames: int | None = None, *,
+                    rate: float | None = None, new_rate: float | None = None,
+                    method: str = "cr", boundary: str = "linear") -> np.ndarray:
+    """Resample trajectories to a frame count (the paper's way) or to a new rate.
+
+    Parameters
+    ----------
+    points : ndarray, shape (frames, markers, 3) or (frames, 3)
+        NaN = missing.
+    n_frames : int, optional
+        Desired frame count (the paper's ``n_d``); first and last sample kept.
+    rate, new_rate : float, optional
+        Instead of ``n_frames``: the current and the desired rate in Hz; sample
+        ``k`` is at time ``k / new_rate`` exactly, up to the last original frame.
+    method : {"cr", "bp", "cmp", "cmp-published"}
+    boundary : {"linear", "clamp"}
+        See :func:`interpolate_at`.
+
+    Returns
+    -------
+    ndarray
+        The resampled points (NaN where the source was missing).
+
+    Examples
+    --------
+    >>> t = np.arange(5.0)
+    >>> line = np.stack([t, 2 * t, 3 * t], axis=1)
+    >>> resample_points(line, 9, method="bp")[:, 0].tolist()
+    [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]
+    >>> resample_points(line, rate=50.0, new_rate=100.0).shape
+    (9, 3)
+    """
+    check_choice("method", method, PAPER_METHODS)
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim not in (2, 3) or pts.shape[-1] != 3:
+        raise ValueError(f"points must be frames x markers x 3, got shape {pts.shape}")
+    if (n_frames is None) == (new_rate is None):
+        raise ValueError("give either n_frames or new_rate (with rate), not both or neither")
+    if n_frames is not None:
+        s = frame_positions(pts.shape[0], n_frames)
+    else:
+        if rate is None:
+            raise ValueError("resampling to new_rate needs the current rate")
+        s = rate_positions(pts.shape[0], rate, new_rate)
+    return interpolate_at(pts, s, method, boundary=boundary)
+
+
+def _valid_rates(analog_rate: float, rate: float) -> str:
+    rates = [analog_rate / k for k in range(1, 65)]
+    shown = [f"{r:g}" for r in rates if r >= min(rate, analog_rate) / 8][:12]
+    return ", ".join(shown)
+
+
+def _resample_analog(analog: np.ndarray, old_rate: float, new_rate: float, n: int
+                     ) -> np.ndarray:
+    """Linear resampling of analog channels onto ``n`` samples at ``new_rate``."""
+    t_old = np.arange(analog.shape[1]) / old_rate
+    t_new = np.arange(n) / new_rate
+    out = np.empty((analog.shape[0], n))
+    for c in range(analog.shape[0]):  # few channels; each one is vectorised
+        out[c] = np.interp(t_new, t_old, analog[c])
+    return out
+
+
+def resample(trial: Trial, *, frames: int | None = None, rate: float | None = None,
+             method: str = "cr", analog: str = "auto", boundary: str = "linear") -> Trial:
+    """Resample a trial's markers to a frame count or a rate, keeping it consistent.
+
+    Parameters
+    ----------
+    trial : Trial
+        Not modified.
+    frames : int, optional
+        New frame count (the paper's procedure: first and last frame kept); the
+        new rate is ``rate · (frames - 1) / (n_frames - 1)``.
+    rate : float, optional
+        New point rate in Hz (exact time axis: frame ``k`` at ``k / rate``),
+        up to the last original frame's time.
+    method : {"cr", "bp", "cmp", "cmp-published"}
+    analog : {"auto", "keep", "resample"}
+        A C3D file needs a whole number of analog samples per point frame.
+        ``"keep"``: analog data are kept sample for sample; the new rate must
+        divide the analog rate (otherwise a ValueError names the valid rates);
+        the analog tail after the last new frame (less than one old frame) is
+        dropped. ``"resample"``: analog channels are resampled linearly to
+        ``k · new rate`` Hz, ``k = ⌈analog rate / new rate⌉``, so they stay in
+        step. ``"auto"`` (default): keep when possible; otherwise resample the
+        analog data when ``frames`` was given, and refuse (naming valid rates)
+        when ``rate`` was given.
+    boundary : {"linear", "clamp"}
+        See :func:`interpolate_at`.
+
+    Returns
+    -------
+    Trial
+        New points, rate and frame count; interpolated samples are flagged in
+        ``filled`` (residual 0), samples on original frames keep their residual,
+        missing samples stay missing (residual -1).
+
+    Examples
+    --------
+    >>> t = np.arange(4.0)
+    >>> p = np.stack([t, t, t], axis=1)[:, None, :]
+    >>> tr = Trial(p, np.ones((4, 1)), ["M"], rate=50.0)
+    >>> out = resample(tr, rate=100.0)
+    >>> out.n_frames, out.rate, out.points[:3, 0, 0].tolist()
+    (7, 100.0, [0.0, 0.5, 1.0])
+    """
+    check_choice("method", method, PAPER_METHODS)
+    check_choice("analog", analog, ["auto", "keep", "resample"])
+    if (frames is None) == (rate is None):
+        raise ValueError("give either frames or rate, not both or neither")
+    nf = trial.n_frames
+    if nf < 2:
+        raise ValueError(f"cannot resample a trial of {nf} frame(s)")
+    if frames is not None:
+        frames = check_int("frames", frames, minimum=2)
+        new_rate = trial.rate * (frames - 1) / (nf - 1)
+        s = frame_positions(nf, frames)
+    else:
+        new_rate = check_positive_float("rate", rate)
+        s = rate_positions(nf, trial.rate, new_rate)
+    n_new = s.size
+
+    # ---------------------------------------------------------------- analog
+    ana = trial.analog
+    ana_rate = trial.analog_rate
+    warnings = list(trial.warnings)
+    if trial.n_analog and ana.shape[1]:
+        ratio = ana_rate / new_rate
+        whole = abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1
+        mode = analog
+        if mode == "auto":
+            mode = "keep" if whole else ("resample" if frames is not None else "refuse")
+        if mode in ("keep", "refuse") and not whole:
+            raise ValueError(
+                f"new rate {new_rate:g} Hz does not divide the analog rate {ana_rate:g} Hz, "
+                f"so the analog data cannot stay in step; valid rates: "
+                f"{_valid_rates(ana_rate, trial.rate)} ... (or resample the analog channels "
+                f"too with analog='resample')"
+            )
+        if mode == "keep":
+            k = int(round(ratio))
+            need = n_new * k
+            if need > ana.shape[1]:
+                raise ValueError(f"analog data too short: {ana.shape[1]} samples, need {need}")
+            if need < ana.shape[1]:
+                warnings.append(f"resample: dropped the last {ana.shape[1] - need} analog "
+                                f"samples (after the last point frame)")
+                ana = ana[:, :need]
+        else:
+            k = max(1, math.ceil(ratio - 1e-9))
+            new_ana_rate = k * new_rate
+            ana = _resample_analog(ana, ana_rate, new_ana_rate, n_new * k)
+            warnings.append(f"resample: analog channels resampled linearly from {ana_rate:g} "
+                            f"to {new_ana_rate:g} Hz")
+            ana_rate = new_ana_rate
+
+    # ---------------------------------------------------------------- points
+    pts = interpolate_at(trial.points, s, method, boundary=boundary)
+    missing = np.isnan(pts).any(axis=2)
+    pts[missing] = np.nan
+    on_knot = np.abs(s - np.round(s)) < 1e-9
+    knot = np.round(s).astype(np.int64)
+    residuals = np.zeros((n_new, trial.n_markers))
+    residuals[on_knot] = trial.residuals[knot[on_knot]]
+    residuals[missing] = -1.0
+    filled = ~missing & ~on_knot[:, None]
+    filled[on_knot] |= trial.filled[knot[on_knot]] & ~missing[on_knot]
+    masks = np.zeros((n_new, trial.n_markers), dtype=np.uint8)
+    masks[on_knot] = trial.camera_masks[knot[on_knot]]
+    masks[missing] = 0
+    return trial.replace(
+        points=pts, residuals=residuals, rate=float(new_rate), filled=filled,
+        camera_masks=masks, analog=ana, analog_rate=float(ana_rate), warnings=warnings,
+        _raw_fourth=None, _raw_analog=None if ana is not trial.analog else trial._raw_analog,
+    )
