@@ -1,2 +1,276 @@
-def main(argv=None):
-    raise SystemExit("not yet")
+"""The ``mocapinterp`` command.
+
+Every subcommand reads its input with :func:`mocapinterp.read` and answers bad
+input or bad usage with one line, ``error: FILE: what is wrong``, and exit
+status 2. Outputs are written atomically and never onto the input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib
+import io
+import json
+import os
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import __version__
+from .c3d import C3DError, atomic_write_bytes, read, read_info, write
+from .fill import available_methods, default_method, fill
+from .gaps import find_gaps
+
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with usage errors in our one-line form."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"error: {self.prog}: {message}\n")
+        raise SystemExit(2)
+
+
+def _warn(trial, path: str) -> None:
+    for w in trial.warnings:
+        sys.stderr.write(f"warning: {path}: {w}\n")
+
+
+def _load(path: str):
+    t = read(path)
+    _warn(t, path)
+    return t
+
+
+def _emit(text: str, out: str | None, force: bool) -> None:
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        atomic_write_bytes(text.encode(), out, overwrite=force)
+
+
+def _check_output(args: argparse.Namespace) -> None:
+    """Refuse an output that is the input, or exists, before any work is done."""
+    out = getattr(args, "output", None)
+    if out is None:
+        return
+    if os.path.exists(out):
+        if os.path.exists(args.file) and os.path.samefile(out, args.file) and not args.force:
+            raise C3DError(out, "is the input file; refusing to overwrite it (use --force)")
+        if not args.force:
+            raise C3DError(out, "exists (use --force to replace it)")
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise C3DError(out, f"folder {folder} does not exist")
+
+
+# ------------------------------------------------------------------- commands
+def cmd_info(args: argparse.Namespace) -> int:
+    info = read_info(args.file)
+    for w in info["warnings"]:
+        sys.stderr.write(f"warning: {args.file}: {w}\n")
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    lines = [
+        f"file          {info['file']}",
+        f"markers       {info['markers']}",
+        f"frames        {info['frames']} (first frame {info['first_frame']}, "
+        f"{info['duration_s']:.3f} s)",
+        f"point rate    {info['rate']:g} Hz",
+        f"analog        {info['analog_channels']} channels at {info['analog_rate']:g} Hz",
+        f"format        {info['processor']} {info['storage']} (scale {info['scale']:g})",
+        f"units         {info['units']}",
+        f"missing       {info['missing_samples']} samples in {info['gaps']} gaps "
+        f"({info['interior_gaps']} interior, {info['leading_gaps']} leading, "
+        f"{info['trailing_gaps']} trailing; longest {info['longest_gap']} frames)",
+        f"never visible {', '.join(info['never_visible']) or '-'}",
+        f"labels        {' '.join(info['labels']) or '-'}",
+    ]
+    if info["analog_labels"]:
+        lines.append(f"analog labels {' '.join(info['analog_labels'])}")
+    print("\n".join(lines))
+    return 0
+
+
+_GAP_FIELDS = ["marker", "start", "stop", "start_frame", "stop_frame", "length", "kind"]
+
+
+def cmd_gaps(args: argparse.Namespace) -> int:
+    t = _load(args.file)
+    from ._validate import check_labels
+
+    keep = set(check_labels("--marker", args.marker, t.labels))
+    g = find_gaps(t.points)
+    rows = []
+    for gap in g.to_list(t.labels):
+        if gap.marker not in keep:
+            continue
+        rows.append({"marker": gap.label, "start": gap.start, "stop": gap.stop,
+                     "start_frame": gap.start + t.first_frame,
+                     "stop_frame": gap.stop + t.first_frame,
+                     "length": gap.length, "kind": gap.kind})
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    elif args.csv:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=_GAP_FIELDS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        sys.stdout.write(buf.getvalue())
+    else:
+        print(f"{'marker':<10} {'start':>6} {'stop':>6} {'frames':>13} {'length':>6}  kind")
+        for r in rows:
+            fr = f"{r['start_frame']}..{r['stop_frame'] - 1}"
+            print(f"{r['marker']:<10} {r['start']:>6} {r['stop']:>6} {fr:>13} {r['length']:>6}  "
+                  f"{r['kind']}")
+        print(f"{len(rows)} gaps (start/stop: 0-based samples, stop exclusive; frames: the "
+              f"file's own numbers, inclusive)")
+    return 0
+
+
+def cmd_fill(args: argparse.Namespace) -> int:
+    _check_output(args)
+    if args.report is not None and os.path.exists(args.report) and not args.force:
+        raise C3DError(args.report, "exists (use --force to replace it)")
+    t = _load(args.file)
+    out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
+                       max_error=args.max_error, extrapolate=args.extrapolate)
+    write(out, args.output, overwrite=args.force)
+    n_filled = sum(r.filled for r in report)
+    samples = int(out.filled.sum() - t.filled.sum())
+    print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
+          f"flagged with residual 0); method {args.method or default_method()}")
+    for r in report:
+        if not r.filled:
+            print(f"  left {r.marker} {r.start}..{r.stop} ({r.length} frames): {r.reason}")
+    if args.report is not None:
+        text = json.dumps([r.as_dict() for r in report], indent=2) + "\n"
+        atomic_write_bytes(text.encode(), args.report, overwrite=args.force)
+    if args.plot is not None:
+        plot = importlib.import_module(f"{__package__}.plot")
+        labels = sorted({r.marker for r in report if r.filled}) or t.labels[:1]
+        plot.plot_fill(t, out, labels[:6], args.plot)
+    return 0
+
+
+def cmd_resample(args: argparse.Namespace) -> int:
+    _check_output(args)
+    t = _load(args.file)
+    resample = importlib.import_module(f"{__package__}.resample")
+    out = resample.resample(t, frames=args.frames, rate=args.rate, method=args.method)
+    write(out, args.output, overwrite=args.force)
+    print(f"{args.output}: {t.n_frames} frames at {t.rate:g} Hz -> {out.n_frames} frames at "
+          f"{out.rate:g} Hz ({args.method}); analog {out.n_analog} channels at "
+          f"{out.analog_rate:g} Hz")
+    return 0
+
+
+# --------------------------------------------------------------------- parser
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``mocapinterp`` command."""
+    p = _Parser(prog="mocapinterp", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"mocapinterp {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    s = sub.add_parser("info", help="summary of a C3D file")
+    s.add_argument("file")
+    s.add_argument("--json", action="store_true", help="JSON output")
+    s.set_defaults(func=cmd_info)
+
+    s = sub.add_parser("gaps", help="one row per gap")
+    s.add_argument("file")
+    s.add_argument("--marker", nargs="+", metavar="LABEL", help="only these markers")
+    fmt = s.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true")
+    fmt.add_argument("--csv", action="store_true")
+    s.set_defaults(func=cmd_gaps)
+
+    methods = available_methods()
+    s = sub.add_parser("fill", help="fill gaps and write a C3D file",
+                       epilog="methods: " + "; ".join(f"{k}: {v}" for k, v in methods.items()))
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True, metavar="OUT")
+    s.add_argument("--method", default=None,
+                   help=f"one of {', '.join(methods)} (default {default_method()})")
+    s.add_argument("--max-gap", type=_positive_int, metavar="N",
+                   help="longest gap to fill, in frames")
+    s.add_argument("--markers", nargs="+", metavar="LABEL", help="only these markers")
+    s.add_argument("--max-error", type=float, metavar="MM",
+                   help="leave gaps whose estimated RMSE is larger")
+    s.add_argument("--extrapolate", action="store_true",
+                   help="also fill leading/trailing gaps (multi-marker methods only)")
+    s.add_argument("--report", metavar="R.json", help="write one JSON record per gap")
+    s.add_argument("--plot", metavar="P.png", help="picture of what was filled")
+    s.add_argument("--force", action="store_true", help="replace existing outputs")
+    s.set_defaults(func=cmd_fill)
+
+    s = sub.add_parser("resample", help="resample trajectories and write a C3D file")
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True, metavar="OUT")
+    how = s.add_mutually_exclusive_group(required=True)
+    how.add_argument("--frames", type=_positive_int, metavar="N")
+    how.add_argument("--rate", type=float, metavar="HZ")
+    s.add_argument("--method", default="cr", help="cr, bp or cmp (default cr)")
+    s.add_argument("--force", action="store_true", help="replace an existing output")
+    s.set_defaults(func=cmd_resample)
+
+    for mod in ("paper", "evaluate"):
+        try:
+            m = importlib.import_module(f"{__package__}.{mod}")
+        except ModuleNotFoundError as exc:
+            if exc.name is None or not exc.name.startswith(__package__):
+                raise
+            continue
+        if hasattr(m, "add_commands"):
+            m.add_commands(sub)
+    return p
+
+
+def _where(args: argparse.Namespace) -> str:
+    f = getattr(args, "file", None)
+    if f is None:
+        files = getattr(args, "files", None)
+        f = files[0] if files else None
+    return str(f) if f is not None else "mocapinterp"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    np.seterr(all="ignore")
+    try:
+        return int(args.func(args) or 0)
+    except C3DError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+    except KeyError as exc:
+        msg = exc.args[0] if exc.args else str(exc)
+        sys.stderr.write(f"error: {_where(args)}: {msg}\n")
+    except (ValueError, OSError, FileExistsError) as exc:
+        msg = str(exc)
+        where = _where(args)
+        sys.stderr.write(f"error: {msg}\n" if msg.startswith(where) else
+                         f"error: {where}: {msg}\n")
+    except MemoryError:
+        sys.stderr.write(f"error: {_where(args)}: not enough memory\n")
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -216,7 +216,8 @@ def fill(
         if kinds[i] == "never":
             reasons[i] = "marker is never visible"
         elif kinds[i] in ("leading", "trailing") and not extrapolate:
-            reasons[i] = f"{kinds[i]} gap: not extrapolated (use --extrapolate with a multi-marker method)"
+            reasons[i] = (f"{kinds[i]} gap: not extrapolated "
+                          "(use --extrapolate with a multi-marker method)")
         elif max_gap is not None and gaps.length[i] > max_gap:
             reasons[i] = f"longer than max_gap ({int(gaps.length[i])} > {max_gap} frames)"
         else:

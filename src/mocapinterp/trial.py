@@ -99,6 +99,7 @@ class Trial:
     # bit for bit.  Private: derived data, never needed by users.
     _raw_fourth: np.ndarray | None = field(default=None, repr=False)
     _raw_analog: np.ndarray | None = field(default=None, repr=False)
+    _header: Any = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.points, dtype=np.float64)

@@ -1,0 +1,344 @@
+"""Writing C3D files: every parameter kept, only what the data requires updated, atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .._validate import check_choice
+from ..trial import Trial
+from ._errors import C3DError
+from ._header import Header, build_header
+from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype, uint_dtype
+from ._params import Parameter, ParameterTree, serialize_parameters
+
+__all__ = ["write", "encode", "atomic_write_bytes"]
+
+_PROCESSORS = ("intel", "dec", "mips")
+_STORAGES = ("int", "float")
+
+
+def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool = False) -> None:
+    """Write ``data_chunks`` (bytes or an iterable of bytes) to ``path`` atomically.
+
+    A temporary file in the target folder receives the data, is flushed to disk,
+    and is renamed over ``path`` only when complete. Nothing is left under
+    ``path`` if writing fails or is interrupted.
+    """
+    target = Path(path)
+    if target.exists() and not overwrite:
+        raise FileExistsError(f"{target}: exists (use --force / overwrite=True to replace it)")
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{target}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            if isinstance(data_chunks, bytes | bytearray | memoryview):
+                fh.write(data_chunks)
+            else:
+                for chunk in data_chunks:
+                    fh.write(chunk)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def _labels_param(tree: ParameterTree, group: str, name: str, labels: list[str]) -> None:
+    """Keep the stored labels when the trial's labels are their first entries; else replace."""
+    stored = tree.strings(group, name) or []
+    if stored[:len(labels)] == labels and (labels or not stored):
+        return
+    k = 2
+    while tree.get(group, f"{name}{k}") is not None:
+        tree[group].remove(f"{name}{k}")
+        k += 1
+    chunks = [labels[i:i + 255] for i in range(0, max(len(labels), 1), 255)] or [[]]
+    for j, chunk in enumerate(chunks):
+        pname = name if j == 0 else f"{name}{j + 1}"
+        p = Parameter.from_strings(pname, chunk or [""])
+        if not chunk:
+            p = Parameter(pname, -1, (0, 0), [])
+        tree.set(group, p)
+
+
+def _set_int(tree: ParameterTree, group: str, name: str, value: int) -> None:
+    old = tree.get(group, name)
+    if old is not None and old.type == 4:
+        tree.set(group, Parameter.from_numbers(name, np.float32(value), 4))
+    else:
+        v = value if value < 32768 else value - 65536  # stored as unsigned 16-bit
+        tree.set(group, Parameter.from_numbers(name, np.int16(v), 2))
+
+
+def _set_float(tree: ParameterTree, group: str, name: str, value: float) -> None:
+    tree.set(group, Parameter.from_numbers(name, np.float32(value), 4))
+
+
+def _analog_scaling(tree: ParameterTree, n: int) -> tuple[np.ndarray, np.ndarray, float]:
+    from ._reader import _analog_scaling as scaling
+
+    return scaling(tree, n, [])
+
+
+def encode(trial: Trial, *, processor: str | None = None, storage: str | None = None
+           ) -> list[bytes]:
+    """The bytes of a C3D file for ``trial`` (header, parameters, data), as chunks."""
+    processor = processor or trial.format.processor
+    storage = storage or trial.format.storage
+    check_choice("processor", processor, _PROCESSORS)
+    check_choice("storage", storage, _STORAGES)
+    F, M = trial.n_frames, trial.n_markers
+    n_a = trial.n_analog
+    if n_a:
+        ratio_f = trial.analog_rate / trial.rate
+        ratio = int(round(ratio_f))
+        if ratio < 1 or abs(ratio - ratio_f) > 1e-6 * ratio_f:
+            raise ValueError(f"analog rate {trial.analog_rate:g} Hz is not a whole multiple of "
+                             f"the point rate {trial.rate:g} Hz, which C3D requires")
+        if trial.analog.shape[1] != F * ratio:
+            raise ValueError(f"{trial.analog.shape[1]} analog samples per channel, but "
+                             f"{F} frames x {ratio} need {F * ratio}")
+    else:
+        ratio = int(round(trial.analog_rate / trial.rate)) if trial.analog_rate else 0
+        ratio = max(ratio, 0)
+    if M > 65535 or n_a * max(ratio, 1) > 65535:
+        raise ValueError("too many markers or analog samples per frame for a C3D file")
+    tree = trial.parameters.copy() if isinstance(trial.parameters, ParameterTree) \
+        else ParameterTree()
+
+    # --- scale: keep the file's, choose one for a new integer file
+    scale = float(trial.format.scale) if trial.format.scale else 1.0
+    finite = trial.points[np.isfinite(trial.points)]
+    peak = float(np.abs(finite).max()) if finite.size else 0.0
+    if storage == "int" and peak / scale > 32767:
+        if trial.format.storage == "int" and trial._raw_fourth is not None:
+            raise ValueError(f"a coordinate ({peak:g}) exceeds what 16-bit integers hold at "
+                             f"scale {scale:g}; write as float (storage='float')")
+        scale = peak / 32000.0
+    stored_scale = -scale if storage == "float" else scale
+
+    # --- parameters the data requires
+    _set_int(tree, "POINT", "USED", M)
+    _set_float(tree, "POINT", "SCALE", stored_scale)
+    _set_float(tree, "POINT", "RATE", trial.rate)
+    if F <= 65535:
+        _set_int(tree, "POINT", "FRAMES", F)
+        if tree.get("POINT", "LONG_FRAMES") is not None:
+            _set_float(tree, "POINT", "LONG_FRAMES", F)
+    else:
+        _set_int(tree, "POINT", "FRAMES", 65535)
+        _set_float(tree, "POINT", "LONG_FRAMES", F)
+        first = trial.first_frame
+        last = first + F - 1
+        tree.set("TRIAL", Parameter.from_numbers(
+            "ACTUAL_START_FIELD", np.array([first & 0xFFFF, first >> 16]).astype(np.uint16)
+            .view(np.int16), 2))
+        tree.set("TRIAL", Parameter.from_numbers(
+            "ACTUAL_END_FIELD", np.array([last & 0xFFFF, last >> 16]).astype(np.uint16)
+            .view(np.int16), 2))
+    _labels_param(tree, "POINT", "LABELS", trial.labels)
+    if tree.get("POINT", "UNITS") is None or (tree.strings("POINT", "UNITS") or [""])[0].strip() \
+            != trial.units:
+        tree.set("POINT", Parameter.from_strings("UNITS", [trial.units]))
+    if n_a:
+        _set_int(tree, "ANALOG", "USED", n_a)
+        _set_float(tree, "ANALOG", "RATE", trial.analog_rate)
+        _labels_param(tree, "ANALOG", "LABELS", trial.analog_labels)
+    elif tree.get("ANALOG", "USED") is not None and (tree.get("ANALOG", "USED").scalar() or 0):
+        _set_int(tree, "ANALOG", "USED", 0)
+
+    # --- analog words
+    unsigned = False
+    if n_a:
+        fmt = tree.get("ANALOG", "FORMAT")
+        unsigned_fmt = fmt is not None and fmt.type == -1 and \
+            "".join(fmt.strings).strip().upper().startswith("UNS")
+        unsigned = storage == "int" and unsigned_fmt
+        raw = trial._raw_analog
+        scale_a = offset_a = None
+        use_raw = False
+        # Stored words carry over within a storage type, and from int to float
+        # (16-bit integers are exact in float32); float to int needs new scales.
+        if raw is not None and raw.shape == trial.analog.shape and \
+                (storage == trial.format.storage or storage == "float"):
+            sa, oa, ga = _analog_scaling(tree, n_a)
+            if unsigned_fmt:
+                oa = np.where(oa < 0, oa + 65536, oa)
+            decoded = (raw.astype(np.float64) - oa[:, None]) * (sa[:, None] * ga)
+            use_raw = bool(np.array_equal(decoded, trial.analog, equal_nan=True))
+        if use_raw:
+            analog_words = raw
+        else:
+            if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage or \
+                    trial._raw_analog is None and storage == "float":
+                _init_analog_scaling(tree, trial.analog, storage)
+            scale_a, offset_a, gen = _analog_scaling(tree, n_a)
+            if unsigned_fmt:
+                offset_a = np.where(offset_a < 0, offset_a + 65536, offset_a)
+            denom = scale_a[:, None] * gen
+            denom = np.where(denom == 0, 1.0, denom)
+            analog_words = trial.analog / denom + offset_a[:, None]
+            if storage == "int":
+                lo, hi = (0, 65535) if unsigned else (-32768, 32767)
+                analog_words = np.clip(np.rint(analog_words), lo, hi)
+    else:
+        analog_words = np.zeros((0, 0))
+
+    # --- data-start and the parameter section (two passes: the size sets the pointer)
+    proc_code = PROCESSOR_NAMES[processor]
+    _set_int(tree, "POINT", "DATA_START", 2)
+    params = serialize_parameters(tree, processor, proc_code)
+    data_block = 2 + len(params) // 512
+    _set_int(tree, "POINT", "DATA_START", data_block)
+    params = serialize_parameters(tree, processor, proc_code)
+    if 2 + len(params) // 512 != data_block:
+        raise ValueError("parameter section size changed while writing")
+
+    old = trial._header if isinstance(trial._header, Header) else None
+    h = Header(param_block=2, key=0x50, n_points=M, analog_per_frame=n_a * ratio,
+               first_frame=min(max(trial.first_frame, 1), 65535),
+               last_frame=min(max(trial.first_frame, 1) + F - 1, 65535),
+               max_gap=old.max_gap if old else 0, scale=stored_scale, data_start=data_block,
+               analog_ratio=ratio if n_a else (old.analog_ratio if old and not n_a else 0),
+               rate=trial.rate, events=old.events if old else {})
+    if not n_a:
+        h.analog_ratio = 0
+    header = build_header(h, processor)
+
+    # --- point words
+    missing = np.isnan(trial.points).any(axis=2)
+    filled = trial.filled & ~missing
+    raw4 = trial._raw_fourth
+    if raw4 is not None and raw4.shape == missing.shape and storage == trial.format.storage:
+        fourth = np.asarray(raw4, dtype=np.float64).copy()
+        bad = ~np.isfinite(fourth) | (fourth < 0)
+        redo = bad & ~missing  # a sample made valid since it was read
+    else:
+        fourth = np.zeros(missing.shape)
+        redo = ~missing
+    if redo.any():
+        res = np.clip(np.rint(np.nan_to_num(trial.residuals, nan=0.0) / scale), 0, 255)
+        cams = trial.camera_masks.astype(np.int64) & 0x7F
+        fourth[redo] = (cams[redo] << 8) + res[redo]
+    fourth[filled] = 0.0
+    fourth[missing] = -1.0
+    xyz = np.where(missing[..., None], 0.0, trial.points)
+    body = _encode_data(xyz, fourth, analog_words, ratio, storage, processor, scale)
+    data = body + b"\x00" * (-len(body) % 512)
+    return [header, params, data]
+
+
+def _init_analog_scaling(tree: ParameterTree, analog: np.ndarray, storage: str) -> None:
+    n = analog.shape[0]
+    if storage == "float":
+        scale = np.ones(n)
+    else:
+        peak = np.nanmax(np.abs(analog), axis=1) if analog.size else np.ones(n)
+        scale = np.where(peak > 0, peak / 32000.0, 1.0)
+    tree.set("ANALOG", Parameter.from_numbers("SCALE", scale.astype(np.float32), 4))
+    tree.set("ANALOG", Parameter.from_numbers("OFFSET", np.zeros(n, np.int16), 2))
+    tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(1.0), 4))
+    if tree.get("ANALOG", "UNITS") is None:
+        tree.set("ANALOG", Parameter.from_strings("UNITS", ["V"] * n))
+    if tree.get("ANALOG", "FORMAT") is None:
+        tree.set("ANALOG", Parameter.from_strings("FORMAT", ["SIGNED"]))
+
+
+def _encode_data(xyz: np.ndarray, fourth: np.ndarray, analog_words: np.ndarray, ratio: int,
+                 storage: str, processor: str, scale: float) -> bytes:
+    F, M = fourth.shape
+    n_a = analog_words.shape[0]
+    W = 4 * M + n_a * ratio
+    if storage == "int":
+        frame = np.empty((F, W), dtype=np.float64)
+        pts = frame[:, :4 * M].reshape(F, M, 4)
+        np.rint(xyz / scale, out=pts[..., :3])
+        pts[..., 3] = fourth
+        if n_a:
+            frame[:, 4 * M:] = analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, -1)
+        if np.abs(pts[..., :3]).max(initial=0) > 32767:
+            raise ValueError("a coordinate exceeds the 16-bit range; write as float")
+        out = np.empty((F, W), dtype=int_dtype(processor))
+        if n_a and analog_words.min(initial=0) < -32768:
+            raise ValueError("analog value below the 16-bit range")
+        # unsigned analog words above 32767 wrap into the signed view by design
+        np.copyto(out, frame.astype(np.int64).astype(np.uint16).view(np.int16)
+                  .astype(int_dtype(processor)), casting="unsafe")
+        if processor == "mips" and False:  # pragma: no cover - dtype already big-endian
+            pass
+        _ = uint_dtype
+        return out.tobytes()
+    frame = np.empty((F, W), dtype=np.float32)
+    pts = frame[:, :4 * M].reshape(F, M, 4)
+    pts[..., :3] = xyz
+    pts[..., 3] = fourth
+    if n_a:
+        frame[:, 4 * M:] = analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, -1)
+    try:
+        return encode_floats(frame, processor)
+    except OverflowError:
+        raise ValueError("a value is too large for a DEC float file") from None
+
+
+def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None,
+          storage: str | None = None, overwrite: bool = False) -> None:
+    """Write ``trial`` as a C3D file, atomically.
+
+    Parameters
+    ----------
+    trial : Trial
+    path : str or path-like
+        Output file. An existing file is replaced only with ``overwrite=True``;
+        the trial's own source file is never overwritten unless
+        ``overwrite=True``.
+    processor : {"intel", "dec", "mips"}, optional
+        Default: the source file's.
+    storage : {"int", "float"}, optional
+        Default: the source file's.
+
+    Notes
+    -----
+    Every parameter is kept as read, except those the data requires
+    (``POINT:USED/FRAMES/SCALE/RATE/DATA_START``, labels when they changed,
+    ``ANALOG:USED/RATE``, long-frame fields). Valid samples keep their stored
+    fourth word (camera mask and residual) bit for bit; filled samples get
+    residual 0; missing samples are written as the standard invalid sample
+    (residual -1, coordinates 0).
+
+    Examples
+    --------
+    >>> import mocapinterp, tempfile, os
+    >>> t = mocapinterp.read(mocapinterp.sample_path())
+    >>> out = os.path.join(tempfile.mkdtemp(), "copy.c3d")
+    >>> mocapinterp.write(t, out)
+    >>> mocapinterp.read(out).points.shape
+    (450, 26, 3)
+    """
+    try:
+        chunks = encode(trial, processor=processor, storage=storage)
+    except ValueError as exc:
+        raise C3DError(path, f"cannot write: {exc}") from None
+    target = Path(path)
+    if trial.source and target.exists() and not overwrite:
+        try:
+            if os.path.samefile(trial.source, target):
+                raise C3DError(path, "refusing to write onto the input file "
+                                     "(use --force / overwrite=True)")
+        except OSError:
+            pass
+    try:
+        atomic_write_bytes(chunks, target, overwrite=overwrite)
+    except FileExistsError:
+        raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
+    except OSError as exc:
+        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
