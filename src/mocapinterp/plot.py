@@ -1,0 +1,225 @@
+"""Figures with matplotlib (Agg backend, imported only when a figure is drawn).
+
+* :func:`plot_trajectories` — 3-D trajectories or their XY projection, each one
+  offset from the previous so that they can be told apart (the paper's
+  Figures 1–4 and 7–10).
+* :func:`plot_error_curves` — error as a function of the sample count (Figures 5–6).
+* :func:`plot_fill` — what a gap filler invented: each coordinate against time
+  with the filled samples highlighted.
+
+Missing samples (NaN) are not drawn, as in the paper.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["plot_error_curves", "plot_fill", "plot_trajectories"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: str | os.PathLike) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+    return path
+
+
+def plot_trajectories(trajectories: Sequence[np.ndarray], names: Sequence[str],
+                      path: str | os.PathLike, *, title: str = "", offset: float | None = None,
+                      projection: str = "3d", units: str = "mm",
+                      highlight: Sequence[np.ndarray | None] | None = None) -> Path:
+    """Draw trajectories, each offset from the previous one for viewing.
+
+    Parameters
+    ----------
+    trajectories : sequence of ndarray, shape (n_i, 3)
+        NaN rows are not drawn.
+    names : sequence of str
+        Legend entries.
+    path : path-like
+        PNG to write (atomically).
+    title : str
+    offset : float, optional
+        Shift between successive trajectories (added to Y, and to Z in 3-D);
+        default: a fifth of the largest extent.
+    projection : {"3d", "xy"}
+    units : str
+        Axis unit label.
+    highlight : sequence of (bool ndarray or None), optional
+        Per trajectory, samples to mark (e.g. filled samples).
+
+    Returns
+    -------
+    Path
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> t = np.linspace(0, 6, 50)
+    >>> a = np.stack([t, np.sin(t), 0 * t], axis=1)
+    >>> p = plot_trajectories([a, a], ["a", "b"], os.path.join(tempfile.mkdtemp(), "f.png"))
+    >>> p.exists()
+    True
+    """
+    if projection not in ("3d", "xy"):
+        raise ValueError(f"unknown projection {projection!r}; choose one of: 3d, xy")
+    if len(trajectories) != len(names):
+        raise ValueError(f"{len(trajectories)} trajectories but {len(names)} names")
+    plt = _pyplot()
+    arrs = [np.asarray(t, dtype=np.float64) for t in trajectories]
+    if offset is None:
+        ext = max((np.nanmax(a, axis=0) - np.nanmin(a, axis=0)).max() if np.isfinite(a).any()
+                  else 0.0 for a in arrs) if arrs else 0.0
+        offset = 0.2 * ext if ext > 0 else 1.0
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(111, projection="3d") if projection == "3d" else fig.add_subplot(111)
+    for k, (a, name) in enumerate(zip(arrs, names, strict=True)):
+        shift = np.array([0.0, k * offset, k * offset if projection == "3d" else 0.0])
+        b = a + shift
+        style = "-" if len(b) > 150 else ".-"
+        if projection == "3d":
+            line, = ax.plot(b[:, 0], b[:, 1], b[:, 2], style, lw=1, ms=2, label=name)
+        else:
+            line, = ax.plot(b[:, 0], b[:, 1], style, lw=1, ms=2, label=name)
+        if highlight is not None and highlight[k] is not None and np.any(highlight[k]):
+            h = np.asarray(highlight[k], dtype=bool)
+            if projection == "3d":
+                ax.plot(b[h, 0], b[h, 1], b[h, 2], "o", ms=3, color=line.get_color(), mfc="none")
+            else:
+                ax.plot(b[h, 0], b[h, 1], "o", ms=3, color=line.get_color(), mfc="none")
+    ax.set_xlabel(f"X [{units}]")
+    ax.set_ylabel(f"Y [{units}] (offset)")
+    if projection == "3d":
+        ax.set_zlabel(f"Z [{units}] (offset)")
+    else:
+        ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def plot_error_curves(counts: np.ndarray, errors: Mapping[str, np.ndarray],
+                      path: str | os.PathLike, *, title: str = "", units: str = "mm",
+                      published: Mapping[str, Mapping[int, float]] | None = None) -> Path:
+    """Error against the final sample count, one line per method (log scale).
+
+    Parameters
+    ----------
+    counts : ndarray
+        Sample counts.
+    errors : mapping of method name to ndarray
+        Error per count.
+    path : path-like
+        PNG to write.
+    published : mapping of name to {count: value}, optional
+        Published values drawn as markers.
+
+    Returns
+    -------
+    Path
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> n = np.arange(50, 60)
+    >>> plot_error_curves(n, {"bp": 1e4 / n}, os.path.join(tempfile.mkdtemp(), "e.png")).exists()
+    True
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for name, e in errors.items():
+        ax.plot(counts, e, lw=0.8, label=name)
+    if published:
+        for (name, vals), mk in zip(published.items(), "os^v", strict=False):
+            ks = sorted(vals)
+            ax.plot(ks, [vals[k] for k in ks], mk, mfc="none", color="k", label=name)
+    ax.set_yscale("log")
+    ax.set_xlabel("number of samples after resampling")
+    ax.set_ylabel(f"nearest-point error [{units}²]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
+              path: str | os.PathLike) -> Path:
+    """Show what was filled: X, Y, Z against time, filled samples highlighted.
+
+    Parameters
+    ----------
+    trial_before, trial_after : Trial
+        The trial before and after filling (same frames and markers).
+    marker_labels : str or sequence of str
+        Markers to draw (one row each).
+    path : path-like
+        PNG to write.
+
+    Returns
+    -------
+    Path
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from mocapinterp import Trial
+    >>> t = np.arange(20.0)
+    >>> p = np.stack([t, t ** 2, 0 * t], axis=1)[:, None, :]
+    >>> a = Trial(np.where((t > 5) & (t < 9), np.nan, 1)[:, None, None] * p,
+    ...           np.ones((20, 1)), ["M"], rate=10.0)
+    >>> b = Trial(p, np.ones((20, 1)), ["M"], rate=10.0)
+    >>> plot_fill(a, b, ["M"], os.path.join(tempfile.mkdtemp(), "fill.png")).exists()
+    True
+    """
+    if isinstance(marker_labels, str):
+        marker_labels = [marker_labels]
+    if trial_before.points.shape != trial_after.points.shape:
+        raise ValueError("trial_before and trial_after must have the same frames and markers")
+    idx = [trial_after.marker_index(lab) for lab in marker_labels]
+    if not idx:
+        raise ValueError("no markers to plot")
+    plt = _pyplot()
+    t = trial_after.times
+    fig, axes = plt.subplots(len(idx), 3, figsize=(11, 2.2 * len(idx) + 0.6), squeeze=False,
+                             sharex=True)
+    for row, m in enumerate(idx):
+        before = trial_before.points[:, m]
+        after = trial_after.points[:, m]
+        new = np.isnan(before).any(axis=1) & ~np.isnan(after).any(axis=1)
+        for c, axis_name in enumerate("XYZ"):
+            ax = axes[row, c]
+            ax.plot(t, after[:, c], color="0.6", lw=0.8)
+            ax.plot(t, before[:, c], color="C0", lw=1.2, label="measured")
+            if new.any():
+                ax.plot(t[new], after[new, c], ".", color="C3", ms=3, label="filled")
+            ax.set_title(f"{trial_after.labels[m]} {axis_name}", fontsize=9)
+            if row == len(idx) - 1:
+                ax.set_xlabel("time [s]")
+            if c == 0:
+                ax.set_ylabel(trial_after.units)
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
