@@ -293,21 +293,30 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     if trial.n_analog and ana.shape[1]:
         ratio = ana_rate / new_rate
         whole = abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1
+        k = int(round(ratio)) if whole else 0
+        if whole and frames is None and n_new * k > ana.shape[1]:
+            # Downsampling can leave the last new frame without a full set of analog
+            # samples: drop that frame rather than invent analog data.
+            n_new = ana.shape[1] // k
+            s = s[:n_new]
+            warnings.append("resample: dropped the last point frame (not covered by analog data)")
+        fits = whole and n_new * k <= ana.shape[1]
         mode = analog
         if mode == "auto":
-            mode = "keep" if whole else ("resample" if frames is not None else "refuse")
+            mode = "keep" if fits else ("resample" if frames is not None else "refuse")
         if mode in ("keep", "refuse") and not whole:
             raise ValueError(
                 f"new rate {new_rate:g} Hz does not divide the analog rate {ana_rate:g} Hz, "
                 f"so the analog data cannot stay in step; valid rates: "
                 f"{_valid_rates(ana_rate, trial.rate)} ... (or resample the analog channels "
-                f"too with analog='resample')"
+                f"too: resample(..., analog='resample'))"
             )
         if mode == "keep":
-            k = int(round(ratio))
             need = n_new * k
             if need > ana.shape[1]:
-                raise ValueError(f"analog data too short: {ana.shape[1]} samples, need {need}")
+                raise ValueError(
+                    f"{n_new} frames at {new_rate:g} Hz need {need} analog samples, the trial "
+                    f"has {ana.shape[1]}; use analog='resample'")
             if need < ana.shape[1]:
                 warnings.append(f"resample: dropped the last {ana.shape[1] - need} analog "
                                 f"samples (after the last point frame)")

@@ -230,7 +230,7 @@ def paper_segments(method: str, pm1: np.ndarray, p0: np.ndarray, p1: np.ndarray,
 def zero_denominators(points: np.ndarray) -> np.ndarray:
     """Per marker, how many knots have ``|P[i+1] - P[i-1]| = 0`` (CMP's tangent is 0/0).
 
-    Only knots whose two neighbours are both present count; ``points`` is
+    Only present knots whose two neighbours are present count; ``points`` is
     ``frames x markers x 3`` (NaN = missing) or ``frames x 3``.
 
     Examples
@@ -248,6 +248,7 @@ def zero_denominators(points: np.ndarray) -> np.ndarray:
         return np.zeros(p.shape[1], dtype=np.int64)
     d = p[2:] - p[:-2]
     zero = np.all(d == 0, axis=2)  # NaN compares unequal: missing neighbours do not count
+    zero &= ~np.isnan(p[1:-1]).any(axis=2)
     return zero.sum(axis=0).astype(np.int64)
 
 
@@ -379,11 +380,8 @@ def _make_filler(name: str):
 
 def _register() -> None:
     try:
-        from .. import fill as _fill
-    except ImportError:  # pragma: no cover - fill.py not built
-        return
-    register = getattr(_fill, "register_filler", None)
-    if register is None:  # pragma: no cover - circular import before the registry exists
+        from ..fill import register_filler as register
+    except ImportError:  # pragma: no cover - fill.py not built, or a circular import
         return
     for name, desc in PAPER_METHODS.items():
         register(name, _make_filler(name), multi_marker=False, description=desc)

@@ -1,0 +1,201 @@
+"""Resampling: the paper's frame-count procedure, exact rates, missing data, trial consistency."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from mocapinterp import Trial
+from mocapinterp.interp import PAPER_METHODS
+from mocapinterp.resample import (
+    frame_positions,
+    interpolate_at,
+    rate_positions,
+    resample,
+    resample_points,
+)
+
+METHODS = list(PAPER_METHODS)
+
+
+def _line(n, v=(1.5, -2.0, 0.25), a=(100.0, 50.0, 900.0)):
+    return np.asarray(a) + np.arange(n, dtype=float)[:, None] * np.asarray(v)
+
+
+@pytest.mark.parametrize(("n_in", "n_out", "first"), [
+    (450, 100, [0.0, 449 / 99, 2 * 449 / 99]),
+    (5, 3, [0.0, 2.0, 4.0]),
+    (4, 7, [0.0, 0.5, 1.0]),
+])
+def test_frame_positions_follow_the_paper(n_in, n_out, first):
+    s = frame_positions(n_in, n_out)
+    assert s.size == n_out
+    np.testing.assert_allclose(s[:3], first, rtol=1e-15)
+    assert s[0] == 0.0 and s[-1] == n_in - 1
+    i = np.floor(s[:-1]).astype(int)
+    u = s[:-1] - i
+    assert ((u >= 0) & (u < 1)).all()
+
+
+def test_rate_positions_exact_time_axis():
+    s = rate_positions(450, 50.0, 200.0)
+    assert s.size == 449 * 4 + 1
+    assert s[4] == 1.0 and s[-1] == 449.0  # exact, not accumulated
+    assert rate_positions(5, 50.0, 20.0).tolist() == [0.0, 2.5]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@given(n_out=st.integers(2, 200))
+def test_line_at_constant_speed_is_reproduced_by_count(method, n_out):
+    line = _line(30)
+    got = resample_points(line, n_out, method=method)
+    want = _line(30)[0] + frame_positions(30, n_out)[:, None] * np.array([1.5, -2.0, 0.25])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("new_rate", [200.0, 120.0, 33.0, 50.0])
+def test_line_at_constant_speed_is_reproduced_by_rate(method, new_rate):
+    line = _line(40)[:, None, :]
+    got = resample_points(line, rate=50.0, new_rate=new_rate, method=method)
+    t = np.arange(got.shape[0]) / new_rate
+    want = _line(40)[0] + (t * 50.0)[:, None] * np.array([1.5, -2.0, 0.25])
+    np.testing.assert_allclose(got[:, 0], want, rtol=0, atol=1e-9)
+
+
+def test_clamped_boundary_is_the_papers_and_bends_the_ends():
+    line = _line(10)
+    clamp = resample_points(line, 19, method="cr", boundary="clamp")
+    lin = resample_points(line, 19, method="cr", boundary="linear")
+    # Interior segments use real neighbours: identical. End segments differ.
+    np.testing.assert_allclose(clamp[2:-2], lin[2:-2], atol=1e-12)
+    # First segment, u = 1/2, clamped: P(1/2) = P0 + (P1 - P0) * (1/2 - 1/16) (tangent at
+    # P0 is (P1 - P0)/2 instead of P1 - P0).
+    np.testing.assert_allclose(clamp[1], line[0] + (line[1] - line[0]) * (0.5 - 1 / 16))
+    assert clamp[0].tolist() == line[0].tolist() and clamp[-1].tolist() == line[-1].tolist()
+
+
+@pytest.mark.parametrize("method", ["cr", "bp"])
+def test_quadratic_interior_exact(method):
+    t = np.arange(20.0)
+    q = np.stack([t, t * t, 3 - 2 * t * t], axis=1)
+    s = np.linspace(1, 18, 35)
+    got = interpolate_at(q, s, method)
+    np.testing.assert_allclose(got, np.stack([s, s * s, 3 - 2 * s * s], axis=1), atol=1e-9)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_missing_stays_missing_and_nothing_crosses_a_gap(method):
+    rng = np.random.default_rng(0)
+    p = np.cumsum(rng.normal(size=(60, 2, 3)), axis=0)
+    p[20:25, 0] = np.nan
+    s = np.linspace(0, 59, 237)
+    out = interpolate_at(p, s, method)
+    inside = (s > 19) & (s < 25)
+    assert np.isnan(out[inside, 0]).all()
+    assert np.isfinite(out[~inside, 0]).all()
+    assert np.isfinite(out[:, 1]).all()  # the other marker is untouched by the gap
+    # Values in a run do not depend on the samples beyond the gap.
+    q = p.copy()
+    q[25:, 0] += 1000.0
+    out2 = interpolate_at(q, s, method)
+    left = s <= 19
+    np.testing.assert_array_equal(out[left, 0], out2[left, 0])
+    # Positions on original frames next to the gap are those frames.
+    k = np.flatnonzero(np.isclose(s, 19.0) | np.isclose(s, 25.0))
+    for j in k:
+        np.testing.assert_allclose(out[j, 0], p[int(round(s[j])), 0])
+
+
+def test_single_sample_between_gaps_survives():
+    p = _line(12)[:, None, :].copy()
+    p[3:5] = np.nan
+    p[6:8] = np.nan
+    out = interpolate_at(p, np.array([4.5, 5.0, 5.5]), "cr")
+    assert np.isnan(out[0]).all() and np.isnan(out[2]).all()
+    np.testing.assert_array_equal(out[1, 0], p[5, 0])
+
+
+def test_resample_points_validation():
+    with pytest.raises(ValueError, match="either n_frames or new_rate"):
+        resample_points(_line(5))
+    with pytest.raises(ValueError, match="unknown method"):
+        resample_points(_line(5), 3, method="spline")
+    with pytest.raises(ValueError, match="at least 2"):
+        resample_points(_line(5), 1)
+    with pytest.raises(ValueError, match="within"):
+        interpolate_at(_line(5), np.array([4.5]))
+
+
+def _trial(n=100, rate=50.0, analog_rate=200.0, gaps=True):
+    rng = np.random.default_rng(2)
+    p = np.cumsum(rng.normal(size=(n, 3, 3)), axis=0) + 500
+    if gaps:
+        p[40:45, 1] = np.nan
+        p[:3, 2] = np.nan
+    res = np.where(np.isnan(p[..., 0]), -1.0, 2.5)
+    k = int(analog_rate / rate)
+    ana = rng.normal(size=(2, n * k))
+    return Trial(p, res, ["A", "B", "C"], rate=rate, analog=ana, analog_labels=["F1", "F2"],
+                 analog_rate=analog_rate)
+
+
+def test_trial_resample_by_rate_keeps_analog_in_step():
+    t = _trial()
+    out = resample(t, rate=200.0)
+    assert out.rate == 200.0 and out.n_frames == 99 * 4 + 1
+    assert out.analog_rate == 200.0
+    assert out.analog.shape == (2, out.n_frames * 1)
+    np.testing.assert_array_equal(out.analog, t.analog[:, :out.n_frames])
+    # Original frames are kept with their residuals; new samples are flagged.
+    np.testing.assert_array_equal(out.points[::4], t.points)
+    assert (out.residuals[::4][~t.missing] == 2.5).all()
+    assert out.filled[1::4][~np.isnan(out.points[1::4, :, 0])].all()
+    assert not out.filled[::4].any()
+    assert (out.residuals[np.isnan(out.points[..., 0])] == -1).all()
+    assert np.isnan(out.points[160:180, 1]).all()  # the gap 40..44 is still missing
+    down = resample(t, rate=25.0)
+    assert down.n_frames == 50 and down.analog.shape == (2, 50 * 8)
+    np.testing.assert_array_equal(down.analog, t.analog)
+
+
+def test_trial_resample_refuses_rates_that_break_the_analog():
+    with pytest.raises(ValueError, match="valid rates: 200, 100, 66.6667, 50"):
+        resample(_trial(), rate=120.0)
+    out = resample(_trial(), rate=120.0, analog="resample")
+    assert out.analog_rate == 240.0 and out.analog.shape[1] == out.n_frames * 2
+    no_analog = _trial().replace(analog=np.zeros((0, 0)), analog_labels=[], analog_rate=0.0)
+    assert resample(no_analog, rate=120.0).rate == 120.0
+
+
+def test_trial_resample_by_frames():
+    t = _trial()
+    out = resample(t, frames=199)
+    assert out.n_frames == 199 and out.rate == pytest.approx(100.0)
+    assert out.analog_rate == 200.0 and out.analog.shape == (2, 199 * 2)
+    odd = resample(t, frames=37, method="bp")
+    assert odd.n_frames == 37 and odd.analog.shape[1] == 37 * int(odd.analog_rate / odd.rate)
+    np.testing.assert_array_equal(odd.points[0], t.points[0])
+    np.testing.assert_array_equal(odd.points[-1], t.points[-1])
+    with pytest.raises(ValueError, match="either frames or rate"):
+        resample(t)
+    with pytest.raises(ValueError, match="unknown analog"):
+        resample(t, rate=100.0, analog="drop")
+
+
+def test_resampled_trial_writes_and_reads_back(tmp_path):
+    import mocapinterp as mi
+    from mocapinterp.paper import bundled_trial_path
+
+    if not hasattr(mi, "write") or not hasattr(mi, "read"):
+        pytest.skip("C3D reader/writer not available")
+    t = mi.read(bundled_trial_path())
+    out = resample(t, rate=100.0)
+    mi.write(out, tmp_path / "r.c3d")
+    back = mi.read(tmp_path / "r.c3d")
+    assert back.n_frames == out.n_frames == 899 and back.rate == 100.0
+    assert back.analog.shape == out.analog.shape == (16, 899 * 2)
+    np.testing.assert_allclose(back.points, out.points, atol=0.05, equal_nan=True)
+    np.testing.assert_allclose(back.analog, out.analog, atol=1e-3)
