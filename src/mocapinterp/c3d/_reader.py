@@ -249,7 +249,10 @@ def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.nd
     scale = per_channel("SCALE", 1.0)
     offset = per_channel("OFFSET", 0.0)
     gen = _float_param(tree, "ANALOG", "GEN_SCALE")
-    return scale, offset, 1.0 if gen is None else gen
+    # A negative GEN_SCALE is read as its magnitude, as python-c3d does: the one
+    # file that has one (Dance.c3d, PhoeniX, GEN_SCALE = -1 in a float file) uses
+    # the sign as POINT:SCALE does, to say "float" (see docs/c3d.md).
+    return scale, offset, 1.0 if gen is None else abs(gen)
 
 
 def _is_unsigned(tree: ParameterTree) -> bool:
@@ -292,9 +295,10 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
     processor, pstart = _detect_processor(buf, path, warn)
     h = parse_header(buf, processor)
     n_blocks = buf[pstart + 2]
+    # Records may run past the declared block count (Dance.c3d) but never into the data.
     limit = pstart + max(n_blocks, 1) * 512
     if h.data_start >= 2 and (h.data_start - 1) * 512 > pstart:
-        limit = min(limit, (h.data_start - 1) * 512) if n_blocks else (h.data_start - 1) * 512
+        limit = (h.data_start - 1) * 512
     try:
         tree = parse_parameters(buf, pstart, processor, limit=limit, warnings=warn)
     except ParameterSectionError as exc:

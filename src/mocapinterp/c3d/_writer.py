@@ -169,8 +169,8 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
         use_raw = False
         # Stored words carry over within a storage type, and from int to float
         # (16-bit integers are exact in float32); float to int needs new scales.
-        if raw is not None and raw.shape == trial.analog.shape and \
-                (storage == trial.format.storage or storage == "float"):
+        if raw is not None and raw.shape == trial.analog.shape and (
+                storage == trial.format.storage or storage == "float" or _integral(raw)):
             sa, oa, ga = _analog_scaling(tree, n_a)
             if unsigned_fmt:
                 oa = np.where(oa < 0, oa + 65536, oa)
@@ -179,7 +179,8 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
         if use_raw:
             analog_words = raw
         else:
-            if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage or \
+            if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage and \
+                    not (raw is not None and _integral(raw)) or \
                     trial._raw_analog is None and storage == "float":
                 _init_analog_scaling(tree, trial.analog, storage)
             scale_a, offset_a, gen = _analog_scaling(tree, n_a)
@@ -236,6 +237,13 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     body = _encode_data(xyz, fourth, analog_words, ratio, storage, processor, scale)
     data = body + b"\x00" * (-len(body) % 512)
     return [header, params, data]
+
+
+def _integral(words: np.ndarray) -> bool:
+    """True when stored analog words are whole numbers that 16 bits hold."""
+    w = np.asarray(words, dtype=np.float64)
+    return bool(np.isfinite(w).all() and (np.rint(w) == w).all()
+                and w.min(initial=0) >= -32768 and w.max(initial=0) <= 65535)
 
 
 def _init_analog_scaling(tree: ParameterTree, analog: np.ndarray, storage: str) -> None:
