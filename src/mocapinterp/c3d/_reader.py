@@ -230,6 +230,37 @@ def _decode_data(buf: bytes, L: _Layout, processor: str) -> tuple[np.ndarray, np
     return vals[:, :4 * L.n_points].reshape(F, L.n_points, 4), vals[:, 4 * L.n_points:]
 
 
+def _decode_points(pw: np.ndarray, storage: str, scale: float) -> tuple[np.ndarray, ...]:
+    """Points (NaN where missing), missing mask, residuals, camera masks, stored fourth words.
+
+    A few whole-array passes over the frames x markers x 4 stored words; the mask
+    is built on the stored numbers (x = y = z = 0, fourth word < 0, non-finite).
+    """
+    x, y, z, f4 = pw[..., 0], pw[..., 1], pw[..., 2], pw[..., 3]
+    missing = x == 0
+    missing &= y == 0
+    missing &= z == 0
+    with np.errstate(invalid="ignore", over="ignore"):
+        if storage == "int":
+            missing |= f4 < 0
+            points = np.multiply(pw[..., :3], scale, dtype=np.float64)
+            word = f4.astype(np.int32)
+        else:
+            total = x + y
+            total += z
+            missing |= ~np.isfinite(total)
+            missing |= ~(f4 >= 0)  # negative or NaN
+            points = pw[..., :3].astype(np.float64)
+            word = np.where(missing | (f4 > 65535), 0, f4).astype(np.int32)
+    points[missing] = np.nan
+    abs_scale = abs(scale) if scale != 0 else 1.0
+    residuals = (word & 0xFF) * abs_scale
+    residuals[missing] = -1.0
+    cams = ((word >> 8) & 0xFF).astype(np.uint8)
+    cams[missing] = 0
+    return points, missing, residuals, cams, f4
+
+
 def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.ndarray, ...]:
     def per_channel(name: str, default: float) -> np.ndarray:
         p = tree.get("ANALOG", name)
@@ -308,42 +339,27 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
     L = _layout(buf, path, h, tree, processor, pstart, warn)
     pw, aw = _decode_data(buf, L, processor)
     F, M = L.n_frames, L.n_points
-    xyz = pw[..., :3]
-    fourth = pw[..., 3]
-    points = np.empty((F, M, 3), dtype=np.float64)
-    if L.storage == "int":
-        np.multiply(xyz, L.scale, out=points, dtype=np.float64, casting="unsafe")
-        word4 = fourth.astype(np.int64)
-    else:
-        points[...] = xyz
-        with np.errstate(invalid="ignore"):
-            word4 = np.where(np.isfinite(fourth), fourth, -1).astype(np.int64)
-    invalid = word4 < 0
-    zero = (xyz[..., 0] == 0) & (xyz[..., 1] == 0) & (xyz[..., 2] == 0)
-    nan = np.isnan(points).any(axis=2) if L.storage == "float" else np.zeros((F, M), bool)
-    missing = invalid | zero | nan
-    points[missing] = np.nan
-    abs_scale = abs(L.scale) if L.scale != 0 else 1.0
-    residuals = np.where(missing, -1.0, (word4 & 0xFF) * abs_scale)
-    cams = np.where(missing, 0, (word4 >> 8) & 0xFF).astype(np.uint8)
+    points, missing, residuals, cams, raw4 = _decode_points(pw, L.storage, L.scale)
     # --- analog
     n_a, ratio = L.n_analog, L.ratio
     if n_a:
-        aw3 = aw.reshape(F, ratio, n_a)
-        raw_analog = aw3.transpose(2, 0, 1).reshape(n_a, F * ratio)
-        if L.storage == "int" and _is_unsigned(tree):
-            raw_analog = raw_analog.view(uint_dtype(processor)) if raw_analog.dtype.itemsize == 2 \
-                else raw_analog
+        unsigned = _is_unsigned(tree)
+        raw_analog = aw.reshape(F, ratio, n_a).transpose(2, 0, 1)  # a view
+        if L.storage == "int" and unsigned:
+            raw_analog = raw_analog.view(uint_dtype(processor))
         scale, offset, gen = _analog_scaling(tree, n_a, warn)
-        if _is_unsigned(tree):  # an unsigned format's offsets are unsigned too
+        if unsigned:  # an unsigned format's offsets are unsigned too
             offset = np.where(offset < 0, offset + 65536, offset)
-        analog = (raw_analog.astype(np.float64) - offset[:, None]) * (scale[:, None] * gen)
+        analog = np.empty((n_a, F * ratio), dtype=np.float64)
+        a3 = analog.reshape(n_a, F, ratio)
+        np.subtract(raw_analog, offset[:, None, None], out=a3)
+        a3 *= (scale * gen)[:, None, None]
         analog_rate = _float_param(tree, "ANALOG", "RATE") or L.rate * ratio
         if abs(analog_rate - L.rate * ratio) > 1e-6 * analog_rate:
             warn.append(f"ANALOG:RATE {analog_rate:g} Hz is not {ratio} x the point rate "
                         f"{L.rate:g} Hz; used {L.rate * ratio:g} Hz")
             analog_rate = L.rate * ratio
-        raw_analog = np.array(raw_analog, copy=True)
+        raw_analog = raw_analog.reshape(n_a, F * ratio)  # a copy of the stored words
     else:
         analog = np.zeros((0, F * ratio if ratio else F))
         analog_rate = L.rate * ratio if ratio else 0.0
@@ -356,7 +372,6 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
                     scale=abs(L.scale) if L.scale != 0 else 1.0)
     if L.frames_from not in ("header", "POINT:FRAMES"):
         warn.append(f"frame count ({F}) taken from {L.frames_from}")
-    raw4 = np.array(fourth, copy=True)
     return Trial(
         points=points, residuals=residuals, labels=labels, rate=float(L.rate),
         first_frame=int(h.first_frame) if F else 1, analog=analog, analog_labels=a_labels,
