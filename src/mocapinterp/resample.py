@@ -135,30 +135,48 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
     if n_frames == 1:
         out[:] = pts[0]
         return out[:, 0] if squeeze else out
-    valid = ~np.isnan(pts).any(axis=2)
-    for a in range(0, s.size, _CHUNK):
-        sc = s[a:a + _CHUNK]
+    missing = np.isnan(pts).any(axis=2)
+    any_missing = bool(missing.any())
+    # Chunks of output frames small enough to stay in cache for wide trials.
+    chunk = max(64, _CHUNK * 32 // max(1, pts.shape[1]))
+    for a in range(0, s.size, chunk):
+        sc = s[a:a + chunk]
         i = np.clip(np.floor(sc).astype(np.int64), 0, n_frames - 2)
         u = np.clip(sc - i, 0.0, 1.0)
         p0 = pts[i]
         p1 = pts[i + 1]
-        im1 = np.maximum(i - 1, 0)
-        ip2 = np.minimum(i + 2, n_frames - 1)
-        # Clamped boundary at the ends of every run of present samples.
-        use_m1 = (i >= 1)[:, None] & valid[im1]
-        use_p2 = (i + 2 <= n_frames - 1)[:, None] & valid[ip2]
+        pm1 = pts[np.maximum(i - 1, 0)]
+        p2 = pts[np.minimum(i + 2, n_frames - 1)]
+        # Phantom outer neighbour at the trial's ends and next to gaps.
+        first = np.flatnonzero(i == 0)
+        last = np.flatnonzero(i + 2 > n_frames - 1)
+        if any_missing:
+            rm, mm = np.nonzero(missing[np.maximum(i - 1, 0)])
+            keep = i[rm] >= 1
+            rows_m1, mk_m1 = rm[keep], mm[keep]
+            rp, mp = np.nonzero(missing[np.minimum(i + 2, n_frames - 1)])
+            keep = i[rp] + 2 <= n_frames - 1
+            rows_p2, mk_p2 = rp[keep], mp[keep]
         if boundary == "clamp":
-            out_m1, out_p2 = p0, p1
+            pm1[first] = p0[first]
+            p2[last] = p1[last]
+            if any_missing:
+                pm1[rows_m1, mk_m1] = p0[rows_m1, mk_m1]
+                p2[rows_p2, mk_p2] = p1[rows_p2, mk_p2]
         else:
-            out_m1, out_p2 = 2.0 * p0 - p1, 2.0 * p1 - p0
-        pm1 = np.where(use_m1[..., None], pts[im1], out_m1)
-        p2 = np.where(use_p2[..., None], pts[ip2], out_p2)
+            pm1[first] = 2.0 * p0[first] - p1[first]
+            p2[last] = 2.0 * p1[last] - p0[last]
+            if any_missing:
+                pm1[rows_m1, mk_m1] = 2.0 * p0[rows_m1, mk_m1] - p1[rows_m1, mk_m1]
+                p2[rows_p2, mk_p2] = 2.0 * p1[rows_p2, mk_p2] - p0[rows_p2, mk_p2]
         with np.errstate(invalid="ignore"):
             v = paper_segments(method, pm1, p0, p1, p2, u[:, None, None])
         # Samples on an original frame are that frame (even next to a gap).
-        v = np.where((u == 0.0)[:, None, None], p0, v)
-        v = np.where((u == 1.0)[:, None, None], p1, v)
-        out[a:a + _CHUNK] = v
+        on0 = np.flatnonzero(u == 0.0)
+        v[on0] = p0[on0]
+        on1 = np.flatnonzero(u == 1.0)
+        v[on1] = p1[on1]
+        out[a:a + chunk] = v
     return out[:, 0] if squeeze else out
 
 

@@ -273,19 +273,20 @@ def _result(**kw):
 def _neighbour_reasons(points: np.ndarray, gaps: GapSet) -> tuple[np.ndarray, list]:
     """Which gaps have two valid samples on each side, and a reason for those that do not."""
     n_frames = points.shape[0]
-    valid = ~np.isnan(points).any(axis=2)
     m = gaps.marker
     before = np.zeros(len(gaps), dtype=np.int64)
     after = np.zeros(len(gaps), dtype=np.int64)
-    for k in (1, 2):  # count leading valid neighbours, stopping at the first missing one
+
+    def present(f, ok):  # only the few neighbour samples are looked at, not the trial
+        ok = ok.copy()
+        ok[ok] = ~np.isnan(points[f[ok], m[ok]]).any(axis=1)
+        return ok
+
+    for k in (1, 2):  # count valid neighbours outwards, stopping at the first missing one
         f = gaps.start - k
-        ok = (f >= 0) & (before == k - 1)
-        ok[ok] = valid[f[ok], m[ok]]
-        before += ok
+        before += present(f, (f >= 0) & (before == k - 1))
         f = gaps.stop + k - 1
-        ok = (f < n_frames) & (after == k - 1)
-        ok[ok] = valid[f[ok], m[ok]]
-        after += ok
+        after += present(f, (f < n_frames) & (after == k - 1))
     good = (before == 2) & (after == 2)
     reasons: list[str | None] = []
     for b, a, s, e in zip(before.tolist(), after.tolist(), gaps.start.tolist(),
