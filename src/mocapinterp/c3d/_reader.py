@@ -230,35 +230,63 @@ def _decode_data(buf: bytes, L: _Layout, processor: str) -> tuple[np.ndarray, np
     return vals[:, :4 * L.n_points].reshape(F, L.n_points, 4), vals[:, 4 * L.n_points:]
 
 
+_CHUNK_SAMPLES = 1 << 16  # samples per block: the temporaries of a block stay in cache
+
+
+def _decode_block(pw: np.ndarray, storage: str, scale: float, points: np.ndarray,
+                  missing: np.ndarray, residuals: np.ndarray, cams: np.ndarray) -> None:
+    """Decode one block of frames of stored point words into the output slices."""
+    f4 = pw[..., 3]
+    if storage == "int":
+        np.multiply(pw[..., :3], scale, out=points, dtype=np.float64, casting="unsafe")
+        np.less(f4, 0, out=missing)
+        word = f4
+    else:
+        points[...] = pw[..., :3]
+        with np.errstate(invalid="ignore"):
+            np.greater_equal(f4, 0, out=missing)
+            np.logical_not(missing, out=missing)  # negative or NaN
+            word = f4.astype(np.int32)  # garbage where missing; masked below
+    # x = y = z = 0 gives 0, a NaN gives NaN, an infinity inf: only finite, non-zero pass
+    with np.errstate(over="ignore", invalid="ignore"):
+        n2 = np.einsum("fmk,fmk->fm", points, points)
+        missing |= ~((n2 > 0) & (n2 < np.inf))
+    points[missing] = np.nan
+    # the residual is the low byte of the fourth word, the camera mask the next one
+    le = word.astype("<i4").view(np.uint8).reshape(word.shape + (4,))
+    np.multiply(le[..., 0], abs(scale) if scale != 0 else 1.0, out=residuals)
+    residuals[missing] = -1.0
+    cams[...] = le[..., 1]
+    cams[missing] = 0
+
+
 def _decode_points(pw: np.ndarray, storage: str, scale: float) -> tuple[np.ndarray, ...]:
     """Points (NaN where missing), missing mask, residuals, camera masks, stored fourth words.
 
-    A few whole-array passes over the frames x markers x 4 stored words; the mask
-    is built on the stored numbers (x = y = z = 0, fourth word < 0, non-finite).
+    Missing: fourth word < 0, x = y = z = 0, or a coordinate that is not finite.
+    Whole-array numpy passes over blocks of frames small enough to stay in cache,
+    on two threads for large trials (numpy releases the GIL).
     """
-    x, y, z, f4 = pw[..., 0], pw[..., 1], pw[..., 2], pw[..., 3]
-    missing = x == 0
-    missing &= y == 0
-    missing &= z == 0
-    with np.errstate(invalid="ignore", over="ignore"):
-        if storage == "int":
-            missing |= f4 < 0
-            points = np.multiply(pw[..., :3], scale, dtype=np.float64)
-            word = f4.astype(np.int32)
-        else:
-            total = x + y
-            total += z
-            missing |= ~np.isfinite(total)
-            missing |= ~(f4 >= 0)  # negative or NaN
-            points = pw[..., :3].astype(np.float64)
-            word = np.where(missing | (f4 > 65535), 0, f4).astype(np.int32)
-    points[missing] = np.nan
-    abs_scale = abs(scale) if scale != 0 else 1.0
-    residuals = (word & 0xFF) * abs_scale
-    residuals[missing] = -1.0
-    cams = ((word >> 8) & 0xFF).astype(np.uint8)
-    cams[missing] = 0
-    return points, missing, residuals, cams, f4
+    F, M = pw.shape[:2]
+    points = np.empty((F, M, 3), dtype=np.float64)
+    missing = np.empty((F, M), dtype=bool)
+    residuals = np.empty((F, M), dtype=np.float64)
+    cams = np.empty((F, M), dtype=np.uint8)
+    step = max(1, _CHUNK_SAMPLES // max(M, 1))
+    blocks = [slice(i, min(i + step, F)) for i in range(0, F, step)]
+
+    def run(b: slice) -> None:
+        _decode_block(pw[b], storage, scale, points[b], missing[b], residuals[b], cams[b])
+
+    if len(blocks) > 8:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            list(pool.map(run, blocks))
+    else:
+        for b in blocks:
+            run(b)
+    return points, missing, residuals, cams, pw[..., 3]
 
 
 def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.ndarray, ...]:
@@ -350,16 +378,17 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
         scale, offset, gen = _analog_scaling(tree, n_a, warn)
         if unsigned:  # an unsigned format's offsets are unsigned too
             offset = np.where(offset < 0, offset + 65536, offset)
-        analog = np.empty((n_a, F * ratio), dtype=np.float64)
-        a3 = analog.reshape(n_a, F, ratio)
-        np.subtract(raw_analog, offset[:, None, None], out=a3)
-        a3 *= (scale * gen)[:, None, None]
+        # computed frame-major (the file's order), returned as its channels x samples view
+        frame_major = np.subtract(raw_analog.transpose(1, 2, 0), offset, dtype=np.float64)
+        frame_major *= scale * gen
+        analog = frame_major.reshape(F * ratio, n_a).T
+        analog.flags.writeable = False  # the writer relies on it being unchanged
         analog_rate = _float_param(tree, "ANALOG", "RATE") or L.rate * ratio
         if abs(analog_rate - L.rate * ratio) > 1e-6 * analog_rate:
             warn.append(f"ANALOG:RATE {analog_rate:g} Hz is not {ratio} x the point rate "
                         f"{L.rate:g} Hz; used {L.rate * ratio:g} Hz")
             analog_rate = L.rate * ratio
-        raw_analog = raw_analog.reshape(n_a, F * ratio)  # a copy of the stored words
+        raw_analog = (aw, analog)  # stored words, frame-major, and what they decode to
     else:
         analog = np.zeros((0, F * ratio if ratio else F))
         analog_rate = L.rate * ratio if ratio else 0.0

@@ -12,7 +12,7 @@ from .._validate import check_choice
 from ..trial import Trial
 from ._errors import C3DError
 from ._header import Header, build_header
-from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype, uint_dtype
+from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype
 from ._params import Parameter, ParameterTree, serialize_parameters
 
 __all__ = ["write", "encode", "atomic_write_bytes"]
@@ -118,8 +118,7 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
 
     # --- scale: keep the file's, choose one for a new integer file
     scale = float(trial.format.scale) if trial.format.scale else 1.0
-    finite = trial.points[np.isfinite(trial.points)]
-    peak = float(np.abs(finite).max()) if finite.size else 0.0
+    peak = float(np.nanmax(np.abs(trial.points), initial=0.0)) if storage == "int" else 0.0
     if storage == "int" and peak / scale > 32767:
         if trial.format.storage == "int" and trial._raw_fourth is not None:
             raise ValueError(f"a coordinate ({peak:g}) exceeds what 16-bit integers hold at "
@@ -165,23 +164,18 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
             "".join(fmt.strings).strip().upper().startswith("UNS")
         unsigned = storage == "int" and unsigned_fmt
         raw = trial._raw_analog
-        scale_a = offset_a = None
-        use_raw = False
-        # Stored words carry over within a storage type, and from int to float
-        # (16-bit integers are exact in float32); float to int needs new scales.
-        if raw is not None and raw.shape == trial.analog.shape and (
-                storage == trial.format.storage or storage == "float" or _integral(raw)):
-            sa, oa, ga = _analog_scaling(tree, n_a)
-            if unsigned_fmt:
-                oa = np.where(oa < 0, oa + 65536, oa)
-            decoded = (raw.astype(np.float64) - oa[:, None]) * (sa[:, None] * ga)
-            use_raw = bool(np.array_equal(decoded, trial.analog, equal_nan=True))
-        if use_raw:
-            analog_words = raw
+        frame_major = None
+        if isinstance(raw, tuple) and raw[1] is trial.analog and \
+                raw[0].shape == (F, n_a * ratio) and (
+                storage == trial.format.storage or storage == "float" or _integral(raw[0])):
+            # Unchanged since it was read (the array is read-only): the stored words
+            # carry over within a storage type, and from int to float (16-bit
+            # integers are exact in float32); float to int needs new scales.
+            frame_major = raw[0]
+            analog_words = None
         else:
-            if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage and \
-                    not (raw is not None and _integral(raw)) or \
-                    trial._raw_analog is None and storage == "float":
+            if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage or \
+                    raw is None and storage == "float":
                 _init_analog_scaling(tree, trial.analog, storage)
             scale_a, offset_a, gen = _analog_scaling(tree, n_a)
             if unsigned_fmt:
@@ -194,6 +188,7 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
                 analog_words = np.clip(np.rint(analog_words), lo, hi)
     else:
         analog_words = np.zeros((0, 0))
+        frame_major = None
 
     # --- data-start and the parameter section (two passes: the size sets the pointer)
     proc_code = PROCESSOR_NAMES[processor]
@@ -217,26 +212,32 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     header = build_header(h, processor)
 
     # --- point words
-    missing = np.isnan(trial.points).any(axis=2)
-    filled = trial.filled & ~missing
+    x, y, z = trial.points[..., 0], trial.points[..., 1], trial.points[..., 2]
+    with np.errstate(invalid="ignore", over="ignore"):
+        total = x + y
+        total += z
+    missing = ~np.isfinite(total)
     raw4 = trial._raw_fourth
     if raw4 is not None and raw4.shape == missing.shape and storage == trial.format.storage:
-        fourth = np.asarray(raw4, dtype=np.float64).copy()
-        bad = ~np.isfinite(fourth) | (fourth < 0)
-        redo = bad & ~missing  # a sample made valid since it was read
+        fourth = np.asarray(raw4, dtype=np.float64)
+        with np.errstate(invalid="ignore"):
+            redo = ~(fourth >= 0) & ~missing  # a sample made valid since it was read
     else:
         fourth = np.zeros(missing.shape)
         redo = ~missing
-    if redo.any():
-        res = np.clip(np.rint(np.nan_to_num(trial.residuals, nan=0.0) / scale), 0, 255)
-        cams = trial.camera_masks.astype(np.int64) & 0x7F
-        fourth[redo] = (cams[redo] << 8) + res[redo]
-    fourth[filled] = 0.0
-    fourth[missing] = -1.0
-    xyz = np.where(missing[..., None], 0.0, trial.points)
-    body = _encode_data(xyz, fourth, analog_words, ratio, storage, processor, scale)
-    data = body + b"\x00" * (-len(body) % 512)
-    return [header, params, data]
+    filled = trial.filled & ~missing
+    if redo.any() or filled.any():
+        fourth = fourth.copy()
+        res = np.clip(np.rint(np.nan_to_num(trial.residuals[redo], nan=0.0) / scale), 0, 255)
+        cams = trial.camera_masks[redo].astype(np.int64) & 0x7F
+        fourth[redo] = (cams << 8) + res
+        fourth[filled] = 0.0
+    body = _encode_data(trial.points, missing, fourth,
+                        frame_major if frame_major is not None else
+                        _frame_major(analog_words, F, ratio), storage, processor, scale)
+    pad = -(body.nbytes if isinstance(body, np.ndarray) else len(body)) % 512
+    data = [body, b"\x00" * pad]
+    return [header, params, *data]
 
 
 def _integral(words: np.ndarray) -> bool:
@@ -262,36 +263,51 @@ def _init_analog_scaling(tree: ParameterTree, analog: np.ndarray, storage: str) 
         tree.set("ANALOG", Parameter.from_strings("FORMAT", ["SIGNED"]))
 
 
-def _encode_data(xyz: np.ndarray, fourth: np.ndarray, analog_words: np.ndarray, ratio: int,
-                 storage: str, processor: str, scale: float) -> bytes:
-    F, M = fourth.shape
+def _frame_major(analog_words: np.ndarray, F: int, ratio: int) -> np.ndarray:
+    """Channels x samples -> frames x (ratio x channels), the order of the data section."""
     n_a = analog_words.shape[0]
-    W = 4 * M + n_a * ratio
+    if n_a == 0:
+        return np.zeros((F, 0))
+    return analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, ratio * n_a)
+
+
+def _encode_data(points: np.ndarray, missing: np.ndarray, fourth: np.ndarray,
+                 frame_major: np.ndarray, storage: str, processor: str, scale: float):
+    """The data section as one array (or bytes), in the file's encoding."""
+    F, M = missing.shape
+    A = frame_major.shape[1]
+    W = 4 * M + A
     if storage == "int":
-        frame = np.empty((F, W), dtype=np.float64)
-        pts = frame[:, :4 * M].reshape(F, M, 4)
-        np.rint(xyz / scale, out=pts[..., :3])
-        pts[..., 3] = fourth
-        if n_a:
-            frame[:, 4 * M:] = analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, -1)
-        if np.abs(pts[..., :3]).max(initial=0) > 32767:
-            raise ValueError("a coordinate exceeds the 16-bit range; write as float")
         out = np.empty((F, W), dtype=int_dtype(processor))
-        if n_a and analog_words.min(initial=0) < -32768:
-            raise ValueError("analog value below the 16-bit range")
-        # unsigned analog words above 32767 wrap into the signed view by design
-        np.copyto(out, frame.astype(np.int64).astype(np.uint16).view(np.int16)
-                  .astype(int_dtype(processor)), casting="unsafe")
-        if processor == "mips" and False:  # pragma: no cover - dtype already big-endian
-            pass
-        _ = uint_dtype
-        return out.tobytes()
-    frame = np.empty((F, W), dtype=np.float32)
+        pts = out[:, :4 * M].reshape(F, M, 4)
+        with np.errstate(invalid="ignore"):
+            coords = np.rint(points / scale)
+            coords[missing] = 0.0
+        if coords.size and np.abs(coords).max() > 32767:
+            raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
+                             "write as float")
+        pts[..., :3] = coords
+        pts[..., 3] = fourth
+        pts[missing, 3] = -1
+        if A:
+            words = np.asarray(frame_major)
+            if words.dtype.kind == "f":
+                if not np.isfinite(words).all() or words.min() < -32768 or words.max() > 65535:
+                    raise ValueError("an analog value is beyond the 16-bit range")
+            words = words.astype(np.int64)
+            words[words > 32767] -= 65536  # unsigned words keep their bits
+            out[:, 4 * M:] = words
+        return out
+    dtype = {"intel": "<f4", "mips": ">f4"}.get(processor, "<f4")
+    frame = np.empty((F, W), dtype=dtype)
     pts = frame[:, :4 * M].reshape(F, M, 4)
-    pts[..., :3] = xyz
+    pts[..., :3] = points
     pts[..., 3] = fourth
-    if n_a:
-        frame[:, 4 * M:] = analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, -1)
+    pts[missing] = (0.0, 0.0, 0.0, -1.0)
+    if A:
+        frame[:, 4 * M:] = frame_major
+    if processor != "dec":
+        return frame
     try:
         return encode_floats(frame, processor)
     except OverflowError:
