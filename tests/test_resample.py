@@ -199,3 +199,20 @@ def test_resampled_trial_writes_and_reads_back(tmp_path):
     assert back.analog.shape == out.analog.shape == (16, 899 * 2)
     np.testing.assert_allclose(back.points, out.points, atol=0.05, equal_nan=True)
     np.testing.assert_allclose(back.analog, out.analog, atol=1e-3)
+
+
+@pytest.mark.parametrize("boundary", ["linear", "clamp"])
+@pytest.mark.parametrize("method", ["cr", "bp"])
+def test_sparse_engine_equals_segment_by_segment(method, boundary):
+    rng = np.random.default_rng(3)
+    p = np.cumsum(rng.normal(size=(300, 7, 3)), axis=0)
+    miss = rng.uniform(size=(300, 7)) < 0.08
+    miss[:2, 0] = True
+    miss[-1, 1] = True
+    p[miss] = np.nan
+    for s in (frame_positions(300, 1001), rate_positions(300, 50.0, 120.0),
+              frame_positions(300, 77)):
+        a = interpolate_at(p, s, method, boundary=boundary)
+        b = interpolate_at(p, s, method, boundary=boundary, engine="segments")
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9, equal_nan=True)

@@ -184,7 +184,8 @@ def error_curve(series: np.ndarray, counts: Sequence[int], method: str, *,
     check_choice("method", method, PAPER_METHODS)
     out = np.empty(len(counts))
     for k, n in enumerate(counts):  # one resampling per count, each vectorised
-        r = resample_points(series, int(n), method=method, boundary=boundary)
+        # The paper's formulations, sample by sample: tangents for cr, BP's own matrix.
+        r = resample_points(series, int(n), method=method, boundary=boundary, engine="segments")
         out[k] = nearest_point_error(series, r, direction=direction)
     return out
 
@@ -443,7 +444,7 @@ def _speed(trial: Trial, repeats: int = 7) -> dict:
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            interpolate_at(pts, s, m, boundary="clamp")
+            interpolate_at(pts, s, m, boundary="clamp", engine="segments")
             times.append(time.perf_counter() - t0)
         best[m] = min(times)
     return {"samples": int(s.size * pts.shape[1]), "seconds": best,

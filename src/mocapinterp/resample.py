@@ -35,7 +35,8 @@ import math
 import numpy as np
 
 from ._validate import check_choice, check_int, check_positive_float
-from .interp._paper import PAPER_METHODS, paper_segments
+from .interp._evaluator import basis_weights
+from .interp._paper import BP_M, CR_M, PAPER_METHODS, paper_segments
 from .trial import Trial
 
 __all__ = [
@@ -92,8 +93,86 @@ def rate_positions(n_in: int, rate: float, new_rate: float, n_out: int | None = 
     return k * rate / new_rate
 
 
+def _missing(pts: np.ndarray) -> np.ndarray:
+    """``frames x markers`` mask: any coordinate NaN (three strided passes beat a reduce)."""
+    return np.isnan(pts[..., 0]) | np.isnan(pts[..., 1]) | np.isnan(pts[..., 2])
+
+
+def _segment_inputs(pts: np.ndarray, missing: np.ndarray, i: np.ndarray, mk: np.ndarray | None,
+                    boundary: str) -> tuple[np.ndarray, ...]:
+    """``P[i-1], P[i], P[i+1], P[i+2]`` per row (and marker), with phantom outer neighbours.
+
+    ``mk`` None: rows x markers x 3 for all markers; else one marker per row (rows x 3).
+    """
+    n_frames = pts.shape[0]
+    im1 = np.maximum(i - 1, 0)
+    ip2 = np.minimum(i + 2, n_frames - 1)
+    if mk is None:
+        p0, p1, pm1, p2 = pts[i], pts[i + 1], pts[im1], pts[ip2]
+        out_m1 = (i < 1)[:, None] | missing[im1]
+        out_p2 = (i + 2 > n_frames - 1)[:, None] | missing[ip2]
+    else:
+        p0, p1, pm1, p2 = pts[i, mk], pts[i + 1, mk], pts[im1, mk], pts[ip2, mk]
+        out_m1 = (i < 1) | missing[im1, mk]
+        out_p2 = (i + 2 > n_frames - 1) | missing[ip2, mk]
+    if boundary == "clamp":
+        pm1[out_m1] = p0[out_m1]
+        p2[out_p2] = p1[out_p2]
+    else:
+        pm1[out_m1] = 2.0 * p0[out_m1] - p1[out_m1]
+        p2[out_p2] = 2.0 * p1[out_p2] - p0[out_p2]
+    return pm1, p0, p1, p2
+
+
+def _segments(pts, missing, i, u, mk, method, boundary) -> np.ndarray:
+    """Evaluate through the method's own formulation (tangents, or its matrix)."""
+    pm1, p0, p1, p2 = _segment_inputs(pts, missing, i, mk, boundary)
+    uu = u[:, None] if mk is not None else u[:, None, None]
+    with np.errstate(invalid="ignore"):
+        v = paper_segments(method, pm1, p0, p1, p2, uu)
+    # Samples on an original frame are that frame (even next to a gap).
+    on0 = u == 0.0
+    v[on0] = p0[on0]
+    on1 = u == 1.0
+    v[on1] = p1[on1]
+    return v
+
+
+def _linear_operator(m: np.ndarray, i: np.ndarray, u: np.ndarray, n_frames: int,
+                     boundary: str):
+    """The resampling of a gap-free trajectory as a sparse (n x frames) matrix.
+
+    Row ``k`` holds the four weights ``Uᵀ M`` of sample ``k`` on frames
+    ``i-1 .. i+2``; a phantom neighbour beyond an end is folded into the end
+    samples (clamp: ``P[-1] = P[0]``; linear: ``P[-1] = 2 P[0] - P[1]``).
+    """
+    from scipy.sparse import csr_matrix
+
+    w = basis_weights(m, u)
+    cols = i[:, None] + np.arange(-1, 3)
+    lo = cols[:, 0] < 0
+    hi = cols[:, 3] > n_frames - 1
+    if boundary == "clamp":
+        w[lo, 1] += w[lo, 0]
+        w[hi, 2] += w[hi, 3]
+    else:
+        w[lo, 1] += 2.0 * w[lo, 0]
+        w[lo, 2] -= w[lo, 0]
+        w[hi, 2] += 2.0 * w[hi, 3]
+        w[hi, 1] -= w[hi, 3]
+    w[lo, 0] = 0.0
+    cols[lo, 0] = cols[lo, 1]
+    w[hi, 3] = 0.0
+    cols[hi, 3] = cols[hi, 2]
+    w[u == 0.0] = (0.0, 1.0, 0.0, 0.0)  # exact knots
+    w[u == 1.0] = (0.0, 0.0, 1.0, 0.0)
+    n = u.size
+    return csr_matrix((w.ravel(), cols.ravel(), np.arange(0, 4 * n + 1, 4)),
+                      shape=(n, n_frames))
+
+
 def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr", *,
-                   boundary: str = "linear") -> np.ndarray:
+                   boundary: str = "linear", engine: str = "auto") -> np.ndarray:
     """Evaluate trajectories at fractional frame positions.
 
     Parameters
@@ -106,6 +185,14 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
     boundary : {"linear", "clamp"}
         Phantom outer neighbour at the ends of runs of present samples:
         ``2 P[0] - P[1]`` ("linear") or ``P[0]`` ("clamp", the paper's tables).
+    engine : {"auto", "segments"}
+        ``"segments"`` evaluates every sample through the method's own
+        formulation (:func:`mocapinterp.interp.paper_segments`: tangents for
+        ``cr``, the blended-parabola matrix for ``bp``), as the paper does.
+        ``"auto"`` does the same for ``cmp``; for the linear methods ``cr`` and
+        ``bp`` it applies their weights ``Uᵀ M`` as one sparse matrix to all
+        markers and axes at once, and re-evaluates only the samples next to
+        gaps segment by segment. Both give the same values to rounding.
 
     Returns
     -------
@@ -121,6 +208,7 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
     """
     check_choice("method", method, PAPER_METHODS)
     check_choice("boundary", boundary, BOUNDARIES)
+    check_choice("engine", engine, ["auto", "segments"])
     pts = np.asarray(points, dtype=np.float64)
     squeeze = pts.ndim == 2
     if squeeze:
@@ -128,61 +216,38 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
     if pts.ndim != 3 or pts.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {pts.shape}")
     s = np.asarray(positions, dtype=np.float64).ravel()
-    n_frames = pts.shape[0]
+    n_frames, n_markers = pts.shape[:2]
     if s.size and (not np.all(np.isfinite(s)) or s.min() < 0 or s.max() > n_frames - 1 + 1e-9):
         raise ValueError(f"positions must lie within [0, {n_frames - 1}]")
-    out = np.empty((s.size, pts.shape[1], 3))
     if n_frames == 1:
-        out[:] = pts[0]
+        out = np.repeat(pts[:1], s.size, axis=0)
         return out[:, 0] if squeeze else out
-    missing = np.isnan(pts).any(axis=2)
-    any_missing = bool(missing.any())
-    # Chunks of output frames small enough to stay in cache for wide trials.
-    chunk = max(64, _CHUNK * 32 // max(1, pts.shape[1]))
+    i = np.clip(np.floor(s).astype(np.int64), 0, n_frames - 2)
+    u = np.clip(s - i, 0.0, 1.0)
+    missing = _missing(pts)
+    if engine == "auto" and method in ("cr", "bp"):
+        op = _linear_operator(CR_M if method == "cr" else BP_M, i, u, n_frames, boundary)
+        clean = np.nan_to_num(pts, nan=0.0).reshape(n_frames, n_markers * 3)
+        out = np.asarray(op @ clean).reshape(s.size, n_markers, 3)
+        if missing.any():
+            # Samples whose four inputs touch a missing sample: segment by segment.
+            near = (missing[np.maximum(i - 1, 0)] | missing[i] | missing[i + 1]
+                    | missing[np.minimum(i + 2, n_frames - 1)])
+            rows, mk = np.nonzero(near)
+            out[rows, mk] = _segments(pts, missing, i[rows], u[rows], mk, method, boundary)
+        return out[:, 0] if squeeze else out
+    out = np.empty((s.size, n_markers, 3))
+    chunk = max(64, _CHUNK * 32 // max(1, n_markers))  # cache-sized blocks of output frames
     for a in range(0, s.size, chunk):
-        sc = s[a:a + chunk]
-        i = np.clip(np.floor(sc).astype(np.int64), 0, n_frames - 2)
-        u = np.clip(sc - i, 0.0, 1.0)
-        p0 = pts[i]
-        p1 = pts[i + 1]
-        pm1 = pts[np.maximum(i - 1, 0)]
-        p2 = pts[np.minimum(i + 2, n_frames - 1)]
-        # Phantom outer neighbour at the trial's ends and next to gaps.
-        first = np.flatnonzero(i == 0)
-        last = np.flatnonzero(i + 2 > n_frames - 1)
-        if any_missing:
-            rm, mm = np.nonzero(missing[np.maximum(i - 1, 0)])
-            keep = i[rm] >= 1
-            rows_m1, mk_m1 = rm[keep], mm[keep]
-            rp, mp = np.nonzero(missing[np.minimum(i + 2, n_frames - 1)])
-            keep = i[rp] + 2 <= n_frames - 1
-            rows_p2, mk_p2 = rp[keep], mp[keep]
-        if boundary == "clamp":
-            pm1[first] = p0[first]
-            p2[last] = p1[last]
-            if any_missing:
-                pm1[rows_m1, mk_m1] = p0[rows_m1, mk_m1]
-                p2[rows_p2, mk_p2] = p1[rows_p2, mk_p2]
-        else:
-            pm1[first] = 2.0 * p0[first] - p1[first]
-            p2[last] = 2.0 * p1[last] - p0[last]
-            if any_missing:
-                pm1[rows_m1, mk_m1] = 2.0 * p0[rows_m1, mk_m1] - p1[rows_m1, mk_m1]
-                p2[rows_p2, mk_p2] = 2.0 * p1[rows_p2, mk_p2] - p0[rows_p2, mk_p2]
-        with np.errstate(invalid="ignore"):
-            v = paper_segments(method, pm1, p0, p1, p2, u[:, None, None])
-        # Samples on an original frame are that frame (even next to a gap).
-        on0 = np.flatnonzero(u == 0.0)
-        v[on0] = p0[on0]
-        on1 = np.flatnonzero(u == 1.0)
-        v[on1] = p1[on1]
-        out[a:a + chunk] = v
+        b = min(a + chunk, s.size)
+        out[a:b] = _segments(pts, missing, i[a:b], u[a:b], None, method, boundary)
     return out[:, 0] if squeeze else out
 
 
 def resample_points(points: np.ndarray, n_frames: int | None = None, *,
                     rate: float | None = None, new_rate: float | None = None,
-                    method: str = "cr", boundary: str = "linear") -> np.ndarray:
+                    method: str = "cr", boundary: str = "linear", engine: str = "auto"
+                    ) -> np.ndarray:
     """Resample trajectories to a frame count (the paper's way) or to a new rate.
 
     Parameters
@@ -195,7 +260,7 @@ def resample_points(points: np.ndarray, n_frames: int | None = None, *,
         Instead of ``n_frames``: the current and the desired rate in Hz; sample
         ``k`` is at time ``k / new_rate`` exactly, up to the last original frame.
     method : {"cr", "bp", "cmp", "cmp-published"}
-    boundary : {"linear", "clamp"}
+    boundary, engine
         See :func:`interpolate_at`.
 
     Returns
@@ -224,7 +289,7 @@ def resample_points(points: np.ndarray, n_frames: int | None = None, *,
         if rate is None:
             raise ValueError("resampling to new_rate needs the current rate")
         s = rate_positions(pts.shape[0], rate, new_rate)
-    return interpolate_at(pts, s, method, boundary=boundary)
+    return interpolate_at(pts, s, method, boundary=boundary, engine=engine)
 
 
 def _valid_rates(analog_rate: float, rate: float) -> str:
@@ -349,8 +414,9 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
 
     # ---------------------------------------------------------------- points
     pts = interpolate_at(trial.points, s, method, boundary=boundary)
-    missing = np.isnan(pts).any(axis=2)
-    pts[missing] = np.nan
+    missing = _missing(pts)
+    if missing.sum() != np.isnan(pts[..., 0]).sum():  # a partly missing sample: all of it
+        np.copyto(pts, np.nan, where=missing[..., None])
     on_knot = np.abs(s - np.round(s)) < 1e-9
     knot = np.round(s).astype(np.int64)
     residuals = np.zeros((n_new, trial.n_markers))
