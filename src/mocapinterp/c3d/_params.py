@@ -18,6 +18,7 @@ of the first dimension, right-stripped of blanks and NULs.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -28,6 +29,9 @@ from ._numbers import decode_floats, encode_floats, int_dtype
 __all__ = ["Group", "Parameter", "ParameterTree", "parse_parameters", "serialize_parameters"]
 
 TYPE_SIZE = {-1: 1, 1: 1, 2: 2, 4: 4}
+# A character parameter whose first dimension is 0 holds no bytes, but its other
+# dimensions still count strings: more than this many is taken as corruption.
+_MAX_EMPTY_STRINGS = 65535
 
 
 def _s8(b: int) -> int:
@@ -307,7 +311,7 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
         if offset < 0:
             raise ParameterSectionError(f"record {name} points backwards (offset {offset})")
         # The record's own end: the next record when the pointer says so, else the file.
-        bound = nxt if nxt is not None else end_file
+        bound = min(nxt, end_file) if nxt is not None else end_file
         body = off_pos + 2
         if gid < 0:
             if body + 1 > bound:
@@ -332,14 +336,18 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
             if body + 2 + ndim > bound:
                 raise ParameterSectionError(f"parameter {name} runs past its record")
             dims = tuple(int(d) for d in buf[body + 2:body + 2 + ndim])
-            count = int(np.prod(dims)) if dims else 1
+            count = math.prod(dims)  # exact: numpy's product would wrap at 2**63
             dstart = body + 2 + ndim
             dend = dstart + count * TYPE_SIZE[ptype]
             if dend > bound:
                 where = "the next record" if nxt is not None and nxt <= end_file else "the file"
                 raise ParameterSectionError(
-                    f"parameter {name} claims {count * TYPE_SIZE[ptype]} bytes of data "
-                    f"(dimensions {list(dims)}), past {where}")
+                    f"parameter {name} claims {_count_text(count * TYPE_SIZE[ptype])} bytes of "
+                    f"data (dimensions {_dims_text(dims)}), past {where}")
+            if ptype == -1 and count == 0 and math.prod(dims[1:]) > _MAX_EMPTY_STRINGS:
+                raise ParameterSectionError(
+                    f"parameter {name} has dimensions {_dims_text(dims)}: "
+                    f"{_count_text(math.prod(dims[1:]))} strings of length 0")
             value = _decode_value(buf[dstart:dend], ptype, dims, processor)
             desc = _description(buf, dend, bound, f"parameter {name}", warn)
             rec_end = dend
@@ -371,6 +379,18 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
     return tree
 
 
+def _dims_text(dims: tuple[int, ...]) -> str:
+    """``[4, 32]``; a long list (a corrupt dimension count) is cut to its start."""
+    if len(dims) <= 8:
+        return str(list(dims))
+    return f"[{', '.join(str(d) for d in dims[:6])}, ... {len(dims)} dimensions]"
+
+
+def _count_text(n: int) -> str:
+    """An exact count, or its order of magnitude when it is absurdly large."""
+    return str(n) if n < 10**15 else f"about 10^{len(str(n)) - 1}"
+
+
 def _description(buf: bytes, at: int, bound: int, what: str, warn: list[str]) -> str:
     """The description (length byte, then text) at ``at``, cut at ``bound``."""
     if at >= bound:
@@ -389,7 +409,7 @@ def _decode_value(data: bytes, ptype: int, dims: tuple[int, ...], processor: str
         if not dims:
             return [bytes(data).decode("latin-1").rstrip(" \x00")]
         width = dims[0]
-        n = int(np.prod(dims[1:])) if len(dims) > 1 else 1
+        n = math.prod(dims[1:])
         raw = bytes(data)
         if width == 0:
             return [""] * n

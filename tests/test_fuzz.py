@@ -1,0 +1,458 @@
+"""Seeded mutation fuzzing of the C3D reader.
+
+Every corpus file (``MOCAPINTERP_CORPUS``, default ``../shared/data/c3d``) and
+the bundled sample are mutated: truncations at random offsets, byte flips in
+the header, the parameter section and the data, altered header pointers and
+counts, altered parameter values (counts, scales, rates), altered record
+offsets, dimensions and types, and a swapped processor byte. For every mutant
+:func:`mocapinterp.read` must either return a consistent :class:`Trial` or
+raise :class:`mocapinterp.C3DError` (any other exception is a bug), within
+these bounds, measured around the single call:
+
+- time (``time.perf_counter``): at most ``TIME_LIMIT_S`` = 2 s;
+- memory (``tracemalloc`` peak above the memory in use before the call, which
+  counts numpy's buffers): at most ``MEM_LIMIT_BYTES`` = 200 MB beyond the
+  size of the file itself.
+
+The bundled sample alone gives ``SAMPLE_MUTANTS`` mutants, so the suite means
+something without the corpus; with the corpus, ``CORPUS_MUTANTS`` more are
+spread over its files. The generator lives here and is reused by
+``benchmarks/fuzz_long.py`` for long runs (``--count``, ``--seed``).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import time
+import tracemalloc
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mocapinterp
+from mocapinterp import C3DError
+
+try:  # the corpus helper of the test suite (absent when imported by the long run)
+    from conftest import corpus_dir
+except ImportError:  # pragma: no cover - benchmarks/fuzz_long.py imports this module directly
+    import os
+
+    def corpus_dir() -> Path:
+        return Path(os.environ.get("MOCAPINTERP_CORPUS",
+                                   Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+                                   / "c3d"))
+
+TIME_LIMIT_S = 2.0
+MEM_LIMIT_BYTES = 200 * 2**20
+SAMPLE_MUTANTS = 600
+CORPUS_MUTANTS = 1800
+SEED = 20141105
+
+_U16_INTERESTING = (0, 1, 2, 3, 0x7F, 0x80, 0xFF, 0x100, 0x1FF, 0x7FFE, 0x7FFF, 0x8000, 0x8001,
+                    0xFFFE, 0xFFFF)
+_FLOAT_INTERESTING = (0.0, -0.0, 1.0, -1.0, 1e-30, -1e-30, 1e30, -1e30, 3.4e38, float("nan"),
+                      float("inf"), float("-inf"), 65535.0, 1e9, -0.1)
+
+
+# ----------------------------------------------------------------- the layout
+@dataclass
+class Record:
+    """Where one parameter-section record sits (byte offsets into the file)."""
+
+    pos: int          # name-length byte
+    name: str
+    group: bool
+    offset_pos: int   # the 16-bit pointer to the next record
+    type_pos: int = -1
+    ndim_pos: int = -1
+    data_pos: int = -1
+    data_len: int = 0
+    ptype: int = 0
+
+
+@dataclass
+class Layout:
+    """What a mutator needs to know about a seed file."""
+
+    size: int
+    processor: str          # "intel", "dec" or "mips" ("intel" when unknown)
+    pstart: int             # byte offset of the parameter section header
+    data_start: int         # byte offset of the data section
+    records: list[Record]
+
+
+def _s8(b: int) -> int:
+    return b - 256 if b > 127 else b
+
+
+def _u16(buf: bytes | bytearray, at: int, processor: str) -> int:
+    return struct.unpack_from(">H" if processor == "mips" else "<H", buf, at)[0]
+
+
+def describe(buf: bytes) -> Layout:
+    """Locate header, parameter records and data of a (valid) seed file, best effort."""
+    size = len(buf)
+    if size < 512:
+        return Layout(size, "intel", 512, 512, [])
+    pstart = max(buf[0] - 1, 1) * 512
+    code = buf[pstart + 3] if pstart + 3 < size else 84
+    processor = {84: "intel", 85: "dec", 86: "mips"}.get(code, "intel")
+    data_start = (max(_u16(buf, 16, processor), 2) - 1) * 512
+    records: list[Record] = []
+    pos = pstart + 4
+    seen = set()
+    while pos + 4 < size and len(records) < 5000 and pos not in seen:
+        seen.add(pos)
+        nlen = abs(_s8(buf[pos]))
+        if nlen == 0:
+            break
+        gid = _s8(buf[pos + 1])
+        off_pos = pos + 2 + nlen
+        if off_pos + 2 > size:
+            break
+        name = bytes(buf[pos + 2:off_pos]).decode("latin-1")
+        offset = struct.unpack_from(">h" if processor == "mips" else "<h", buf, off_pos)[0]
+        rec = Record(pos, name, gid < 0, off_pos)
+        body = off_pos + 2
+        if gid > 0 and body + 2 <= size:
+            rec.type_pos, rec.ndim_pos = body, body + 1
+            rec.ptype = _s8(buf[body])
+            ndim = buf[body + 1]
+            dims = list(buf[body + 2:body + 2 + ndim])
+            rec.data_pos = body + 2 + ndim
+            rec.data_len = math.prod(dims) * {-1: 1, 1: 1, 2: 2, 4: 4}.get(rec.ptype, 1)
+        records.append(rec)
+        if offset <= 0:
+            break
+        pos = off_pos + offset
+    return Layout(size, processor, pstart, data_start, records)
+
+
+# ------------------------------------------------------------------ mutators
+def _put_u16(buf: bytearray, at: int, value: int, processor: str) -> None:
+    if 0 <= at and at + 2 <= len(buf):
+        struct.pack_into(">H" if processor == "mips" else "<H", buf, at, value & 0xFFFF)
+
+
+def _put_float(buf: bytearray, at: int, value: float, processor: str) -> None:
+    if not (0 <= at and at + 4 <= len(buf)):
+        return
+    if processor == "intel":
+        struct.pack_into("<f", buf, at, value)
+    elif processor == "mips":
+        struct.pack_into(">f", buf, at, value)
+    else:  # DEC: the IEEE bits of 4x the value, words swapped (any bits will do for fuzzing)
+        with np.errstate(over="ignore", invalid="ignore"):
+            bits = int(np.array([value * 4.0], np.float32).view(np.uint32)[0])
+        struct.pack_into("<HH", buf, at, bits >> 16, bits & 0xFFFF)
+
+
+def _interesting_u16(rng: np.random.Generator, old: int) -> int:
+    r = rng.random()
+    if r < 0.5:
+        return int(rng.choice(_U16_INTERESTING))
+    if r < 0.8:
+        return (old + int(rng.integers(-3, 4))) & 0xFFFF
+    if r < 0.9:
+        return (old * int(rng.choice([2, 16, 256]))) & 0xFFFF
+    return int(rng.integers(0, 65536))
+
+
+def _flip(buf: bytearray, lo: int, hi: int, rng: np.random.Generator) -> str:
+    hi = min(hi, len(buf))
+    if hi <= lo:
+        return "flip(empty range)"
+    n = int(rng.integers(1, 9))
+    where = rng.integers(lo, hi, n)
+    for at in where:
+        if rng.random() < 0.5:
+            buf[at] ^= 1 << int(rng.integers(0, 8))
+        else:
+            buf[at] = int(rng.integers(0, 256))
+    return f"flip {n} bytes in [{lo},{hi})"
+
+
+def mut_truncate(buf: bytearray, lay: Layout, rng: np.random.Generator) -> tuple[bytearray, str]:
+    size = len(buf)
+    marks = [0, 4, 511, 512, 513, lay.pstart, lay.pstart + 4, lay.data_start,
+             lay.data_start + 1, size - 1, size - 511, size - 512]
+    marks += [r.pos for r in lay.records[:50]] + [r.data_pos for r in lay.records[:50]]
+    if rng.random() < 0.4:
+        cut = int(rng.choice(marks)) + int(rng.integers(-2, 3))
+    else:
+        cut = int(rng.integers(0, max(size, 1)))
+    cut = min(max(cut, 0), size)
+    return buf[:cut], f"truncate at {cut} of {size}"
+
+
+def mut_flip_header(buf, lay, rng):
+    return buf, _flip(buf, 0, 512, rng) + " (header)"
+
+
+def mut_flip_params(buf, lay, rng):
+    return buf, _flip(buf, lay.pstart, lay.data_start, rng) + " (parameters)"
+
+
+def mut_flip_data(buf, lay, rng):
+    return buf, _flip(buf, lay.data_start, len(buf), rng) + " (data)"
+
+
+# header words (0-based 16-bit word index) that are pointers and counts
+_HEADER_WORDS = {1: "points", 2: "analog per frame", 3: "first frame", 4: "last frame",
+                 5: "max gap", 8: "data start", 9: "analog ratio", 149: "label key",
+                 150: "events"}
+
+
+def mut_header_field(buf, lay, rng):
+    r = rng.random()
+    if r < 0.15:
+        buf[0] = int(rng.choice([0, 1, 2, 3, 4, 255, buf[0] + 1, buf[0] - 1, rng.integers(0, 256)])
+                     ) & 0xFF
+        return buf, f"parameter block byte = {buf[0]}"
+    if r < 0.35:
+        at, what = (12, "scale") if rng.random() < 0.5 else (20, "rate")
+        v = float(rng.choice(_FLOAT_INTERESTING))
+        _put_float(buf, at, v, lay.processor)
+        return buf, f"header {what} = {v}"
+    w = int(rng.choice(list(_HEADER_WORDS)))
+    old = _u16(buf, 2 * w, lay.processor)
+    v = _interesting_u16(rng, old)
+    _put_u16(buf, 2 * w, v, lay.processor)
+    return buf, f"header {_HEADER_WORDS[w]} {old} -> {v}"
+
+
+_COUNT_PARAMS = ("USED", "FRAMES", "DATA_START", "SCALE", "RATE", "LONG_FRAMES",
+                 "ACTUAL_START_FIELD", "ACTUAL_END_FIELD", "OFFSET", "GEN_SCALE", "FORMAT",
+                 "LABELS", "UNITS")
+
+
+def mut_param_value(buf, lay, rng):
+    recs = [r for r in lay.records if not r.group and r.data_pos > 0 and r.data_len > 0]
+    if not recs:
+        return mut_flip_params(buf, lay, rng)
+    key = [r for r in recs if r.name.strip().upper() in _COUNT_PARAMS]
+    rec = key[int(rng.integers(len(key)))] if key and rng.random() < 0.8 else \
+        recs[int(rng.integers(len(recs)))]
+    k = int(rng.integers(0, max(rec.data_len // max(abs(rec.ptype), 1), 1)))
+    if rec.ptype == 4:
+        v = float(rng.choice(_FLOAT_INTERESTING))
+        _put_float(buf, rec.data_pos + 4 * k, v, lay.processor)
+    elif rec.ptype == 2:
+        v = _interesting_u16(rng, _u16(buf, rec.data_pos + 2 * k, lay.processor))
+        _put_u16(buf, rec.data_pos + 2 * k, v, lay.processor)
+    else:
+        at = rec.data_pos + k
+        v = int(rng.integers(0, 256))
+        if at < len(buf):
+            buf[at] = v
+    return buf, f"parameter {rec.name}[{k}] = {v}"
+
+
+def mut_record_structure(buf, lay, rng):
+    if not lay.records:
+        return mut_flip_params(buf, lay, rng)
+    rec = lay.records[int(rng.integers(len(lay.records)))]
+    r = rng.random()
+    if r < 0.45:  # the pointer to the next record: 0, backwards, loops, far away
+        choices = [0, 1, 2, 0x7FFF, 0x8000, 0xFFFF, 0xFFFE]
+        earlier = [q.pos for q in lay.records if q.pos < rec.pos]
+        if earlier:  # point back at an earlier record (a loop), or at itself
+            target = int(rng.choice(earlier + [rec.pos]))
+            choices.append((target - rec.offset_pos) & 0xFFFF)
+        old = _u16(buf, rec.offset_pos, lay.processor)
+        v = int(rng.choice(choices)) if rng.random() < 0.7 else _interesting_u16(rng, old)
+        _put_u16(buf, rec.offset_pos, v, lay.processor)
+        return buf, f"record {rec.name} next-offset -> {v}"
+    if r < 0.6 and rec.type_pos >= 0:
+        v = int(rng.choice([-1 & 0xFF, 1, 2, 4, 0, 3, 8, 0x80, 0xFC]))
+        buf[rec.type_pos] = v
+        return buf, f"record {rec.name} type -> {_s8(v)}"
+    if r < 0.8 and rec.ndim_pos >= 0:
+        at = rec.ndim_pos + int(rng.integers(0, 1 + min(buf[rec.ndim_pos], 3)))
+        v = int(rng.choice([0, 1, 2, 7, 127, 128, 255, rng.integers(0, 256)]))
+        buf[at] = v
+        return buf, f"record {rec.name} dims byte at +{at - rec.ndim_pos} -> {v}"
+    if r < 0.9:  # name length / group id
+        at = rec.pos + int(rng.integers(0, 2))
+        v = int(rng.choice([0, 1, 0x7F, 0x80, 0xFF, rng.integers(0, 256)]))
+        buf[at] = v
+        return buf, f"record {rec.name} {'name length' if at == rec.pos else 'id'} -> {_s8(v)}"
+    # duplicate a record's bytes over the next one (overlapping / repeated records)
+    n = int(rng.integers(4, 64))
+    src = rec.pos
+    dst = src + int(rng.integers(1, 64))
+    buf[dst:dst + n] = buf[src:src + n]
+    return buf, f"copy {n} bytes of record {rec.name} to +{dst - src}"
+
+
+def mut_processor(buf, lay, rng):
+    at = lay.pstart + 3
+    if at >= len(buf):
+        return buf, "processor byte out of the file"
+    old = buf[at]
+    others = [c for c in (84, 85, 86) if c != old]
+    v = int(rng.choice(others)) if rng.random() < 0.85 else int(rng.integers(0, 256))
+    buf[at] = v
+    return buf, f"processor byte {old} -> {v}"
+
+
+def mut_section_blocks(buf, lay, rng):
+    at = lay.pstart + 2
+    if at >= len(buf):
+        return buf, "parameter block count out of the file"
+    v = int(rng.choice([0, 1, 2, 255, buf[at] + 1, buf[at] - 1, rng.integers(0, 256)])) & 0xFF
+    buf[at] = v
+    return buf, f"parameter block count -> {v}"
+
+
+MUTATORS = {
+    "truncate": mut_truncate,
+    "flip_header": mut_flip_header,
+    "flip_params": mut_flip_params,
+    "flip_data": mut_flip_data,
+    "header_field": mut_header_field,
+    "param_value": mut_param_value,
+    "record_structure": mut_record_structure,
+    "processor": mut_processor,
+    "section_blocks": mut_section_blocks,
+}
+_NAMES = list(MUTATORS)
+_WEIGHTS = np.array([3, 2, 3, 1, 3, 3, 3, 1, 1], float)
+_WEIGHTS /= _WEIGHTS.sum()
+
+
+def mutate(seed_bytes: bytes, lay: Layout, rng: np.random.Generator) -> tuple[bytes, str]:
+    """One mutant of ``seed_bytes``: 1 to 3 mutations (a truncation, if any, comes last)."""
+    buf = bytearray(seed_bytes)
+    n = 1 if rng.random() < 0.6 else int(rng.integers(2, 4))
+    names = list(rng.choice(_NAMES, size=n, p=_WEIGHTS))
+    names.sort(key=lambda s: s == "truncate")
+    what = []
+    for name in names:
+        buf, desc = MUTATORS[name](buf, lay, rng)
+        what.append(f"{name}: {desc}")
+    return bytes(buf), "; ".join(what)
+
+
+# ------------------------------------------------------------------ checking
+@dataclass
+class Outcome:
+    result: str           # "trial", "C3DError", or "BUG: <exception>"
+    seconds: float
+    peak_bytes: int
+    detail: str = ""
+
+
+def check_trial(t: mocapinterp.Trial) -> None:
+    """The invariants of a trial the reader returned."""
+    F, M = t.points.shape[:2]
+    assert t.points.shape == (F, M, 3) and t.points.dtype == np.float64
+    assert t.residuals.shape == (F, M)
+    assert len(t.labels) == M and all(isinstance(s, str) for s in t.labels)
+    assert t.analog.ndim == 2 and t.analog.shape[0] == t.n_analog == len(t.analog_labels)
+    assert t.rate > 0 and math.isfinite(t.rate)
+    missing = np.isnan(t.points).any(axis=2)
+    assert np.array_equal(missing, t.residuals < 0), "missing samples must have residual -1"
+    assert np.isnan(t.points[missing]).all()
+
+
+def run_one(data: bytes, name: str = "mutant.c3d") -> Outcome:
+    """Read ``data`` once under tracemalloc; classify the result."""
+    tracing = tracemalloc.is_tracing()
+    if not tracing:
+        tracemalloc.start()
+    before = tracemalloc.get_traced_memory()[0]
+    tracemalloc.reset_peak()
+    t0 = time.perf_counter()
+    detail = ""
+    try:
+        trial = mocapinterp.read(name, _buf=data)
+    except C3DError as exc:
+        result, detail = "C3DError", exc.reason
+        trial = None
+    except Exception as exc:  # noqa: BLE001 - anything else is what we hunt for
+        result, detail = f"BUG: {type(exc).__name__}: {exc}", ""
+        trial = None
+    else:
+        result = "trial"
+    seconds = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1] - before
+    if not tracing:
+        tracemalloc.stop()
+    if trial is not None:
+        try:
+            check_trial(trial)
+        except AssertionError as exc:
+            result = f"BUG: inconsistent trial: {exc}"
+    return Outcome(result, seconds, peak, detail)
+
+
+def within_limits(o: Outcome, size: int) -> bool:
+    return o.seconds <= TIME_LIMIT_S and o.peak_bytes <= MEM_LIMIT_BYTES + size
+
+
+def seed_files() -> list[Path]:
+    """The corpus files (possibly none) that are at least a header long."""
+    d = corpus_dir()
+    if not d.is_dir():
+        return []
+    return sorted(p for p in d.iterdir() if p.suffix.lower() == ".c3d" and p.stat().st_size >= 512)
+
+
+def fuzz(seeds: list[tuple[str, bytes]], count: int, seed: int):
+    """Yield ``(seed name, description, mutant bytes, Outcome)`` for ``count`` mutants."""
+    rng = np.random.default_rng(seed)
+    layouts = [(name, data, describe(data)) for name, data in seeds]
+    for k in range(count):
+        name, data, lay = layouts[k % len(layouts)]
+        mutant, desc = mutate(data, lay, rng)
+        yield name, desc, mutant, run_one(mutant, name)
+
+
+def _assert_campaign(seeds: list[tuple[str, bytes]], count: int, seed: int) -> dict:
+    failures = []
+    tally: dict[str, int] = {}
+    for name, desc, mutant, o in fuzz(seeds, count, seed):
+        kind = "trial" if o.result == "trial" else "error" if o.result == "C3DError" else "bug"
+        tally[kind] = tally.get(kind, 0) + 1
+        if kind == "bug" or not within_limits(o, len(mutant)):
+            failures.append(f"{name} [{desc}]: {o.result} in {o.seconds:.2f} s, "
+                            f"peak {o.peak_bytes / 2**20:.1f} MB")
+    assert not failures, f"{len(failures)} of {count} mutants failed:\n" + "\n".join(failures[:20])
+    return tally
+
+
+# --------------------------------------------------------------------- tests
+def test_mutants_of_the_bundled_sample():
+    data = mocapinterp.sample_path().read_bytes()
+    tally = _assert_campaign([("Eb015pi.c3d", data)], SAMPLE_MUTANTS, SEED)
+    # The mutations reach both outcomes: some mutants still read, many are refused.
+    assert tally.get("trial", 0) > 50 and tally.get("error", 0) > 50, tally
+
+
+@pytest.mark.corpus
+def test_mutants_of_every_corpus_file():
+    files = seed_files()
+    if not files:
+        pytest.skip(f"corpus not found in {corpus_dir()} (set MOCAPINTERP_CORPUS)")
+    seeds = [(p.name, p.read_bytes()) for p in files]
+    tally = _assert_campaign(seeds, CORPUS_MUTANTS, SEED + 1)
+    assert tally.get("trial", 0) > 100 and tally.get("error", 0) > 100, tally
+
+
+def test_the_seed_files_themselves_read():
+    """Unmutated, the sample reads (the campaign starts from a good file)."""
+    o = run_one(mocapinterp.sample_path().read_bytes())
+    assert o.result == "trial" and within_limits(o, 156672)
+
+
+@pytest.mark.parametrize("cut", [0, 1, 2, 100, 511, 512, 513, 515, 516, 1024, 1536, 10_000,
+                                 156_671])
+def test_truncations_of_the_sample(cut):
+    data = mocapinterp.sample_path().read_bytes()[:cut]
+    o = run_one(data)
+    assert o.result in ("trial", "C3DError"), o.result
+    assert within_limits(o, cut)
