@@ -312,12 +312,11 @@ def fill_akima(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
 
 
 def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
-             labels: list[str] | None = None, window: int = 20) -> FillerResult:
+             labels: list[str] | None = None, window: int = 12) -> FillerResult:
     """Cubic smoothing spline with the smoothing chosen by generalised cross-validation.
 
     The spline (in the spirit of Woltring's GCVSPL; here scipy's
-    ``make_smoothing_spline``) is fitted to up to ``max(window, gap length)`` valid
-    samples on each side and evaluated inside the gap. It suits noisy data where an
+    ``make_smoothing_spline``) is fitted to up to ``window`` valid samples on each side and evaluated inside the gap. It suits noisy data where an
     interpolating spline would follow the noise at the gap's edges.
 
     Examples
@@ -341,8 +340,7 @@ def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         f = make_smoothing_spline(t.astype(float), (y - mu) / sd, axis=0)
         return f(tg.astype(float)) * sd + mu
 
-    longest = int(gaps.length.max()) if len(gaps) else 0
-    return _run_per_gap(points, gaps, max(window, longest), 2, fit)
+    return _run_per_gap(points, gaps, window, 2, fit)
 
 
 SINGLE_METHODS = {

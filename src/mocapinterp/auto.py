@@ -1,0 +1,253 @@
+"""``auto``: choose the fill method per gap by self-validation, and estimate the fill's error.
+
+For each gap of length ``L`` of marker ``m``:
+
+1. Up to ``K`` (default 5) *validation gaps* of the same length are placed in ``m``'s
+   own valid data, as near the real gap as possible, not overlapping each other, each
+   with a margin of valid samples on both sides.
+2. Each validation gap is reproduced honestly: ``m`` is hidden there, and so is every
+   other marker that is missing during the real gap (frame by frame, the same
+   pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
+   or trailing real gap is validated on a leading or trailing validation gap (the data
+   is cut at its start or end).
+3. Every candidate method fills every validation gap; the errors against the hidden
+   truth are known. Averages of the best three candidates, two at a time, are also
+   scored (from the same validation fills, so nothing unvalidated is ever chosen).
+4. The candidate with the lowest mean RMSE on the validation gaps fills the real gap;
+   its estimated RMSE is the root mean square of its validation RMSEs, times a
+   calibration factor that corrects for the bias of picking the minimum.
+
+When there is no room for a same-length validation gap, shorter ones are tried (the
+estimate then says so, and is likely optimistic); with no room at all the gap is left
+unfilled, with the reason.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gaps import GapSet
+from .interp._single import SINGLE_METHODS, FillerResult
+from .multi import MULTI_METHODS
+
+__all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "validation_starts"]
+
+#: candidate methods, in order of preference on ties
+CANDIDATES = ("pca", "rigid", "pattern", "hermite", "spline", "linear")
+#: multiplies the validation RMSE: picking the best of several candidates on the same
+#: validation gaps makes its validation error optimistic
+CALIBRATION = 1.15
+_MARGIN = 3
+
+
+def _funcs() -> dict:
+    out = {k: v[0] for k, v in SINGLE_METHODS.items()}
+    out.update({k: v[0] for k, v in MULTI_METHODS.items()})
+    return out
+
+
+def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *, length: int | None = None,
+                      margin: int = _MARGIN) -> np.ndarray:
+    """Starts of up to ``k`` validation gaps near the gap ``[start, stop)`` of one marker.
+
+    ``valid`` is the marker's visibility. A validation gap of ``length`` frames (default:
+    the gap's) needs ``margin`` valid samples on each side; the chosen ones do not
+    overlap each other (or the real gap) and are the nearest to the real gap.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.ones(60, bool); v[30:35] = False
+    >>> validation_starts(v, 30, 35, 3).tolist()
+    [22, 38, 17]
+    """
+    n = valid.size
+    length = int(stop - start if length is None else length)
+    width = length + 2 * margin
+    if width > n:
+        return np.zeros(0, np.int64)
+    c = np.concatenate([[0], np.cumsum(valid.astype(np.int64))])
+    ok = np.flatnonzero((c[width:] - c[:-width]) == width) + margin
+    if ok.size == 0:
+        return ok
+    dist = np.where(ok < start, start - (ok + length), ok - stop)
+    order = np.argsort(dist, kind="stable")
+    picked: list[int] = []
+    for idx in order[: max(50 * k, 200)]:
+        s = int(ok[idx])
+        if all(abs(s - p) >= length for p in picked):
+            picked.append(s)
+            if len(picked) == k:
+                break
+    return np.array(picked, np.int64)
+
+
+def _validation_window(points, miss_real, m, s, e, sv, kind):
+    """A copy of the data around validation gap ``[sv, sv + L)`` with the real gap's pattern."""
+    from .multi._core import window_bounds
+
+    n = points.shape[0]
+    length = e - s
+    a, b = window_bounds(n, sv, sv + length, 1.0)
+    # the fillers' own window must fit: make the slice generous
+    half = max(b - (sv + length), sv - a)
+    a, b = max(0, sv - half), min(n, sv + length + half)
+    if kind == "leading":
+        a = sv
+    elif kind == "trailing":
+        b = sv + length
+    w = points[a:b].copy()
+    g0 = sv - a
+    w[g0:g0 + length][miss_real] = np.nan
+    w[g0:g0 + length, m] = np.nan
+    return w, g0
+
+
+def _rmse(x: np.ndarray, y: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum((x - y) ** 2, axis=1))))
+
+
+def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+              labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
+              n_validation: int = 5) -> FillerResult:
+    """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
+
+    Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
+    chosen per gap (``"a+b"`` for the average of two), ``estimate`` its estimated RMSE
+    and ``estimate_how`` how that was measured.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.linspace(0, 4, 200)[:, None]
+    >>> p = np.stack([np.hstack([t, 0 * t, 0 * t]) + [i, 0, 0] for i in range(4)], 1)
+    >>> p[100:110, 0] = np.nan
+    >>> r = fill_auto(p, find_gaps(p), rate=50)
+    >>> bool(np.allclose(r.values[:, 0], t[100:110, 0])), r.used[0] in CANDIDATES
+    (True, True)
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 3 or points.shape[2] != 3:
+        raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
+    funcs = _funcs()
+    cands = tuple(CANDIDATES if candidates is None else candidates)
+    for c in cands:
+        if c not in funcs:
+            raise ValueError(f"unknown candidate {c!r}; choose from: {', '.join(funcs)}")
+    multi = set(MULTI_METHODS)
+    n_frames = points.shape[0]
+    lengths = gaps.length
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    reasons: list[str | None] = []
+    est = np.full(len(gaps), np.nan)
+    how: list[str | None] = []
+    used: list[str | None] = []
+    valid_all = ~np.isnan(points).any(axis=2)
+    kinds = gaps.kind
+    for i in range(len(gaps)):
+        m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+        length = e - s
+        kind = str(kinds[i])
+        if kind == "never":
+            reasons.append("the marker is never visible")
+            how.append(None)
+            used.append(None)
+            continue
+        cset = [c for c in cands if kind == "interior" or c in multi]
+        if not cset:
+            reasons.append(f"{kind} gap: no candidate that uses other markers")
+            how.append(None)
+            used.append(None)
+            continue
+        miss_real = ~valid_all[s:e]
+        vlen = length
+        starts = validation_starts(valid_all[:, m], s, e, n_validation)
+        while starts.size == 0 and vlen > 1:
+            vlen = max(1, vlen // 2)
+            starts = validation_starts(valid_all[:, m], s, e, n_validation, length=vlen)
+        if starts.size == 0:
+            reasons.append("auto: no valid stretch of this marker to validate a fill on")
+            how.append(None)
+            used.append(None)
+            continue
+        # validation: every candidate on every validation gap
+        errs = np.full((starts.size, len(cset)), np.inf)
+        fills: list[list[np.ndarray | None]] = []
+        truths = []
+        for j, sv in enumerate(starts):
+            sv = int(sv)
+            w, g0 = _validation_window(points, miss_real[:vlen] if vlen == length else
+                                       miss_real[(length - vlen) // 2:(length - vlen) // 2 + vlen],
+                                       m, s, e if vlen == length else s + vlen, sv, kind)
+            truth = points[sv:sv + vlen, m]
+            truths.append(truth)
+            one = GapSet(np.array([m]), np.array([g0]), np.array([g0 + vlen]), w.shape[0])
+            row = []
+            for c_i, c in enumerate(cset):
+                r = funcs[c](w, one, rate=rate, labels=labels)
+                v = np.asarray(r.values)
+                if r.reasons[0] is None and np.isfinite(v).all():
+                    errs[j, c_i] = _rmse(v, truth)
+                    row.append(v)
+                else:
+                    row.append(None)
+            fills.append(row)
+        score = np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
+        names = list(cset)
+        per_gap = [errs[:, c] for c in range(len(cset))]
+        # averages of the best three, two at a time, scored on the same validation fills
+        top = [int(c) for c in np.argsort(score)[:3] if np.isfinite(score[c])]
+        for x_i in range(len(top)):
+            for y_i in range(x_i + 1, len(top)):
+                a_, b_ = top[x_i], top[y_i]
+                e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
+                               for j in range(starts.size)])
+                names.append(f"{cset[a_]}+{cset[b_]}")
+                per_gap.append(e2)
+                score = np.append(score, e2.mean())
+        best = int(np.argmin(score))
+        if not np.isfinite(score[best]):
+            reasons.append("auto: no candidate could fill the validation gaps")
+            how.append(None)
+            used.append(None)
+            continue
+        choice = names[best]
+        parts = choice.split("+")
+        one = gaps.select([i])
+        vals = []
+        fail = None
+        for p_ in parts:
+            r = funcs[p_](points, one, rate=rate, labels=labels)
+            if r.reasons[0] is not None:
+                fail = r.reasons[0]
+                break
+            vals.append(np.asarray(r.values))
+        if fail is not None:
+            reasons.append(f"auto chose {choice}, which then failed: {fail}")
+            how.append(None)
+            used.append(choice)
+            continue
+        out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
+        e_val = per_gap[best]
+        est[i] = CALIBRATION * float(np.sqrt(np.mean(e_val**2)))
+        note = "" if vlen == length else f" (only {vlen}-frame gaps fit: likely optimistic)"
+        how.append(f"validation: {starts.size} hidden {vlen}-frame gaps of this marker within "
+                   f"{int(np.max(np.abs(starts - s)))} frames, RMS x {CALIBRATION}{note}")
+        used.append(choice)
+        reasons.append(None)
+    return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used)
+
+
+def _register() -> None:
+    try:
+        from .fill import register_filler
+    except ImportError:  # pragma: no cover
+        return
+    register_filler("auto", fill_auto, multi_marker=True,
+                    description="per gap, the method that did best on same-length gaps "
+                                "hidden nearby; with an error estimate")
+
+
+_register()

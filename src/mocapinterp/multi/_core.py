@@ -1,0 +1,332 @@
+"""Multi-marker gap fillers: the other markers tell where the hidden one went.
+
+All three methods work per gap on a time window around it and use, as *donors*, the
+other markers that are visible throughout the gap (and its two boundary samples) and
+over most of the window. They are therefore correct when other markers have gaps too:
+a marker missing during the gap is simply not a donor. Each reconstruction is
+*pinned* to the gap's ends: the difference between the observed boundary samples and
+the reconstruction there is interpolated linearly across the gap (one-sided gaps keep
+the difference at the one observed end constant), so the fill joins the data without
+a jump.
+
+``rigid``
+    Donors chosen automatically by how constant their distances to the gap's marker
+    stay (at least three); for each gap frame a Kabsch/SVD fit maps the donors at each
+    boundary frame onto the donors at that frame and carries the marker along; the two
+    estimates are blended linearly across the gap.
+``pattern``
+    The donor whose offset to the gap's marker varies least gives its shape across the
+    gap; the offset is interpolated between the two ends.
+``pca``
+    Low-rank reconstruction across markers (in the spirit of Gløersen & Federolf 2016):
+    coordinates relative to the donors' centroid per frame, standardised, weighted
+    towards markers near the gap's marker, reduced to their principal components over
+    the window, and the gap's marker regressed (ridge) on the component scores.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..gaps import GapSet
+from ..interp._single import FillerResult
+
+__all__ = ["MULTI_METHODS", "fill_pca", "fill_pattern", "fill_rigid", "kabsch"]
+
+
+# --------------------------------------------------------------------------------------
+# shared pieces
+
+
+def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Best rotations mapping point set ``a`` onto each point set in ``b`` (least squares).
+
+    Parameters
+    ----------
+    a : (n, 3) reference points. b : (..., n, 3) target point sets.
+
+    Returns
+    -------
+    rot : (..., 3, 3), ca : (3,), cb : (..., 3)
+        ``b ≈ (a - ca) @ rot.T + cb``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.eye(3); r = np.array([[0., -1, 0], [1, 0, 0], [0, 0, 1]])
+    >>> rot, ca, cb = kabsch(a, a @ r.T)
+    >>> bool(np.allclose(rot, r))
+    True
+    """
+    ca = a.mean(axis=0)
+    cb = b.mean(axis=-2)
+    h = np.einsum("ni,...nj->...ij", a - ca, b - cb[..., None, :])
+    u, _s, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(np.einsum("...ji,...kj->...ik", vt, u)))
+    d = np.where(d == 0, 1.0, d)
+    vt = vt.copy()
+    vt[..., 2, :] *= d[..., None]
+    rot = np.einsum("...ji,...kj->...ik", vt, u)
+    return rot, ca, cb
+
+
+def window_bounds(n_frames: int, start: int, stop: int, rate: float,
+                  factor: float = 2.0, minimum_s: float = 1.0) -> tuple[int, int]:
+    """The frames ``[a, b)`` around a gap that a multi-marker fill learns from.
+
+    Half-width ``max(factor * gap length, minimum_s * rate)`` frames on each side.
+    """
+    length = stop - start
+    half = int(max(factor * length, minimum_s * rate, 10))
+    return max(0, start - half), min(n_frames, stop + half)
+
+
+def choose_donors(vis: np.ndarray, m: int, gs: int, ge: int, *, min_cover: float = 0.9
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Donors for marker ``m``'s gap ``[gs, ge)`` in a window's visibility ``vis``.
+
+    A donor is visible over the gap and its boundary samples and in at least
+    ``min_cover`` of the frames where ``m`` is visible. Returns the donor indices and
+    the training frames (``m`` and every donor visible).
+    """
+    n = vis.shape[0]
+    lo, hi = max(gs - 1, 0), min(ge + 1, n)
+    cand = vis[lo:hi].all(axis=0)
+    cand[m] = False
+    train = vis[:, m].copy()
+    train[gs:ge] = False
+    if not train.any() or not cand.any():
+        return np.zeros(0, np.int64), np.zeros(n, bool)
+    cover = vis[train][:, cand].mean(axis=0)
+    donors = np.flatnonzero(cand)[cover >= min_cover]
+    rows = train & vis[:, donors].all(axis=1)
+    return donors, rows
+
+
+def _pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int) -> np.ndarray | None:
+    """Pin a reconstruction of the gap ``pred[gs:ge]`` to the observed ends; None if impossible.
+
+    ``pred`` holds the reconstruction for every frame of the window (NaN allowed away
+    from the gap and its boundary frames).
+    """
+    n = w.shape[0]
+    has0 = gs > 0 and np.isfinite(w[gs - 1, m]).all() and np.isfinite(pred[gs - 1]).all()
+    has1 = ge < n and np.isfinite(w[ge, m]).all() and np.isfinite(pred[ge]).all()
+    g = pred[gs:ge]
+    if has0 and has1:
+        r0 = w[gs - 1, m] - pred[gs - 1]
+        r1 = w[ge, m] - pred[ge]
+        u = (np.arange(gs, ge) - (gs - 1)) / float(ge - gs + 1)
+        return g + r0 + (r1 - r0) * u[:, None]
+    if has0:
+        return g + (w[gs - 1, m] - pred[gs - 1])
+    if has1:
+        return g + (w[ge, m] - pred[ge])
+    return None
+
+
+def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult:
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 3 or points.shape[2] != 3:
+        raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
+    n_frames = points.shape[0]
+    lengths = gaps.length
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    reasons: list[str | None] = []
+    for i in range(len(gaps)):
+        m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+        if s == 0 and e == n_frames:
+            reasons.append("the marker is never visible")
+            continue
+        a, b = window_bounds(n_frames, s, e, rate)
+        w = points[a:b]
+        vis = ~np.isnan(w).any(axis=2)
+        vals, reason = one(w, vis, m, s - a, e - a, rate)
+        if vals is not None:
+            out[offsets[i]:offsets[i + 1]] = vals
+        reasons.append(reason)
+    return FillerResult(out, reasons)
+
+
+# --------------------------------------------------------------------------------------
+# rigid
+
+
+def _rigid_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
+    donors, rows = choose_donors(vis, m, gs, ge, min_cover=0.5)
+    if donors.size < 3:
+        return None, f"rigid needs 3 donor markers visible throughout the gap, has {donors.size}"
+    # how constant each donor's distance to m stays, where both are visible
+    both = vis[:, m][:, None] & vis[:, donors]
+    both[gs:ge] = False
+    dist = np.linalg.norm(w[:, donors] - w[:, m][:, None], axis=2)
+    dist = np.where(both, dist, np.nan)
+    cnt = both.sum(axis=0)
+    with np.errstate(invalid="ignore"):
+        spread = np.nanstd(dist, axis=0)
+    spread[cnt < 3] = np.inf
+    order = np.argsort(spread)
+    best = donors[order[:n_donors]]
+    best = best[np.isfinite(spread[order[:n_donors]])]
+    if best.size < 3:
+        return None, "rigid needs 3 donors that share visible frames with the marker"
+    n = w.shape[0]
+    tg = np.arange(gs, ge)
+    refs = [r for r in (gs - 1, ge) if 0 <= r < n and vis[r, m] and vis[r, best].all()]
+    if not refs:
+        return None, "rigid needs the marker and its donors visible next to the gap"
+    ests = []
+    for r in refs:
+        rot, ca, cb = kabsch(w[r, best], w[tg][:, best])
+        ests.append(np.einsum("tij,j->ti", rot, w[r, m] - ca) + cb)
+    if len(ests) == 1:
+        return ests[0], None
+    u = ((tg - (gs - 1)) / float(ge - gs + 1))[:, None]
+    return ests[0] * (1 - u) + ests[1] * u, None
+
+
+def fill_rigid(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+               labels: list[str] | None = None) -> FillerResult:
+    """Rigid-body fill from the (up to four) donors whose distances to the marker vary least.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.linspace(0, 1, 50)[:, None]
+    >>> base = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    >>> c, s = np.cos(t), np.sin(t); z = 0 * t
+    >>> rot = np.stack([np.hstack([c, -s, z]), np.hstack([s, c, z]),
+    ...                 np.hstack([z, z, 1 + z])], 1)
+    >>> p = np.einsum("tij,mj->tmi", rot, base) + 3 * t[:, None]
+    >>> truth = p[20:30, 0].copy(); p[20:30, 0] = np.nan
+    >>> bool(np.allclose(fill_rigid(p, find_gaps(p), rate=50).values, truth))
+    True
+    """
+    return _per_gap(points, gaps, rate, _rigid_one)
+
+
+# --------------------------------------------------------------------------------------
+# pattern
+
+
+def _pattern_one(w, vis, m, gs, ge, rate):
+    donors, rows = choose_donors(vis, m, gs, ge, min_cover=0.5)
+    if donors.size == 0:
+        return None, "pattern needs a donor marker visible throughout the gap"
+    both = vis[:, m][:, None] & vis[:, donors]
+    both[gs:ge] = False
+    off = w[:, m][:, None] - w[:, donors]
+    off = np.where(both[..., None], off, np.nan)
+    cnt = both.sum(axis=0)
+    with np.errstate(invalid="ignore"):
+        var = np.nansum(np.nanvar(off, axis=0), axis=1)
+    var[cnt < 2] = np.inf
+    d = donors[int(np.argmin(var))]
+    return _pin(w[:, d], w, m, gs, ge), None
+
+
+def fill_pattern(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+                 labels: list[str] | None = None) -> FillerResult:
+    """Copy the shape of the donor whose offset to the marker varies least, pinned to the ends.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.linspace(0, 2, 40)
+    >>> d = np.stack([np.sin(t), np.cos(t), t], 1)
+    >>> p = np.stack([d + [1.0, 2.0, 0.0], d], 1)
+    >>> truth = p[10:20, 0].copy(); p[10:20, 0] = np.nan
+    >>> bool(np.allclose(fill_pattern(p, find_gaps(p), rate=20).values, truth))
+    True
+    """
+    return _per_gap(points, gaps, rate, _pattern_one)
+
+
+# --------------------------------------------------------------------------------------
+# pca
+
+
+def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.999, ridge: float = 1e-3,
+                    power: float = 2.0, min_cover: float = 0.9):
+    """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason)."""
+    donors, rows = choose_donors(vis, m, gs, ge, min_cover=min_cover)
+    n_train = int(rows.sum())
+    if donors.size == 0:
+        return None, "pca needs a donor marker visible throughout the gap"
+    if n_train < 5:
+        return None, ("pca needs 5 frames where the marker and its donors are visible, "
+                      f"has {n_train}")
+    n = w.shape[0]
+    need = np.zeros(n, bool)
+    need[max(gs - 1, 0):min(ge + 1, n)] = True
+    use = rows | (need & vis[:, donors].all(axis=1))
+    x = w[use][:, donors]  # k x D x 3
+    cen = x.mean(axis=1)
+    xr = x - cen[:, None]
+    yr = w[use, m] - cen
+    tr = rows[use]
+    # weights favouring donors near the marker (median distance over training frames)
+    dist = np.median(np.linalg.norm(xr[tr] - yr[tr][:, None], axis=2), axis=0)
+    scale = max(float(np.median(dist)), 1e-9)
+    wt = (scale / np.maximum(dist, 1e-3 * scale)) ** power
+    flat = xr.reshape(xr.shape[0], -1)
+    mu = flat[tr].mean(axis=0)
+    sd = flat[tr].std(axis=0)
+    sd = np.where(sd > 1e-9 * max(float(sd.max()), 1e-12), sd, np.inf)
+    z = (flat - mu) / sd * np.repeat(wt, 3)[None, :]
+    u_, s_, vt = np.linalg.svd(z[tr], full_matrices=False)
+    energy = np.cumsum(s_**2) / max(float((s_**2).sum()), 1e-300)
+    k = int(np.searchsorted(energy, var_keep) + 1)
+    k = max(1, min(k, s_.size, max(1, n_train // 3)))
+    scores = z @ vt[:k].T  # all used frames
+    sc_tr = scores[tr]
+    a = np.hstack([np.ones((sc_tr.shape[0], 1)), sc_tr])
+    reg = ridge * np.eye(k + 1) * max(float(np.mean(sc_tr**2)), 1e-12)
+    reg[0, 0] = 0.0
+    coef = np.linalg.solve(a.T @ a + reg * sc_tr.shape[0], a.T @ yr[tr])
+    pred_use = np.hstack([np.ones((scores.shape[0], 1)), scores]) @ coef + cen
+    pred = np.full((n, 3), np.nan)
+    pred[use] = pred_use
+    return pred, None
+
+
+def _pca_one(w, vis, m, gs, ge, rate):
+    pred, reason = pca_reconstruct(w, vis, m, gs, ge)
+    if pred is None:
+        return None, reason
+    if not np.isfinite(pred[gs:ge]).all():
+        return None, "pca: donors not visible throughout the gap"
+    out = _pin(pred, w, m, gs, ge)
+    if out is None:
+        return None, "pca needs the marker visible next to the gap"
+    return out, None
+
+
+def fill_pca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+             labels: list[str] | None = None) -> FillerResult:
+    """Low-rank (PCA) reconstruction from the other markers in a window, pinned to the ends.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> rng = np.random.default_rng(1)
+    >>> t = np.linspace(0, 4, 200)
+    >>> basis = np.stack([np.sin(t), np.cos(2 * t), t], 1)          # 3 latent signals
+    >>> p = (basis @ rng.normal(size=(3, 30))).reshape(200, 10, 3)  # rank-3 motion
+    >>> truth = p[80:120, 0].copy(); p[80:120, 0] = np.nan
+    >>> err = np.abs(fill_pca(p, find_gaps(p), rate=50).values - truth).max()
+    >>> bool(err < 1e-6)
+    True
+    """
+    return _per_gap(points, gaps, rate, _pca_one)
+
+
+MULTI_METHODS = {
+    "rigid": (fill_rigid, "rigid-body fill from the donors with the most constant distances"),
+    "pattern": (fill_pattern, "shape of the most similar donor marker, pinned to the ends"),
+    "pca": (fill_pca, "low-rank (PCA) reconstruction from nearby markers, pinned to the ends"),
+}
