@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mmap
 import os
 from pathlib import Path
 
@@ -16,9 +17,11 @@ from ._params import ParameterSectionError, ParameterTree, parse_parameters
 __all__ = ["read", "read_info"]
 
 _U16_MAX = 65535
+_MMAP_MIN = 1 << 22  # files from 4 MiB on are mapped, not copied
 
 
-def _open_bytes(path: str | os.PathLike) -> bytes:
+def _open_bytes(path: str | os.PathLike) -> bytes | mmap.mmap:
+    """The file's bytes, read-only: a memory map for large files (no copy), else bytes."""
     p = Path(path)
     if not p.exists():
         raise C3DError(path, "no such file")
@@ -26,6 +29,12 @@ def _open_bytes(path: str | os.PathLike) -> bytes:
         raise C3DError(path, "is a directory, not a C3D file")
     try:
         with open(p, "rb") as fh:  # read-only, always
+            size = os.fstat(fh.fileno()).st_size
+            if size >= _MMAP_MIN:
+                try:
+                    return mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+                except (OSError, ValueError):
+                    pass
             return fh.read()
     except OSError as exc:
         raise C3DError(path, f"cannot read: {exc.strerror or exc}") from None
@@ -260,7 +269,8 @@ def _decode_block(pw: np.ndarray, storage: str, scale: float, points: np.ndarray
     cams[missing] = 0
 
 
-def _decode_points(pw: np.ndarray, storage: str, scale: float) -> tuple[np.ndarray, ...]:
+def _decode_points(pw: np.ndarray, storage: str, scale: float, analog_job=None
+                   ) -> tuple[np.ndarray, ...]:
     """Points (NaN where missing), missing mask, residuals, camera masks, stored fourth words.
 
     Missing: fourth word < 0, x = y = z = 0, or a coordinate that is not finite.
@@ -277,6 +287,8 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float) -> tuple[np.ndarr
 
     def run(b: slice) -> None:
         _decode_block(pw[b], storage, scale, points[b], missing[b], residuals[b], cams[b])
+        if analog_job is not None:
+            analog_job(b)
 
     if len(blocks) > 8:
         from concurrent.futures import ThreadPoolExecutor
@@ -286,7 +298,7 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float) -> tuple[np.ndarr
     else:
         for b in blocks:
             run(b)
-    return points, missing, residuals, cams, pw[..., 3]
+    return points, missing, residuals, cams, np.array(pw[..., 3])  # a copy: pw may be a map
 
 
 def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.ndarray, ...]:
@@ -367,7 +379,6 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
     L = _layout(buf, path, h, tree, processor, pstart, warn)
     pw, aw = _decode_data(buf, L, processor)
     F, M = L.n_frames, L.n_points
-    points, missing, residuals, cams, raw4 = _decode_points(pw, L.storage, L.scale)
     # --- analog
     n_a, ratio = L.n_analog, L.ratio
     if n_a:
@@ -379,8 +390,14 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
         if unsigned:  # an unsigned format's offsets are unsigned too
             offset = np.where(offset < 0, offset + 65536, offset)
         # computed frame-major (the file's order), returned as its channels x samples view
-        frame_major = np.subtract(raw_analog.transpose(1, 2, 0), offset, dtype=np.float64)
-        frame_major *= scale * gen
+        a_in = raw_analog.transpose(1, 2, 0)  # frames x ratio x channels, a view
+        frame_major = np.empty((F, ratio, n_a), dtype=np.float64)
+        k = scale * gen
+
+        def analog_job(b: slice) -> None:
+            np.subtract(a_in[b], offset, out=frame_major[b])
+            frame_major[b] *= k
+
         analog = frame_major.reshape(F * ratio, n_a).T
         analog.flags.writeable = False  # the writer relies on it being unchanged
         analog_rate = _float_param(tree, "ANALOG", "RATE") or L.rate * ratio
@@ -388,11 +405,14 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
             warn.append(f"ANALOG:RATE {analog_rate:g} Hz is not {ratio} x the point rate "
                         f"{L.rate:g} Hz; used {L.rate * ratio:g} Hz")
             analog_rate = L.rate * ratio
-        raw_analog = (aw, analog)  # stored words, frame-major, and what they decode to
+        raw_analog = (np.array(aw), analog)  # stored words, frame-major (copied), and
+        # what they decode to
     else:
         analog = np.zeros((0, F * ratio if ratio else F))
         analog_rate = L.rate * ratio if ratio else 0.0
         raw_analog = None
+    points, missing, residuals, cams, raw4 = _decode_points(
+        pw, L.storage, L.scale, analog_job if n_a else None)
     labels = _padded_labels(tree.strings("POINT", "LABELS"), M, "M", "POINT:LABELS", warn)
     a_labels = _padded_labels(tree.strings("ANALOG", "LABELS"), n_a, "A", "ANALOG:LABELS", warn)
     units_p = tree.strings("POINT", "UNITS", continuations=False)
