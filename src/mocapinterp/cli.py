@@ -1,4 +1,4 @@
-"""The ``mocapinterp`` command.
+"""mocapinterp: fill gaps in and resample motion-capture trajectories (C3D in, C3D out).
 
 Every subcommand reads its input with :func:`mocapinterp.read` and answers bad
 input or bad usage with one line, ``error: FILE: what is wrong``, and exit
