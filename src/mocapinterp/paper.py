@@ -286,9 +286,9 @@ def _tables(trial: Trial, out: Path) -> tuple[dict, list[str]]:
             worst = max(worst, abs(rel))
             n_bp += ok_bp
             n_cmp += ok_cmp
-            rows.append([n, p_bp.replace(",", "."), f"{bp:.3f}", f"{cr:.3f}",
+            rows.append([n, p_bp.replace(",", "."), f"{bp:.4f}", f"{cr:.4f}",
                          f"{bp - _num(p_bp):+.3f}", "yes" if ok_bp else "no",
-                         p_cmp.replace(",", "."), f"{cp:.3f}", f"{cp - _num(p_cmp):+.3f}",
+                         p_cmp.replace(",", "."), f"{cp:.4f}", f"{cp - _num(p_cmp):+.4f}",
                          f"{rel:+.4f}", "yes" if ok_cmp else "no", f"{cm:.3f}",
                          p_diff.replace(",", "."), f"{cp - bp:+.3f}", f"{cm - bp:+.3f}"])
         no = _TABLE_NO[marker]
