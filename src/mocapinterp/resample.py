@@ -225,14 +225,23 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
     i = np.clip(np.floor(s).astype(np.int64), 0, n_frames - 2)
     u = np.clip(s - i, 0.0, 1.0)
     missing = _missing(pts)
+    if missing.sum() != np.count_nonzero(np.isnan(pts[..., 0])):
+        pts = pts.copy()  # a partly missing sample is missing: all of it
+        np.copyto(pts, np.nan, where=missing[..., None])
     if engine == "auto" and method in ("cr", "bp"):
         op = _linear_operator(CR_M if method == "cr" else BP_M, i, u, n_frames, boundary)
-        clean = np.nan_to_num(pts, nan=0.0).reshape(n_frames, n_markers * 3)
+        clean = pts.copy()
+        np.copyto(clean, 0.0, where=missing[..., None])
+        clean = clean.reshape(n_frames, n_markers * 3)
         out = np.asarray(op @ clean).reshape(s.size, n_markers, 3)
         if missing.any():
             # Samples whose four inputs touch a missing sample: segment by segment.
-            near = (missing[np.maximum(i - 1, 0)] | missing[i] | missing[i + 1]
-                    | missing[np.minimum(i + 2, n_frames - 1)])
+            # near[f]: a sample among frames f-1 .. f+2 is missing (one gather per row).
+            near = missing.copy()
+            near[1:] |= missing[:-1]
+            near[:-1] |= missing[1:]
+            near[:-2] |= missing[2:]
+            near = near[i]
             rows, mk = np.nonzero(near)
             out[rows, mk] = _segments(pts, missing, i[rows], u[rows], mk, method, boundary)
         return out[:, 0] if squeeze else out
@@ -414,19 +423,18 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
 
     # ---------------------------------------------------------------- points
     pts = interpolate_at(trial.points, s, method, boundary=boundary)
-    missing = _missing(pts)
-    if missing.sum() != np.isnan(pts[..., 0]).sum():  # a partly missing sample: all of it
-        np.copyto(pts, np.nan, where=missing[..., None])
+    missing = np.isnan(pts[..., 0])  # interpolate_at returns whole missing samples
     on_knot = np.abs(s - np.round(s)) < 1e-9
     knot = np.round(s).astype(np.int64)
+    kr = np.flatnonzero(on_knot)
     residuals = np.zeros((n_new, trial.n_markers))
-    residuals[on_knot] = trial.residuals[knot[on_knot]]
-    residuals[missing] = -1.0
-    filled = ~missing & ~on_knot[:, None]
-    filled[on_knot] |= trial.filled[knot[on_knot]] & ~missing[on_knot]
+    residuals[kr] = trial.residuals[knot[kr]]
+    np.copyto(residuals, -1.0, where=missing)
+    filled = ~(missing | on_knot[:, None])
+    filled[kr] = trial.filled[knot[kr]] & ~missing[kr]
     masks = np.zeros((n_new, trial.n_markers), dtype=np.uint8)
-    masks[on_knot] = trial.camera_masks[knot[on_knot]]
-    masks[missing] = 0
+    masks[kr] = trial.camera_masks[knot[kr]]
+    np.copyto(masks, 0, where=missing)
     return trial.replace(
         points=pts, residuals=residuals, rate=float(new_rate), filled=filled,
         camera_masks=masks, analog=ana, analog_rate=float(ana_rate), warnings=warnings,
