@@ -212,3 +212,16 @@ def test_run_paper(tmp_path):
     assert set(lft1) == {"cr", "bp", "cmp", "cmp-published"}
     assert lft1["cr"] == pytest.approx(lft1["bp"], rel=1e-12)
     assert "BP is" in (out / "summary.md").read_text()
+
+
+def test_compare_command_text(capsys):
+    from mocapinterp.cli import main
+    from mocapinterp.paper import bundled_trial_path
+
+    rc = main(["compare", str(bundled_trial_path()), "--marker", "PV2", "--frames", "100",
+               "--methods", "bp", "cmp"])
+    assert rc in (0, None)
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].split() == ["frames", "bp", "cmp"]
+    assert out[2].split() == ["100", "22363.064", "22363.880"]
+    assert out[3].startswith("CMP zero denominators") and ": 55 knots" in out[3]

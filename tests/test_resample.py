@@ -216,3 +216,12 @@ def test_sparse_engine_equals_segment_by_segment(method, boundary):
         b = interpolate_at(p, s, method, boundary=boundary, engine="segments")
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9, equal_nan=True)
+
+
+def test_cmp_zero_denominators_are_reported():
+    p = np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 0], [1, 0, 0], [2, 0, 0]])[:, None, :]
+    t = Trial(p, np.ones((5, 1)), ["M"], rate=50.0)
+    out = resample(t, rate=100.0, method="cmp")
+    assert any("2 knots" in w and "defined as 0" in w for w in out.warnings)
+    assert np.isfinite(out.points).all()
+    assert not any("knots" in w for w in resample(t, rate=100.0, method="cr").warnings)

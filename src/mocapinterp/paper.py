@@ -532,6 +532,11 @@ def _cmd_compare(args) -> int:
     print("frames " + " ".join(f"{m:>15s}" for m in methods))
     for n in dict.fromkeys(args.frames):
         print(f"{n:6d} " + " ".join(f"{by[(m, n)]:15.3f}" for m in methods))
+    if any(m.startswith("cmp") for m in methods):
+        t = load_trial(args.file)
+        z = int(zero_denominators(marker_series(t, args.marker, args.missing))[0])
+        how = ("tangent 0 in cmp, undefined in cmp-published" if z else "none")
+        print(f"CMP zero denominators |P[i+1]-P[i-1]| = 0: {z} knots ({how})")
     return 0
 
 

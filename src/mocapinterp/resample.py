@@ -36,7 +36,7 @@ import numpy as np
 
 from ._validate import check_choice, check_int, check_positive_float
 from .interp._evaluator import basis_weights
-from .interp._paper import BP_M, CR_M, PAPER_METHODS, paper_segments
+from .interp._paper import BP_M, CR_M, PAPER_METHODS, paper_segments, zero_denominators
 from .trial import Trial
 
 __all__ = [
@@ -422,6 +422,11 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
             ana_rate = new_ana_rate
 
     # ---------------------------------------------------------------- points
+    if method in ("cmp", "cmp-published"):
+        z = int(zero_denominators(trial.points).sum())
+        if z:
+            warnings.append(f"resample: {z} knots with |P[i+1] - P[i-1]| = 0 (CMP tangent 0/0; "
+                            + ("defined as 0)" if method == "cmp" else "left undefined)"))
     pts = interpolate_at(trial.points, s, method, boundary=boundary)
     missing = np.isnan(pts[..., 0])  # interpolate_at returns whole missing samples
     on_knot = np.abs(s - np.round(s)) < 1e-9
