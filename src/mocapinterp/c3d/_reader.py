@@ -286,9 +286,11 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float, analog_job=None
     blocks = [slice(i, min(i + step, F)) for i in range(0, F, step)]
 
     def run(b: slice) -> None:
-        _decode_block(pw[b], storage, scale, points[b], missing[b], residuals[b], cams[b])
-        if analog_job is not None:
-            analog_job(b)
+        # damaged files hold any bit pattern: overflow and NaN are data here, not errors
+        with np.errstate(all="ignore"):
+            _decode_block(pw[b], storage, scale, points[b], missing[b], residuals[b], cams[b])
+            if analog_job is not None:
+                analog_job(b)
 
     if len(blocks) > 8:
         from concurrent.futures import ThreadPoolExecutor
