@@ -55,8 +55,8 @@ def plot_trajectories(trajectories: Sequence[np.ndarray], names: Sequence[str],
         PNG to write (atomically).
     title : str
     offset : float, optional
-        Shift between successive trajectories (added to Y, and to Z in 3-D);
-        default: a fifth of the largest extent.
+        Shift between successive trajectories, along the plotted axis in which
+        they are thinnest; default 1.4 times their extent along it.
     projection : {"3d", "xy"}
     units : str
         Axis unit label.
@@ -82,15 +82,22 @@ def plot_trajectories(trajectories: Sequence[np.ndarray], names: Sequence[str],
         raise ValueError(f"{len(trajectories)} trajectories but {len(names)} names")
     plt = _pyplot()
     arrs = [np.asarray(t, dtype=np.float64) for t in trajectories]
+    dims = 3 if projection == "3d" else 2
+    finite = [a[np.isfinite(a).all(axis=1)] for a in arrs]
+    ext = np.zeros(3)
+    for a in finite:
+        if a.size:
+            ext = np.maximum(ext, a.max(axis=0) - a.min(axis=0))
+    # Shift along the plotted axis in which the trajectories are thinnest.
+    axis = int(np.argmin(np.where(ext[:dims] > 0, ext[:dims], np.inf))) if ext[:dims].any() else 0
     if offset is None:
-        ext = max((np.nanmax(a, axis=0) - np.nanmin(a, axis=0)).max() if np.isfinite(a).any()
-                  else 0.0 for a in arrs) if arrs else 0.0
-        offset = 0.2 * ext if ext > 0 else 1.0
+        offset = 1.4 * ext[axis] if ext[axis] > 0 else 1.0
+    step = np.zeros(3)
+    step[axis] = offset
     fig = plt.figure(figsize=(8, 6))
     ax = fig.add_subplot(111, projection="3d") if projection == "3d" else fig.add_subplot(111)
     for k, (a, name) in enumerate(zip(arrs, names, strict=True)):
-        shift = np.array([0.0, k * offset, k * offset if projection == "3d" else 0.0])
-        b = a + shift
+        b = a + k * step
         style = "-" if len(b) > 150 else ".-"
         if projection == "3d":
             line, = ax.plot(b[:, 0], b[:, 1], b[:, 2], style, lw=1, ms=2, label=name)
@@ -102,10 +109,11 @@ def plot_trajectories(trajectories: Sequence[np.ndarray], names: Sequence[str],
                 ax.plot(b[h, 0], b[h, 1], b[h, 2], "o", ms=3, color=line.get_color(), mfc="none")
             else:
                 ax.plot(b[h, 0], b[h, 1], "o", ms=3, color=line.get_color(), mfc="none")
-    ax.set_xlabel(f"X [{units}]")
-    ax.set_ylabel(f"Y [{units}] (offset)")
+    names_ax = [f"{c} [{units}]" + (" (offset)" if k == axis else "") for k, c in enumerate("XYZ")]
+    ax.set_xlabel(names_ax[0])
+    ax.set_ylabel(names_ax[1])
     if projection == "3d":
-        ax.set_zlabel(f"Z [{units}] (offset)")
+        ax.set_zlabel(names_ax[2])
     else:
         ax.set_aspect("equal", adjustable="datalim")
     ax.set_title(title, fontsize=9)

@@ -50,11 +50,15 @@ and at the gap's middle); ``cmp`` (as printed) does reproduce it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..gaps import GapSet
 from ._evaluator import HERMITE_M, evaluate, hermite
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..fill import FillerResult
 
 __all__ = [
     "BP_M",
@@ -305,7 +309,7 @@ def _neighbour_reasons(points: np.ndarray, gaps: GapSet) -> tuple[np.ndarray, li
 
 
 def fill_paper(points: np.ndarray, gaps: GapSet, *, rate: float = 0.0,
-               labels: list[str] | None = None, method: str = "cr"):
+               labels: list[str] | None = None, method: str = "cr") -> FillerResult:
     """Fill gaps the paper's way: one segment across each gap, on the original frame grid.
 
     Parameters
@@ -371,7 +375,7 @@ def fill_paper(points: np.ndarray, gaps: GapSet, *, rate: float = 0.0,
 
 def _make_filler(name: str):
     def filler(points: np.ndarray, gaps: GapSet, *, rate: float = 0.0,
-               labels: list[str] | None = None):
+               labels: list[str] | None = None) -> FillerResult:
         return fill_paper(points, gaps, rate=rate, labels=labels, method=name)
 
     filler.__name__ = f"fill_{name.replace('-', '_')}"
