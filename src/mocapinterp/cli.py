@@ -254,6 +254,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     np.seterr(all="ignore")
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # the reader of our output went away (e.g. `| head`)
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silences the exit flush
+        except OSError:
+            pass
+        return 0
     except C3DError as exc:
         sys.stderr.write(f"error: {exc}\n")
     except KeyError as exc:
