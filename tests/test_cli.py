@@ -1,0 +1,74 @@
+"""The command line: outputs, formats, and the one-line error contract."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import pytest
+
+from mocapinterp.cli import main
+
+
+def run(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_info_json(capsys, sample_path):
+    code, out, err = run(capsys, "info", str(sample_path), "--json")
+    assert code == 0 and err == ""
+    info = json.loads(out)
+    assert (info["markers"], info["frames"], info["rate"]) == (26, 450, 50.0)
+    assert (info["analog_channels"], info["analog_rate"]) == (16, 200.0)
+    assert (info["processor"], info["storage"], info["units"]) == ("intel", "int", "mm")
+    assert (info["gaps"], info["interior_gaps"], info["longest_gap"]) == (12, 1, 47)
+    assert info["missing_samples"] == 226
+
+
+def test_gaps_csv_and_json(capsys, sample_path):
+    code, out, _ = run(capsys, "gaps", str(sample_path), "--marker", "PV2", "--csv")
+    assert code == 0
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert [(r["start"], r["stop"], r["start_frame"], r["stop_frame"], r["length"], r["kind"])
+            for r in rows] == [("343", "355", "344", "356", "12", "interior"),
+                               ("403", "450", "404", "451", "47", "trailing")]
+    code, out, _ = run(capsys, "gaps", str(sample_path), "--json")
+    assert len(json.loads(out)) == 12
+
+
+def test_fill_writes_report_and_refuses_to_overwrite(capsys, sample_path, tmp_path):
+    out = tmp_path / "f.c3d"
+    rep = tmp_path / "r.json"
+    code, text, _ = run(capsys, "fill", str(sample_path), "-o", str(out), "--method", "cr",
+                        "--report", str(rep))
+    assert code == 0 and "filled 1 of 12 gaps (12 samples" in text
+    records = json.loads(rep.read_text())
+    assert len(records) == 12 and sum(r["filled"] for r in records) == 1
+    code, _, err = run(capsys, "fill", str(sample_path), "-o", str(out), "--method", "cr")
+    assert code == 2 and err.strip() == f"error: {out}: exists (use --force to replace it)"
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["info", "/nonexistent/x.c3d"], "no such file"),
+    (["fill", "{s}", "-o", "{o}", "--method", "nope"], "unknown method 'nope'"),
+    (["fill", "{s}", "-o", "{o}", "--max-gap", "-3"], "max_gap must be at least 1"),
+    (["fill", "{s}", "-o", "{o}", "--markers", "XX"], "no marker 'XX'"),
+    (["resample", "{s}", "-o", "{o}", "--rate", "0"], "rate must be a finite number"),
+    (["resample", "{s}", "-o", "{o}", "--frames", "1"], "frames"),
+    (["gaps", "{s}", "--marker", "XX"], "no marker 'XX'"),
+    (["info", "{d}"], "is a directory"),
+])
+def test_one_line_errors(capsys, sample_path, tmp_path, argv, needle):
+    argv = [a.format(s=sample_path, o=tmp_path / "o.c3d", d=tmp_path) for a in argv]
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0]
+    assert "Traceback" not in err
+    assert not (tmp_path / "o.c3d").exists()

@@ -1,0 +1,96 @@
+"""The fill orchestrator: which gaps are eligible, the flags, the report, the refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mocapinterp
+from mocapinterp import Trial, fill
+
+
+def line_trial(n=40, gaps=((10, 14),), markers=1):
+    t = np.arange(n, dtype=float)
+    pts = np.zeros((n, markers, 3))
+    for m in range(markers):
+        pts[:, m] = np.stack([2 * t + m, -t, 0.5 * t + 10], axis=1)
+    for a, b in gaps:
+        pts[a:b, 0] = np.nan
+    res = np.where(np.isnan(pts[..., 0]), -1.0, 1.0)
+    return Trial(pts, res, [f"M{i}" for i in range(markers)], rate=100.0)
+
+
+def test_fills_flags_and_reports():
+    t = line_trial(gaps=((10, 14), (0, 3), (37, 40)))
+    out, report = fill(t, "linear")
+    assert [(r.start, r.stop, r.kind, r.filled) for r in report] == [
+        (0, 3, "leading", False), (10, 14, "interior", True), (37, 40, "trailing", False)]
+    assert out.filled[10:14, 0].all() and out.filled.sum() == 4
+    assert (out.residuals[10:14, 0] == 0).all()
+    assert np.isnan(out.points[:3, 0]).all() and np.isnan(out.points[37:, 0]).all()
+    # a straight constant-speed line is recovered exactly by linear interpolation
+    np.testing.assert_allclose(out.points[10:14, 0, 0], 2 * np.arange(10, 14))
+    # the input is untouched
+    assert np.isnan(t.points[10:14, 0]).all() and not t.filled.any()
+    assert report[0].reason.startswith("leading gap: not extrapolated")
+    d = report[1].as_dict()
+    assert (d["start_frame"], d["stop_frame"], d["method"]) == (11, 15, "linear")
+
+
+def test_max_gap_leaves_longer_gaps():
+    t = line_trial(gaps=((5, 8), (20, 30)))
+    out, report = fill(t, "linear", max_gap=5)
+    assert [r.filled for r in report] == [True, False]
+    assert "longer than max_gap (10 > 5 frames)" in report[1].reason
+    assert np.isnan(out.points[20:30, 0]).all()
+
+
+def test_markers_selects_and_validates():
+    t = line_trial(markers=2)
+    out, report = fill(t, "linear", markers=["M1"])
+    assert report == [] and np.isnan(out.points[10:14, 0]).all()
+    with pytest.raises(KeyError, match="no marker 'X'.*M0, M1"):
+        fill(t, "linear", markers=["X"])
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"method": "nope"}, "unknown method 'nope'; choose one of: "),
+    ({"method": "linear", "max_gap": 0}, "max_gap must be at least 1"),
+    ({"method": "linear", "max_gap": 2.5}, "max_gap must be an integer"),
+    ({"method": "linear", "max_error": -1}, "max_error must be a finite number greater than 0"),
+    ({"method": "linear", "extrapolate": True}, "cannot extrapolate"),
+])
+def test_refusals(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        fill(line_trial(), **kwargs)
+
+
+def test_max_error_needs_an_estimate():
+    out, report = fill(line_trial(), "linear", max_error=5.0)
+    assert not report[0].filled
+    assert "no error estimate" in report[0].reason
+
+
+def test_never_visible_marker():
+    t = line_trial(markers=2)
+    pts = t.points.copy()
+    pts[:, 1] = np.nan
+    t = t.replace(points=pts)
+    _, report = fill(t, "linear")
+    assert [(r.marker, r.kind, r.reason) for r in report if r.marker == "M1"] == [
+        ("M1", "never", "marker is never visible")]
+
+
+def test_every_method_is_listed_with_a_description():
+    methods = mocapinterp.available_methods()
+    for name in ("cr", "bp", "cmp", "linear", "spline", "pchip", "akima", "gcv", "hermite",
+                 "rigid", "pattern", "pca", "auto"):
+        assert name in methods and methods[name]
+
+
+def test_valid_samples_are_untouched_by_every_method(sample):
+    ok = ~sample.missing
+    for name in mocapinterp.available_methods():
+        out, _ = fill(sample, name)
+        np.testing.assert_array_equal(out.points[ok], sample.points[ok], err_msg=name)
+        assert (out.filled == (out.filled & sample.missing)).all()
