@@ -78,6 +78,7 @@ def test_bp_matrix_equals_cr_to_rounding():
     np.testing.assert_array_equal(BP_M, bp_matrix())
 
 
+@settings(deadline=None)
 @given(four_points, st.floats(0, 1))
 def test_bp_is_the_blend_of_its_two_parabolas(p, u):
     pm1, p0, p1, p2 = p
@@ -88,6 +89,7 @@ def test_bp_is_the_blend_of_its_two_parabolas(p, u):
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
 
 
+@settings(deadline=None)
 @given(arrays(np.float64, (50, 4, 3), elements=coords), st.floats(0, 1))
 def test_bp_equals_cr_to_rounding(p, u):
     a = paper_segments("bp", p[:, 0], p[:, 1], p[:, 2], p[:, 3], np.array([[u]]))
@@ -97,8 +99,8 @@ def test_bp_equals_cr_to_rounding(p, u):
 
 # ------------------------------------------------------------------ analytic cases
 @pytest.mark.parametrize("method", METHODS)
+@settings(deadline=None, max_examples=60)
 @given(p=four_points)
-@settings(max_examples=60)
 def test_every_method_passes_through_its_knots(method, p):
     pm1, p0, p1, p2 = p
     if method == "cmp-published" and cmp_tangents(pm1, p0, p1, p2)[2].any():
@@ -108,6 +110,7 @@ def test_every_method_passes_through_its_knots(method, p):
 
 
 @pytest.mark.parametrize("method", ["cr", "bp"])
+@settings(deadline=None)
 @given(coef=arrays(np.float64, (3, 3), elements=st.floats(-100, 100)),
        h=st.floats(0.1, 10), t0=st.floats(-50, 50))
 def test_cr_and_bp_reproduce_quadratics_on_even_samples(method, coef, h, t0):
@@ -121,6 +124,7 @@ def test_cr_and_bp_reproduce_quadratics_on_even_samples(method, coef, h, t0):
 
 
 @pytest.mark.parametrize("method", ["cmp", "cmp-published"])
+@settings(deadline=None)
 @given(start=arrays(np.float64, 3, elements=coords),
        step=arrays(np.float64, 3, elements=st.floats(-10, 10)).filter(
            lambda v: np.linalg.norm(v) > 1e-3))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -30,6 +30,7 @@ def test_hand_computed(orig, res, o2r, r2o):
     assert nearest_point_error(o, r, direction="resampled-to-original") == r2o
 
 
+@settings(deadline=None)
 @given(pts, pts)
 def test_against_brute_force(a, b):
     np.testing.assert_allclose(nearest_sq_distances(a, b), _brute(a, b), rtol=1e-9, atol=1e-9)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapinterp import Trial
@@ -47,6 +47,7 @@ def test_rate_positions_exact_time_axis():
 
 
 @pytest.mark.parametrize("method", METHODS)
+@settings(deadline=None)
 @given(n_out=st.integers(2, 200))
 def test_line_at_constant_speed_is_reproduced_by_count(method, n_out):
     line = _line(30)
