@@ -159,14 +159,18 @@ def run(n_markers: int, n_frames: int, n_analog: int, folder: str, skip_pyc3d_wr
     w = {}
     out = os.path.join(folder, "w.c3d")
     w["mocapinterp write"] = best(lambda: mocapinterp.write(u, out, overwrite=True))
+    no_sync = best(lambda: mocapinterp.write(u, out, overwrite=True, durable=False))
     w["ezc3d write"] = best(lambda: write_ezc3d(u, out), repeat=1)
     if not skip_pyc3d_write:
         w["python-c3d write"] = best(lambda: write_pyc3d(u, out), repeat=1)
     for k, v in w.items():
         print(f"  {k:28s} {v:8.3f} s")
+    print(f"  {'mocapinterp write, no fsync':28s} {no_sync:8.3f} s  (the peers do not fsync)")
     ours_w = w["mocapinterp write"]
-    print("  write: " + ", ".join(f"{v / ours_w:.1f}x faster than {k.split()[0]}"
-                                  for k, v in w.items() if k != "mocapinterp write"))
+    print("  write (with fsync): " + ", ".join(f"{v / ours_w:.1f}x faster than {k.split()[0]}"
+                                               for k, v in w.items() if k != "mocapinterp write"))
+    print("  write (no fsync):   " + ", ".join(f"{v / no_sync:.1f}x faster than {k.split()[0]}"
+                                               for k, v in w.items() if k != "mocapinterp write"))
 
 
 def main() -> None:

@@ -21,12 +21,15 @@ _PROCESSORS = ("intel", "dec", "mips")
 _STORAGES = ("int", "float")
 
 
-def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool = False) -> None:
-    """Write ``data_chunks`` (bytes or an iterable of bytes) to ``path`` atomically.
+def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool = False,
+                       durable: bool = True) -> None:
+    """Write ``data_chunks`` (bytes-like, or an iterable of them) to ``path`` atomically.
 
-    A temporary file in the target folder receives the data, is flushed to disk,
-    and is renamed over ``path`` only when complete. Nothing is left under
-    ``path`` if writing fails or is interrupted.
+    A temporary file in the target folder receives the data and is renamed over
+    ``path`` only when complete: nothing is left under ``path`` if writing fails
+    or the process is killed. With ``durable`` (the default) the data are also
+    flushed to the disk (``fdatasync``) before the rename, so that a power cut
+    cannot leave an empty file under the new name either.
     """
     target = Path(path)
     if target.exists() and not overwrite:
@@ -43,7 +46,8 @@ def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool 
                 for chunk in data_chunks:
                     fh.write(chunk)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                getattr(os, "fdatasync", os.fsync)(fh.fileno())
         os.replace(tmp, target)
     except BaseException:
         try:
@@ -211,30 +215,11 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
         h.analog_ratio = 0
     header = build_header(h, processor)
 
-    # --- point words
-    x, y, z = trial.points[..., 0], trial.points[..., 1], trial.points[..., 2]
-    with np.errstate(invalid="ignore", over="ignore"):
-        total = x + y
-        total += z
-    missing = ~np.isfinite(total)
+    # --- the data section, encoded in cache-sized blocks of frames
     raw4 = trial._raw_fourth
-    if raw4 is not None and raw4.shape == missing.shape and storage == trial.format.storage:
-        fourth = np.asarray(raw4, dtype=np.float64)
-        with np.errstate(invalid="ignore"):
-            redo = ~(fourth >= 0) & ~missing  # a sample made valid since it was read
-    else:
-        fourth = np.zeros(missing.shape)
-        redo = ~missing
-    filled = trial.filled & ~missing
-    if redo.any() or filled.any():
-        fourth = fourth.copy()
-        res = np.clip(np.rint(np.nan_to_num(trial.residuals[redo], nan=0.0) / scale), 0, 255)
-        cams = trial.camera_masks[redo].astype(np.int64) & 0x7F
-        fourth[redo] = (cams << 8) + res
-        fourth[filled] = 0.0
-    body = _encode_data(trial.points, missing, fourth,
-                        frame_major if frame_major is not None else
-                        _frame_major(analog_words, F, ratio), storage, processor, scale)
+    keep4 = raw4 is not None and raw4.shape == (F, M) and storage == trial.format.storage
+    fm = frame_major if frame_major is not None else _frame_major(analog_words, F, ratio)
+    body = _encode_data(trial, raw4 if keep4 else None, fm, storage, processor, scale)
     pad = -(body.nbytes if isinstance(body, np.ndarray) else len(body)) % 512
     data = [body, b"\x00" * pad]
     return [header, params, *data]
@@ -271,51 +256,98 @@ def _frame_major(analog_words: np.ndarray, F: int, ratio: int) -> np.ndarray:
     return analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, ratio * n_a)
 
 
-def _encode_data(points: np.ndarray, missing: np.ndarray, fourth: np.ndarray,
-                 frame_major: np.ndarray, storage: str, processor: str, scale: float):
-    """The data section as one array (or bytes), in the file's encoding."""
-    F, M = missing.shape
+_CHUNK_SAMPLES = 1 << 16  # samples per block: a block's temporaries stay in cache
+
+
+def _fourth_words(trial: Trial, raw4: np.ndarray | None, b: slice, missing: np.ndarray,
+                  scale: float) -> np.ndarray:
+    """The fourth word of each sample of frames ``b``.
+
+    Valid samples keep their stored word (camera mask and residual) when there is
+    one; samples made valid since they were read, or without a stored word, are
+    encoded from ``residuals`` and ``camera_masks``; filled samples get 0 and
+    missing ones -1.
+    """
+    if raw4 is not None:
+        fourth = raw4[b].astype(np.float64)
+        redo = ~(fourth >= 0) & ~missing
+    else:
+        fourth = np.zeros(missing.shape)
+        redo = ~missing
+    if redo.any():
+        res = np.clip(np.rint(np.nan_to_num(trial.residuals[b][redo], nan=0.0) / scale), 0, 255)
+        cams = trial.camera_masks[b][redo].astype(np.int64) & 0x7F
+        fourth[redo] = (cams << 8) + res
+    fourth[trial.filled[b] & ~missing] = 0.0
+    fourth[missing] = -1.0
+    return fourth
+
+
+def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
+                 storage: str, processor: str, scale: float):
+    """The data section as one array (or bytes, for DEC), in the file's encoding.
+
+    Samples with a non-finite coordinate are written as missing (coordinates 0,
+    fourth word -1).
+    """
+    F, M = trial.points.shape[:2]
     A = frame_major.shape[1]
     W = 4 * M + A
     if storage == "int":
         out = np.empty((F, W), dtype=int_dtype(processor))
-        pts = out[:, :4 * M].reshape(F, M, 4)
-        with np.errstate(invalid="ignore"):
-            coords = np.rint(points / scale)
-            coords[missing] = 0.0
-        if coords.size and np.abs(coords).max() > 32767:
-            raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
-                             "write as float")
-        pts[..., :3] = coords
-        pts[..., 3] = fourth
-        pts[missing, 3] = -1
-        if A:
-            words = np.asarray(frame_major)
-            if words.dtype.kind == "f":
-                if not np.isfinite(words).all() or words.min() < -32768 or words.max() > 65535:
-                    raise ValueError("an analog value is beyond the 16-bit range")
-            words = words.astype(np.int64)
-            words[words > 32767] -= 65536  # unsigned words keep their bits
-            out[:, 4 * M:] = words
+    else:
+        out = np.empty((F, W), dtype=">f4" if processor == "mips" else "<f4")
+    step = max(1, _CHUNK_SAMPLES // max(M, 1))
+    blocks = [slice(i, min(i + step, F)) for i in range(0, F, step)]
+    if storage == "int" and A:
+        words = np.asarray(frame_major)
+        if words.dtype.kind == "f" and words.size and (
+                not np.isfinite(words).all() or words.min() < -32768 or words.max() > 65535):
+            raise ValueError("an analog value is beyond the 16-bit range")
+
+    def run(b: slice) -> None:
+        p = trial.points[b]
+        with np.errstate(invalid="ignore", over="ignore"):
+            missing = ~np.isfinite(np.einsum("fmk,fmk->fm", p, p))
+            fourth = _fourth_words(trial, raw4, b, missing, scale)
+            pts = out[b, :4 * M].reshape(b.stop - b.start, M, 4)
+            if storage == "int":
+                coords = np.rint(p / scale)
+                coords[missing] = 0.0
+                if coords.size and np.abs(coords).max() > 32767:
+                    raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
+                                     "write as float")
+                pts[..., :3] = coords
+            else:
+                pts[..., :3] = p
+                pts[missing, :3] = 0.0
+            pts[..., 3] = fourth
+            if A:
+                if storage == "int":
+                    w = frame_major[b].astype(np.int64)
+                    w[w > 32767] -= 65536  # unsigned words keep their bits
+                    out[b, 4 * M:] = w
+                else:
+                    out[b, 4 * M:] = frame_major[b]
+
+    if len(blocks) > 8:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            list(pool.map(run, blocks))
+    else:
+        for b in blocks:
+            run(b)
+    if processor != "dec" or storage == "int":
         return out
-    dtype = {"intel": "<f4", "mips": ">f4"}.get(processor, "<f4")
-    frame = np.empty((F, W), dtype=dtype)
-    pts = frame[:, :4 * M].reshape(F, M, 4)
-    pts[..., :3] = points
-    pts[..., 3] = fourth
-    pts[missing] = (0.0, 0.0, 0.0, -1.0)
-    if A:
-        frame[:, 4 * M:] = frame_major
-    if processor != "dec":
-        return frame
     try:
-        return encode_floats(frame, processor)
+        return encode_floats(out, processor)
     except OverflowError:
         raise ValueError("a value is too large for a DEC float file") from None
 
 
 def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None,
-          storage: str | None = None, overwrite: bool = False) -> None:
+          storage: str | None = None, overwrite: bool = False, durable: bool = True) -> None:
     """Write ``trial`` as a C3D file, atomically.
 
     Parameters
@@ -329,6 +361,10 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
         Default: the source file's.
     storage : {"int", "float"}, optional
         Default: the source file's.
+    durable : bool
+        Flush the data to the disk before the file appears under its name
+        (default). ``False`` skips that flush (faster for batches of scratch
+        files); the write is atomic either way.
 
     Notes
     -----
@@ -361,7 +397,7 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
         except OSError:
             pass
     try:
-        atomic_write_bytes(chunks, target, overwrite=overwrite)
+        atomic_write_bytes(chunks, target, overwrite=overwrite, durable=durable)
     except FileExistsError:
         raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
     except OSError as exc:
