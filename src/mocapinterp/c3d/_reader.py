@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..trial import C3DFormat, Trial
+from ._blocks import for_each_block
 from ._errors import C3DError
 from ._header import Header, parse_header
 from ._numbers import PROCESSOR_CODES, decode_float_words, float_dtype, int_dtype, uint_dtype
@@ -95,10 +96,16 @@ def _padded_labels(found: list[str] | None, n: int, prefix: str, what: str,
     labels = list(found or [])
     if len(labels) < n:
         if n:
-            warn.append(f"{what} has {len(labels)} labels for {n} {prefix.lower()}s; "
+            kind = {"M": "markers", "A": "analog channels"}.get(prefix, "entries")
+            warn.append(f"{what} has {len(labels)} labels for {n} {kind}; "
                         f"named the rest {prefix}{len(labels) + 1}...")
         labels += [f"{prefix}{k + 1}" for k in range(len(labels), n)]
     return labels[:n]
+
+
+def _count(n: int) -> str:
+    """An exact count, or its order of magnitude when it is absurdly large."""
+    return str(n) if n < 10**15 else f"about 10^{len(str(n)) - 1}"
 
 
 class _Layout:
@@ -211,13 +218,20 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
             n_frames, how = fits, "the size of the data section"
             warn.append(f"frame count beyond the 16-bit header field with no long-frame "
                         f"parameter; took {fits} frames from the size of the data section")
+    if not bpf and n_frames > _U16_MAX:
+        # Nothing is stored per frame, so no data section can confirm a long count.
+        raise C3DError(path, f"{how} declares {_count(n_frames)} frames, but a frame holds no "
+                             "data (0 points, 0 analog samples), so the count cannot be "
+                             "checked against the file")
     if n_frames > fits and bpf:
         have = max(size - data_start, 0)
         if fits == 0:
-            raise C3DError(path, f"file is truncated: {n_frames} frames of {bpf} bytes need "
-                                 f"{n_frames * bpf} bytes of data, the file has {have}")
-        warn.append(f"data section holds only {fits} complete frames of the {n_frames} "
-                    f"declared ({have} bytes for {n_frames * bpf}); read {fits}")
+            raise C3DError(path, f"file is truncated: {_count(n_frames)} frames of {bpf} bytes "
+                                 f"need {_count(n_frames * bpf)} bytes of data, the file has "
+                                 f"{have}")
+        warn.append(f"data section holds only {fits} complete frames of the "
+                    f"{_count(n_frames)} declared ({have} bytes for {_count(n_frames * bpf)}); "
+                    f"read {fits}")
         n_frames, how = fits, "the size of the data section"
     return _Layout(storage=storage, scale=float(scale), word=word, n_points=int(n_points),
                    n_analog=int(n_analog), ratio=int(ratio), per_frame=int(per_frame),
@@ -237,9 +251,6 @@ def _decode_data(buf: bytes, L: _Layout, processor: str) -> tuple[np.ndarray, np
     else:
         vals = np.frombuffer(buf, float_dtype(processor), F * W, L.data_start).reshape(F, W)
     return vals[:, :4 * L.n_points].reshape(F, L.n_points, 4), vals[:, 4 * L.n_points:]
-
-
-_CHUNK_SAMPLES = 1 << 16  # samples per block: the temporaries of a block stay in cache
 
 
 def _decode_block(pw: np.ndarray, storage: str, scale: float, points: np.ndarray,
@@ -282,8 +293,6 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float, analog_job=None
     missing = np.empty((F, M), dtype=bool)
     residuals = np.empty((F, M), dtype=np.float64)
     cams = np.empty((F, M), dtype=np.uint8)
-    step = max(1, _CHUNK_SAMPLES // max(M, 1))
-    blocks = [slice(i, min(i + step, F)) for i in range(0, F, step)]
 
     def run(b: slice) -> None:
         # damaged files hold any bit pattern: overflow and NaN are data here, not errors
@@ -292,14 +301,7 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float, analog_job=None
             if analog_job is not None:
                 analog_job(b)
 
-    if len(blocks) > 8:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            list(pool.map(run, blocks))
-    else:
-        for b in blocks:
-            run(b)
+    for_each_block(F, M, run)
     return points, missing, residuals, cams, np.array(pw[..., 3])  # a copy: pw may be a map
 
 

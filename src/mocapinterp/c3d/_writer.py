@@ -10,6 +10,7 @@ import numpy as np
 
 from .._validate import check_choice
 from ..trial import Trial
+from ._blocks import for_each_block
 from ._errors import C3DError
 from ._header import Header, build_header
 from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype
@@ -256,9 +257,6 @@ def _frame_major(analog_words: np.ndarray, F: int, ratio: int) -> np.ndarray:
     return analog_words.reshape(n_a, F, ratio).transpose(1, 2, 0).reshape(F, ratio * n_a)
 
 
-_CHUNK_SAMPLES = 1 << 16  # samples per block: a block's temporaries stay in cache
-
-
 def _fourth_words(trial: Trial, raw4: np.ndarray | None, b: slice, missing: np.ndarray,
                   scale: float) -> np.ndarray:
     """The fourth word of each sample of frames ``b``.
@@ -297,8 +295,6 @@ def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
         out = np.empty((F, W), dtype=int_dtype(processor))
     else:
         out = np.empty((F, W), dtype=">f4" if processor == "mips" else "<f4")
-    step = max(1, _CHUNK_SAMPLES // max(M, 1))
-    blocks = [slice(i, min(i + step, F)) for i in range(0, F, step)]
     if storage == "int" and A:
         words = np.asarray(frame_major)
         if words.dtype.kind == "f" and words.size and (
@@ -330,14 +326,7 @@ def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
                 else:
                     out[b, 4 * M:] = frame_major[b]
 
-    if len(blocks) > 8:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            list(pool.map(run, blocks))
-    else:
-        for b in blocks:
-            run(b)
+    for_each_block(F, M, run)
     if processor != "dec" or storage == "int":
         return out
     try:
