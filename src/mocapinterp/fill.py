@@ -206,29 +206,34 @@ def fill(
         )
 
     gaps = find_gaps(trial.points)
+    gaps = gaps.select(np.isin(gaps.marker, sorted(chosen)))
     kinds = gaps.kind
     n = len(gaps)
-    reasons: list[str | None] = [None] * n
-    eligible = np.zeros(n, dtype=bool)
-    for i in range(n):  # per gap bookkeeping only; the filling itself is batched
-        if int(gaps.marker[i]) not in chosen:
-            continue
-        if kinds[i] == "never":
-            reasons[i] = "marker is never visible"
-        elif kinds[i] in ("leading", "trailing") and not extrapolate:
-            reasons[i] = (f"{kinds[i]} gap: not extrapolated "
-                          "(use --extrapolate with a multi-marker method)")
-        elif max_gap is not None and gaps.length[i] > max_gap:
-            reasons[i] = f"longer than max_gap ({int(gaps.length[i])} > {max_gap} frames)"
-        else:
-            eligible[i] = True
+    lengths = gaps.length
+    edge = (kinds == "leading") | (kinds == "trailing")
+    never = kinds == "never"
+    too_long = lengths > max_gap if max_gap is not None else np.zeros(n, dtype=bool)
+    eligible = ~never & ~(edge & (not extrapolate)) & ~too_long
+    reasons = np.full(n, None, dtype=object)
+    # the first reason that applies, in this order of precedence
+    for mask, text in ((too_long & ~never & ~(edge & (not extrapolate)), None),
+                       (edge & (not extrapolate) & ~never, "edge"),
+                       (never, "marker is never visible")):
+        for i in np.flatnonzero(mask):
+            if text is None:
+                reasons[i] = f"longer than max_gap ({int(lengths[i])} > {max_gap} frames)"
+            elif text == "edge":
+                reasons[i] = (f"{kinds[i]} gap: not extrapolated "
+                              "(use --extrapolate with a multi-marker method)")
+            else:
+                reasons[i] = text
 
     points = trial.points.copy()
     filled_mask = trial.filled.copy()
     residuals = trial.residuals.copy()
     estimate = np.full(n, np.nan)
-    how: list[str | None] = [None] * n
-    used: list[str | None] = [None] * n
+    how = np.full(n, None, dtype=object)
+    used = np.full(n, None, dtype=object)
     idx = np.flatnonzero(eligible)
     if idx.size:
         batch = gaps.select(idx)
@@ -237,46 +242,44 @@ def fill(
         if values.shape != (int(batch.length.sum()), 3):
             raise RuntimeError(f"method {method!r} returned {values.shape} values")
         frames, mk, g = batch.sample_index()
-        ok = np.array([r is None for r in res.reasons], dtype=bool)
+        why = np.array(res.reasons, dtype=object)
+        ok = np.equal(why, None)
         est = (np.asarray(res.estimate, dtype=np.float64) if res.estimate is not None
                else np.full(len(batch), np.nan))
         if max_error is not None:
             worse = ok & ~(est <= max_error)
             for j in np.flatnonzero(worse):
-                res.reasons[j] = (
-                    f"estimated error {est[j]:.3g} exceeds max_error {max_error:g}"
-                    if np.isfinite(est[j]) else "no error estimate (max_error asks for one)"
-                )
+                why[j] = (f"estimated error {est[j]:.3g} exceeds max_error {max_error:g}"
+                          if np.isfinite(est[j]) else "no error estimate (max_error asks for one)")
             ok &= ~worse
         # A filler must not claim a gap it left with NaN in it.
         bad = np.zeros(len(batch), dtype=bool)
         np.logical_or.at(bad, g, np.isnan(values).any(axis=1))
         for j in np.flatnonzero(ok & bad):
-            res.reasons[j] = f"method {method!r} produced no value for some samples"
+            why[j] = f"method {method!r} produced no value for some samples"
         ok &= ~bad
         take = ok[g]
         points[frames[take], mk[take]] = values[take]
         filled_mask[frames[take], mk[take]] = True
         residuals[frames[take], mk[take]] = 0.0
-        for j, i in enumerate(idx):
-            reasons[i] = res.reasons[j]
-            estimate[i] = est[j]
-            how[i] = res.estimate_how[j] if res.estimate_how is not None else None
-            used[i] = res.used[j] if res.used is not None else method
+        reasons[idx] = why
+        estimate[idx] = est
+        if res.estimate_how is not None:
+            how[idx] = np.array(res.estimate_how, dtype=object)
+        used[idx] = np.array(res.used, dtype=object) if res.used is not None else method
 
-    report = []
-    for i in range(n):
-        m = int(gaps.marker[i])
-        if m not in chosen:
-            continue
-        done = bool(eligible[i]) and reasons[i] is None
-        report.append(FillRecord(
-            marker=trial.labels[m], start=int(gaps.start[i]), stop=int(gaps.stop[i]),
-            length=int(gaps.length[i]), kind=str(kinds[i]),
-            method=used[i] if eligible[i] else None, filled=done, reason=reasons[i],
-            estimated_rmse=float(estimate[i]) if np.isfinite(estimate[i]) else None,
-            estimate_how=how[i], first_frame=trial.first_frame,
-        ))
+    done = eligible & np.equal(reasons, None)
+    labels = trial.labels
+    report = [
+        FillRecord(marker=labels[m], start=a, stop=b, length=b - a, kind=k,
+                   method=u if e else None, filled=d, reason=r,
+                   estimated_rmse=x if x == x else None, estimate_how=h,
+                   first_frame=trial.first_frame)
+        for m, a, b, k, u, e, d, r, x, h in zip(
+            gaps.marker.tolist(), gaps.start.tolist(), gaps.stop.tolist(), kinds.tolist(),
+            used.tolist(), eligible.tolist(), done.tolist(), reasons.tolist(),
+            estimate.tolist(), how.tolist(), strict=True)
+    ]
     out = trial.replace(points=points, filled=filled_mask, residuals=residuals)
     return out, report
 

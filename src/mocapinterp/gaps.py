@@ -29,7 +29,8 @@ def missing_mask(points: np.ndarray) -> np.ndarray:
     points = np.asarray(points)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
-    return np.isnan(points).any(axis=2)
+    # three strided tests beat a reduction over an axis of length 3
+    return np.isnan(points[..., 0]) | np.isnan(points[..., 1]) | np.isnan(points[..., 2])
 
 
 @dataclass(frozen=True)

@@ -144,7 +144,9 @@ class Trial:
     @property
     def missing(self) -> np.ndarray:
         """Boolean ``frames x markers`` mask of missing samples."""
-        return np.isnan(self.points).any(axis=2)
+        from .gaps import missing_mask
+
+        return missing_mask(self.points)
 
     @property
     def times(self) -> np.ndarray:
