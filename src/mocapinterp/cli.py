@@ -161,7 +161,8 @@ def cmd_resample(args: argparse.Namespace) -> int:
     _check_output(args)
     t = _load(args.file)
     resample = importlib.import_module(f"{__package__}.resample")
-    out = resample.resample(t, frames=args.frames, rate=args.rate, method=args.method)
+    out = resample.resample(t, frames=args.frames, rate=args.rate, method=args.method,
+                            analog=args.analog, boundary=args.boundary)
     write(out, args.output, overwrite=args.force)
     print(f"{args.output}: {t.n_frames} frames at {t.rate:g} Hz -> {out.n_frames} frames at "
           f"{out.rate:g} Hz ({args.method}); analog {out.n_analog} channels at "
@@ -223,7 +224,13 @@ def build_parser() -> argparse.ArgumentParser:
     how = s.add_mutually_exclusive_group(required=True)
     how.add_argument("--frames", type=_positive_int, metavar="N")
     how.add_argument("--rate", type=float, metavar="HZ")
-    s.add_argument("--method", default="cr", help="cr, bp or cmp (default cr)")
+    s.add_argument("--method", default="cr", help="cr, bp, cmp or cmp-published (default cr)")
+    s.add_argument("--analog", default="auto", metavar="{auto,keep,resample}",
+                   help="keep analog samples as they are (the new rate must divide the analog "
+                        "rate), resample them linearly, or auto: keep when possible (default)")
+    s.add_argument("--boundary", default="linear", metavar="{linear,clamp}",
+                   help="outer neighbour of a run's end segments: on the line through the last "
+                        "two samples (default), or the end sample repeated (the paper's)")
     s.add_argument("--force", action="store_true", help="replace an existing output")
     s.set_defaults(func=cmd_resample)
 
