@@ -401,7 +401,7 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
                 f"new rate {new_rate:g} Hz does not divide the analog rate {ana_rate:g} Hz, "
                 f"so the analog data cannot stay in step; valid rates: "
                 f"{_valid_rates(ana_rate, trial.rate)} ... (or resample the analog channels "
-                f"too: resample(..., analog='resample'))"
+                f"too: analog='resample', or --analog resample)"
             )
         if mode == "keep":
             need = n_new * k
