@@ -68,7 +68,8 @@ def decode_floats(raw: np.ndarray | bytes, processor: str) -> np.ndarray:
         return buf.view(">f4").astype(np.float32)
     words = buf.view("<u2").reshape(-1, 2).astype(np.uint32)
     bits = (words[:, 0] << 16) | words[:, 1]
-    out = bits.view(np.float32) * np.float32(0.25)
+    with np.errstate(invalid="ignore", over="ignore"):  # garbage bits may be signalling NaNs
+        out = bits.view(np.float32) * np.float32(0.25)
     # VAX exponent 0 means 0 (sign 0) or a reserved operand (sign 1).
     exp0 = (bits & 0x7F800000) == 0
     if exp0.any():
@@ -80,7 +81,8 @@ def decode_float_words(words: np.ndarray) -> np.ndarray:
     """Decode DEC floats already read as ``<u2`` words (last axis: 2 per float)."""
     w = words.astype(np.uint32)
     bits = (w[..., 0::2] << 16) | w[..., 1::2]
-    out = bits.view(np.float32) * np.float32(0.25)
+    with np.errstate(invalid="ignore", over="ignore"):
+        out = bits.view(np.float32) * np.float32(0.25)
     exp0 = (bits & 0x7F800000) == 0
     if exp0.any():
         out[exp0] = np.where(bits[exp0] & 0x80000000, np.float32(np.nan), np.float32(0.0))
