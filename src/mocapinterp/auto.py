@@ -46,8 +46,8 @@ def _funcs() -> dict:
     return out
 
 
-def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *, length: int | None = None,
-                      margin: int = _MARGIN) -> np.ndarray:
+def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
+                      length: int | None = None, margin: int = _MARGIN) -> np.ndarray:
     """Starts of up to ``k`` validation gaps near the gap ``[start, stop)`` of one marker.
 
     ``valid`` is the marker's visibility. A validation gap of ``length`` frames (default:
@@ -82,13 +82,13 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *, lengt
     return np.array(picked, np.int64)
 
 
-def _validation_window(points, miss_real, m, s, e, sv, kind):
+def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     """A copy of the data around validation gap ``[sv, sv + L)`` with the real gap's pattern."""
     from .multi._core import window_bounds
 
     n = points.shape[0]
     length = e - s
-    a, b = window_bounds(n, sv, sv + length, 1.0)
+    a, b = window_bounds(n, sv, sv + length, rate)
     # the fillers' own window must fit: make the slice generous
     half = max(b - (sv + length), sv - a)
     a, b = max(0, sv - half), min(n, sv + length + half)
@@ -109,7 +109,7 @@ def _rmse(x: np.ndarray, y: np.ndarray) -> float:
 
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
               labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
-              n_validation: int = 5) -> FillerResult:
+              n_validation: int = 5, tolerance: float = 0.1) -> FillerResult:
     """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
 
     Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
@@ -136,7 +136,6 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         if c not in funcs:
             raise ValueError(f"unknown candidate {c!r}; choose from: {', '.join(funcs)}")
     multi = set(MULTI_METHODS)
-    n_frames = points.shape[0]
     lengths = gaps.length
     offsets = np.concatenate([[0], np.cumsum(lengths)])
     out = np.full((int(lengths.sum()), 3), np.nan)
@@ -168,6 +167,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
             vlen = max(1, vlen // 2)
             starts = validation_starts(valid_all[:, m], s, e, n_validation, length=vlen)
         if starts.size == 0:
+            starts = validation_starts(valid_all[:, m], s, e, n_validation, length=1, margin=1)
+        if starts.size == 0:
             reasons.append("auto: no valid stretch of this marker to validate a fill on")
             how.append(None)
             used.append(None)
@@ -180,7 +181,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
             sv = int(sv)
             w, g0 = _validation_window(points, miss_real[:vlen] if vlen == length else
                                        miss_real[(length - vlen) // 2:(length - vlen) // 2 + vlen],
-                                       m, s, e if vlen == length else s + vlen, sv, kind)
+                                       m, s, e if vlen == length else s + vlen, sv, kind,
+                                       rate)
             truth = points[sv:sv + vlen, m]
             truths.append(truth)
             one = GapSet(np.array([m]), np.array([g0]), np.array([g0 + vlen]), w.shape[0])
@@ -194,6 +196,12 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
                 else:
                     row.append(None)
             fills.append(row)
+        if vlen < length:
+            # shorter validation gaps than the real one: scale each candidate's errors by
+            # how its error typically grows with gap length (single-marker ~ L^2,
+            # multi-marker ~ L^0.5), so short validations do not favour splines
+            grow = np.array([(length / vlen) ** (0.5 if c in multi else 2.0) for c in cset])
+            errs = errs * grow[None, :]
         score = np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
         names = list(cset)
         per_gap = [errs[:, c] for c in range(len(cset))]
@@ -204,10 +212,16 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
                 a_, b_ = top[x_i], top[y_i]
                 e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
                                for j in range(starts.size)])
+                if vlen < length:
+                    e2 = e2 * max(grow[a_], grow[b_])
                 names.append(f"{cset[a_]}+{cset[b_]}")
                 per_gap.append(e2)
                 score = np.append(score, e2.mean())
         best = int(np.argmin(score))
+        if np.isfinite(score[best]) and tolerance > 0:
+            # selection noise: among candidates within the tolerance of the best, take
+            # the first in order of preference (single methods in CANDIDATES order)
+            best = int(np.flatnonzero(score <= score[best] * (1 + tolerance))[0])
         if not np.isfinite(score[best]):
             reasons.append("auto: no candidate could fill the validation gaps")
             how.append(None)
@@ -232,7 +246,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
         e_val = per_gap[best]
         est[i] = CALIBRATION * float(np.sqrt(np.mean(e_val**2)))
-        note = "" if vlen == length else f" (only {vlen}-frame gaps fit: likely optimistic)"
+        note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
+                                          "gap's length: uncertain)")
         how.append(f"validation: {starts.size} hidden {vlen}-frame gaps of this marker within "
                    f"{int(np.max(np.abs(starts - s)))} frames, RMS x {CALIBRATION}{note}")
         used.append(choice)

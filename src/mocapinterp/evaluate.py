@@ -9,8 +9,9 @@ Statistics are pooled over files and also given per file; for methods that estim
 their own error (``auto``), the fraction of gaps whose estimate is within a factor 2
 of the actual RMSE is reported too.
 
-Markers only: points that C3D files list as angles, forces, moments, powers, scalars
-or reactions are never used as targets (they remain in the data, as in a real fill).
+Measured markers only: points that C3D files list as angles, forces, moments, powers,
+scalars, reactions or modelled markers are never used as targets (they remain in the
+data, as in a real fill).
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ __all__ = [
 ]
 
 DEFAULT_LENGTHS = (0.05, 0.1, 0.25, 0.5, 1.0, 2.0)
-_NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+_NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS",
+                      "MODELED_MARKERS")
 
 
 @dataclass
@@ -169,6 +171,9 @@ def available_methods() -> dict[str, Callable]:
     except ImportError:
         _fill = None
     if _fill is not None:
+        load = getattr(_fill, "_load_methods", None)
+        if callable(load):
+            load()
         for attr in ("FILLERS", "_FILLERS", "REGISTRY", "_REGISTRY", "_registry", "fillers"):
             reg = getattr(_fill, attr, None)
             if isinstance(reg, dict) and reg:

@@ -316,8 +316,9 @@ def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     """Cubic smoothing spline with the smoothing chosen by generalised cross-validation.
 
     The spline (in the spirit of Woltring's GCVSPL; here scipy's
-    ``make_smoothing_spline``) is fitted to up to ``window`` valid samples on each side and evaluated inside the gap. It suits noisy data where an
-    interpolating spline would follow the noise at the gap's edges.
+    ``make_smoothing_spline``) is fitted to up to ``window`` valid samples on each
+    side and evaluated inside the gap. It suits noisy data where an interpolating
+    spline would follow the noise at the gap's edges.
 
     Examples
     --------
