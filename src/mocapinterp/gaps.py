@@ -29,8 +29,8 @@ def missing_mask(points: np.ndarray) -> np.ndarray:
     points = np.asarray(points)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
-    # three strided tests beat a reduction over an axis of length 3
-    return np.isnan(points[..., 0]) | np.isnan(points[..., 1]) | np.isnan(points[..., 2])
+    # x + y + z is NaN when any coordinate is (a product with ones runs as one pass)
+    return np.isnan(points @ np.ones(3))
 
 
 @dataclass(frozen=True)
@@ -151,11 +151,15 @@ def find_gaps(points_or_mask: np.ndarray) -> GapSet:
     else:
         raise ValueError(f"expected points (frames x markers x 3) or a mask, got shape {arr.shape}")
     n_frames, n_markers = mask.shape
-    # Pad with a valid frame on both ends; edges of runs are where the mask changes.
-    padded = np.zeros((n_markers, n_frames + 2), dtype=np.int8)
+    # Each marker's row, padded with a valid frame at both ends, laid end to end:
+    # runs start where the flat difference is +1 and stop where it is -1, and the
+    # padding keeps rows apart, so starts and stops simply alternate.
+    width = n_frames + 2
+    padded = np.zeros((n_markers, width), dtype=np.int8)
     padded[:, 1:-1] = mask.T
-    d = np.diff(padded, axis=1)
-    sm, ss = np.nonzero(d == 1)
-    em, ee = np.nonzero(d == -1)
-    # np.nonzero walks row-major: both are sorted by marker then frame, and pair up.
-    return GapSet(sm.astype(np.int64), ss.astype(np.int64), ee.astype(np.int64), n_frames)
+    edges = np.flatnonzero(np.diff(padded.ravel()))
+    starts, stops = edges[0::2], edges[1::2]
+    marker = starts // width
+    offset = marker * width
+    return GapSet(marker.astype(np.int64), (starts - offset).astype(np.int64),
+                  (stops - offset).astype(np.int64), n_frames)
