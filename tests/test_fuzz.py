@@ -71,6 +71,7 @@ class Record:
     data_pos: int = -1
     data_len: int = 0
     ptype: int = 0
+    owner: str = ""   # the group's name (parameters), or the group's own name
 
 
 @dataclass
@@ -104,6 +105,7 @@ def describe(buf: bytes) -> Layout:
     records: list[Record] = []
     pos = pstart + 4
     seen = set()
+    groups: dict[int, str] = {}
     while pos + 4 < size and len(records) < 5000 and pos not in seen:
         seen.add(pos)
         nlen = abs(_s8(buf[pos]))
@@ -115,6 +117,8 @@ def describe(buf: bytes) -> Layout:
             break
         name = bytes(buf[pos + 2:off_pos]).decode("latin-1")
         offset = struct.unpack_from(">h" if processor == "mips" else "<h", buf, off_pos)[0]
+        if gid < 0:
+            groups[-gid] = name
         rec = Record(pos, name, gid < 0, off_pos)
         body = off_pos + 2
         if gid > 0 and body + 2 <= size:
@@ -128,6 +132,9 @@ def describe(buf: bytes) -> Layout:
         if offset <= 0:
             break
         pos = off_pos + offset
+    gid_of = {r.pos: _s8(buf[r.pos + 1]) for r in records}
+    for r in records:
+        r.owner = groups.get(abs(gid_of[r.pos]), "")
     return Layout(size, processor, pstart, data_start, records)
 
 
@@ -456,3 +463,116 @@ def test_truncations_of_the_sample(cut):
     o = run_one(data)
     assert o.result in ("trial", "C3DError"), o.result
     assert within_limits(o, cut)
+
+
+# ------------------------------------------- targeted: each inconsistency named
+def _patched(edit) -> bytes:
+    data = bytearray(mocapinterp.sample_path().read_bytes())
+    lay = describe(bytes(data))
+    edit(data, lay)
+    return bytes(data)
+
+
+def _param(lay: Layout, group: str, name: str) -> Record:
+    """The record of parameter ``group:name``."""
+    return next(r for r in lay.records if not r.group and r.name == name and r.owner == group)
+
+
+def _w16(at, v):
+    return lambda b, lay: struct.pack_into("<H", b, at, v)
+
+
+def _rec16(pick, v, signed=False):
+    return lambda b, lay: struct.pack_into("<h" if signed else "<H", b, pick(lay), v)
+
+
+TARGETED = {
+    # name: (edit, expected result, substring of the message or of a warning)
+    "parameter pointer past the end": (lambda b, lay: b.__setitem__(0, 200), "trial",
+                                       "header points to parameter block 200"),
+    "data start past the end": (_w16(16, 60000), "trial",
+                                "header data start block 60000 is impossible"),
+    "data start past the end, no parameter": (
+        lambda b, lay: (struct.pack_into("<H", b, 16, 60000),
+                        struct.pack_into("<H", b, _param(lay, "POINT", "DATA_START").data_pos, 0)),
+        "C3DError", "data section start (block 60000) is outside the file"),
+    "data start inside the parameters": (
+        lambda b, lay: (struct.pack_into("<H", b, 16, 2),
+                        struct.pack_into("<H", b, _param(lay, "POINT", "DATA_START").data_pos, 0)),
+        "C3DError", "starts before the parameters"),
+    "header frames beyond the data": (_w16(8, 60000), "trial",
+                                      "disagree with POINT:FRAMES (450); used POINT:FRAMES"),
+    "frames beyond the data in both": (
+        lambda b, lay: (struct.pack_into("<H", b, 8, 60000),
+                        struct.pack_into("<H", b, _param(lay, "POINT", "FRAMES").data_pos, 60000)),
+        "trial", "data section holds only 451 complete frames of the 60000 declared"),
+    "point count the data cannot hold": (
+        _rec16(lambda lay: _param(lay, "POINT", "USED").data_pos, 30000), "C3DError",
+        "file is truncated: 450 frames of 240128 bytes need 108057600 bytes"),
+    "analog count that does not divide": (_w16(4, 65535), "C3DError",
+                                          "65535 analog samples per frame, which 16 channels"),
+    "analog channels the data cannot hold": (
+        lambda b, lay: (struct.pack_into("<H", b, 4, 16 * 4000),
+                        struct.pack_into("<H", b, 18, 4000)),
+        "trial", "data section holds only 1 complete frames of the 450 declared"),
+    "record pointing backwards": (
+        _rec16(lambda lay: lay.records[5].offset_pos, -784, signed=True), "C3DError",
+        "points backwards (offset -784)"),
+    "record with 200 dimensions": (
+        lambda b, lay: b.__setitem__(_param(lay, "POINT", "LABELS").ndim_pos, 200), "C3DError",
+        "parameter LABELS claims about 10^347 bytes of data (dimensions [4, 48, 82, 70, 84, 49, "
+        "... 200 dimensions]), past the next record"),
+    "record with absurd dimensions": (
+        lambda b, lay: b.__setitem__(_param(lay, "POINT", "LABELS").ndim_pos + 1, 255), "C3DError",
+        "parameter LABELS claims 12240 bytes of data (dimensions [255, 48])"),
+    "record of unknown type": (
+        lambda b, lay: b.__setitem__(_param(lay, "POINT", "LABELS").type_pos, 3), "C3DError",
+        "parameter LABELS has unknown type 3"),
+    "unknown processor": (lambda b, lay: b.__setitem__(lay.pstart + 3, 99), "C3DError",
+                          "unknown processor type 99"),
+    "not a C3D key": (lambda b, lay: b.__setitem__(1, 0x51), "C3DError",
+                      "not a C3D file (byte 2 is 0x51, expected 0x50)"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(TARGETED))
+def test_each_inconsistency_is_named(case):
+    edit, expected, text = TARGETED[case]
+    data = _patched(edit)
+    o = run_one(data)
+    assert o.result == expected, (o.result, o.detail)
+    assert within_limits(o, len(data))
+    if expected == "C3DError":
+        assert text in o.detail, o.detail
+    else:
+        assert any(text in w for w in mocapinterp.read("x", _buf=data).warnings)
+
+
+def _long_empty(n_frames: float) -> bytes:
+    """A file with no points and no analog whose POINT:LONG_FRAMES is ``n_frames``."""
+    import tempfile
+
+    from mocapinterp.c3d._params import Parameter, serialize_parameters
+
+    t = mocapinterp.Trial(np.zeros((10, 0, 3)), np.zeros((10, 0)), [], rate=100.0)
+    with tempfile.TemporaryDirectory() as d:
+        mocapinterp.write(t, Path(d) / "z.c3d")
+        data = (Path(d) / "z.c3d").read_bytes()
+    tree = mocapinterp.read("z", _buf=data).parameters.copy()
+    tree.set("POINT", Parameter.from_numbers("LONG_FRAMES", np.float32(n_frames), 4))
+    params = serialize_parameters(tree, "intel", 84)
+    head = bytearray(data[:512])
+    struct.pack_into("<H", head, 16, 2 + len(params) // 512)
+    return bytes(head) + params
+
+
+@pytest.mark.parametrize("n, outcome", [(70000.0, "C3DError"), (1e30, "C3DError"),
+                                        (float("inf"), "trial"), (-5.0, "trial")])
+def test_a_long_count_with_nothing_per_frame_is_not_believed(n, outcome):
+    o = run_one(_long_empty(n))
+    assert o.result == outcome, (o.result, o.detail)
+    assert within_limits(o, 1024)
+    if outcome == "C3DError":
+        assert "POINT:LONG_FRAMES declares" in o.detail and "holds no data" in o.detail
+    else:  # not a usable count: the header's 10 frames stand
+        assert mocapinterp.read("x", _buf=_long_empty(n)).n_frames == 10
