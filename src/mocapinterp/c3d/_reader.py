@@ -293,16 +293,19 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float, analog_job=None
     missing = np.empty((F, M), dtype=bool)
     residuals = np.empty((F, M), dtype=np.float64)
     cams = np.empty((F, M), dtype=np.uint8)
+    fourth = np.empty((F, M), dtype=pw.dtype.newbyteorder("="))  # a copy: pw may be a map
 
     def run(b: slice) -> None:
         # damaged files hold any bit pattern: overflow and NaN are data here, not errors
         with np.errstate(all="ignore"):
-            _decode_block(pw[b], storage, scale, points[b], missing[b], residuals[b], cams[b])
+            block = pw[b]
+            fourth[b] = block[..., 3]
+            _decode_block(block, storage, scale, points[b], missing[b], residuals[b], cams[b])
             if analog_job is not None:
                 analog_job(b)
 
     for_each_block(F, M, run)
-    return points, missing, residuals, cams, np.array(pw[..., 3])  # a copy: pw may be a map
+    return points, missing, residuals, cams, fourth
 
 
 def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.ndarray, ...]:
@@ -398,7 +401,10 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
         frame_major = np.empty((F, ratio, n_a), dtype=np.float64)
         k = scale * gen
 
+        stored = np.empty(aw.shape, dtype=aw.dtype.newbyteorder("="))  # a copy: aw may be a map
+
         def analog_job(b: slice) -> None:
+            stored[b] = aw[b]
             np.subtract(a_in[b], offset, out=frame_major[b])
             frame_major[b] *= k
 
@@ -409,8 +415,7 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
             warn.append(f"ANALOG:RATE {analog_rate:g} Hz is not {ratio} x the point rate "
                         f"{L.rate:g} Hz; used {L.rate * ratio:g} Hz")
             analog_rate = L.rate * ratio
-        raw_analog = (np.array(aw), analog)  # stored words, frame-major (copied), and
-        # what they decode to
+        raw_analog = (stored, analog)  # the stored words, frame-major, and what they decode to
     else:
         analog = np.zeros((0, F * ratio if ratio else F))
         analog_rate = L.rate * ratio if ratio else 0.0
