@@ -145,7 +145,8 @@ def trials(draw):
                  format=mocapinterp.C3DFormat("intel", "float", 0.01))
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(t=trials(), enc=st.sampled_from(ENCODINGS))
 def test_generated_round_trip(tmp_path, t, enc):
     processor, storage = enc
@@ -169,3 +170,37 @@ def test_generated_round_trip(tmp_path, t, enc):
     mocapinterp.write(u, out2, overwrite=True)
     v = mocapinterp.read(out2)
     assert_same(u, v, exact=True)
+
+
+def test_more_than_255_labels_use_labels2(tmp_path):
+    n = 300
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-500, 500, size=(5, n, 3))
+    t = Trial(pts, np.ones((5, n)), [f"MARKER_{i:03d}" for i in range(n)], rate=100.0,
+              format=mocapinterp.C3DFormat("intel", "float"))
+    out = tmp_path / "wide.c3d"
+    mocapinterp.write(t, out)
+    u = mocapinterp.read(out)
+    assert u.labels == t.labels
+    assert len(u.parameters["POINT"]["LABELS"].strings) == 255
+    assert len(u.parameters["POINT"]["LABELS2"].strings) == 45
+
+
+def test_parameters_of_every_type_and_lock_survive(sample, tmp_path):
+    from mocapinterp import Parameter
+
+    tree = sample.parameters.copy()
+    tree.set("CUSTOM", Parameter.from_numbers("MATRIX", np.arange(12.0).reshape(3, 4), 4))
+    tree.set("CUSTOM", Parameter.from_numbers("BYTES", np.array([1, -2, 3], np.int8), 1))
+    tree.set("CUSTOM", Parameter.from_strings("NAMES", ["a", "bb", "ccc"]))
+    locked = Parameter.from_numbers("LOCKED", np.int16(7), 2)
+    locked.locked = True
+    tree.set("CUSTOM", locked)
+    out = tmp_path / "params.c3d"
+    mocapinterp.write(sample.replace(parameters=tree), out)
+    g = mocapinterp.read(out).parameters["CUSTOM"]
+    np.testing.assert_array_equal(g["MATRIX"].array, np.arange(12.0).reshape(3, 4))
+    assert g["MATRIX"].dims == (3, 4)
+    assert g["BYTES"].array.tolist() == [1, -2, 3]
+    assert g["NAMES"].strings == ["a", "bb", "ccc"]
+    assert g["LOCKED"].locked and g["LOCKED"].scalar() == 7
