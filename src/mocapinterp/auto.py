@@ -24,6 +24,9 @@ unfilled, with the reason.
 
 from __future__ import annotations
 
+import multiprocessing as mp
+import os
+
 import numpy as np
 
 from .gaps import GapSet
@@ -103,13 +106,41 @@ def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     return w, g0
 
 
+def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins: float) -> int:
+    """Index of the chosen candidate: the first finite one in order of preference (the
+    incumbent) unless another is better by more than ``tolerance`` on average *and*
+    better on at least ``wins`` of the validation gaps (the best-scoring such one)."""
+    finite = np.flatnonzero(np.isfinite(score))
+    if finite.size == 0:
+        return int(np.argmin(score))
+    inc = int(finite[0])
+    best, best_score = inc, score[inc]
+    for c in finite[1:]:
+        c = int(c)
+        if (score[c] < score[inc] * (1 - tolerance) and score[c] < best_score
+                and np.mean(per_gap[c] < per_gap[inc]) >= wins):
+            best, best_score = c, score[c]
+    return best
+
+
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((x - y) ** 2, axis=1))))
 
 
+_SHARED: dict = {}
+
+
+def _chunk(args):
+    lo, hi = args
+    d = _SHARED
+    g = d["gaps"].select(np.arange(lo, hi))
+    return _fill_auto_serial(d["points"], g, **d["kw"])
+
+
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
               labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
-              n_validation: int = 5, tolerance: float = 0.1) -> FillerResult:
+              n_validation: int = 5, tolerance: float = 0.1, wins: float = 0.6,
+              jobs: int | None = None) -> FillerResult:
     """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
 
     Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
@@ -127,6 +158,34 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     >>> bool(np.allclose(r.values[:, 0], t[100:110, 0])), r.used[0] in CANDIDATES
     (True, True)
     """
+    kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
+              tolerance=tolerance, wins=wins)
+    if jobs is None:  # two processes pay off only for many gaps
+        jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 else 1
+    if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
+        return _fill_auto_serial(points, gaps, **kw)
+    # split gaps into chunks of about equal work (sum of lengths + a constant per gap)
+    work = np.cumsum(gaps.length + 20)
+    n_chunks = 4 * jobs
+    edges = np.searchsorted(work, np.linspace(0, work[-1], n_chunks + 1)[1:-1])
+    bounds = np.unique(np.concatenate([[0], edges, [len(gaps)]]))
+    _SHARED.update(points=np.asarray(points, dtype=float), gaps=gaps, kw=kw)
+    try:
+        with mp.get_context("fork").Pool(jobs) as pool:
+            parts = pool.map(_chunk, list(zip(bounds[:-1], bounds[1:], strict=True)))
+    finally:
+        _SHARED.clear()
+    return FillerResult(
+        np.concatenate([p.values for p in parts]) if parts else np.zeros((0, 3)),
+        [r for p in parts for r in p.reasons],
+        estimate=np.concatenate([p.estimate for p in parts]),
+        estimate_how=[r for p in parts for r in p.estimate_how],
+        used=[r for p in parts for r in p.used])
+
+
+def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
+                      candidates, n_validation: int, tolerance: float, wins: float
+                      ) -> FillerResult:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
@@ -217,11 +276,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
                 names.append(f"{cset[a_]}+{cset[b_]}")
                 per_gap.append(e2)
                 score = np.append(score, e2.mean())
-        best = int(np.argmin(score))
-        if np.isfinite(score[best]) and tolerance > 0:
-            # selection noise: among candidates within the tolerance of the best, take
-            # the first in order of preference (single methods in CANDIDATES order)
-            best = int(np.flatnonzero(score <= score[best] * (1 + tolerance))[0])
+        best = _select(score, per_gap, tolerance, wins)
         if not np.isfinite(score[best]):
             reasons.append("auto: no candidate could fill the validation gaps")
             how.append(None)

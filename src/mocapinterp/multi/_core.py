@@ -249,7 +249,7 @@ def fill_pattern(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 # pca
 
 
-def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.999, ridge: float = 1e-3,
+def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: float = 1e-8,
                     power: float = 2.0, min_cover: float = 0.9):
     """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason)."""
     donors, rows = choose_donors(vis, m, gs, ge, min_cover=min_cover)
@@ -281,16 +281,47 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.999, ridge: float 
     energy = np.cumsum(s_**2) / max(float((s_**2).sum()), 1e-300)
     k = int(np.searchsorted(energy, var_keep) + 1)
     k = max(1, min(k, s_.size, max(1, n_train // 3)))
-    scores = z @ vt[:k].T  # all used frames
-    sc_tr = scores[tr]
-    a = np.hstack([np.ones((sc_tr.shape[0], 1)), sc_tr])
-    reg = ridge * np.eye(k + 1) * max(float(np.mean(sc_tr**2)), 1e-12)
-    reg[0, 0] = 0.0
-    coef = np.linalg.solve(a.T @ a + reg * sc_tr.shape[0], a.T @ yr[tr])
-    pred_use = np.hstack([np.ones((scores.shape[0], 1)), scores]) @ coef + cen
+    if ridge == "cv":
+        pred_use = _ridge_cv(z, tr, yr, s_, vt) + cen
+    else:
+        scores = z @ vt[:k].T  # all used frames
+        sc_tr = scores[tr]
+        a = np.hstack([np.ones((sc_tr.shape[0], 1)), sc_tr])
+        reg = ridge * np.eye(k + 1) * max(float(np.mean(sc_tr**2)), 1e-12)
+        reg[0, 0] = 0.0
+        coef = np.linalg.solve(a.T @ a + reg * sc_tr.shape[0], a.T @ yr[tr])
+        pred_use = np.hstack([np.ones((scores.shape[0], 1)), scores]) @ coef + cen
     pred = np.full((n, 3), np.nan)
     pred[use] = pred_use
     return pred, None
+
+
+def _ridge_cv(z, tr, yr, s_, vt, block: int = 10):
+    """Ridge regression of ``yr`` on the principal components of ``z``, with the ridge
+    chosen by blocked cross-validation (contiguous blocks of frames left out)."""
+    r = int(np.sum(s_ > 1e-10 * s_[0])) if s_.size and s_[0] > 0 else 0
+    if r == 0:  # nothing varies: the marker keeps its mean offset
+        return np.broadcast_to(yr[tr].mean(axis=0), yr.shape).copy()
+    scores = z @ vt[:r].T
+    sc = scores[tr]
+    y = yr[tr]
+    n = sc.shape[0]
+    mu_s, mu_y = sc.mean(axis=0), y.mean(axis=0)
+    sc_c, y_c = sc - mu_s, y - mu_y
+    u, sv, wt = np.linalg.svd(sc_c, full_matrices=False)
+    lam = (sv[0] ** 2) * np.logspace(-9, 0, 10)
+    f = sv[None, :] ** 2 / (sv[None, :] ** 2 + lam[:, None])  # G x r shrink factors
+    uty = u.T @ y_c  # r x 3
+    fitted = np.einsum("nr,gr,rc->gnc", u, f, uty)
+    h = np.einsum("nr,gr->gn", u**2, f) + 1.0 / n
+    loo = (y_c[None] - fitted) / np.maximum(1 - h, 1e-6)[..., None]
+    # penalise autocorrelation: a block-average of the LOO residuals
+    nb = max(1, n // block)
+    cut = nb * block
+    blk = loo[:, :cut].reshape(lam.size, nb, block, 3).mean(axis=2)
+    g = int(np.argmin((blk**2).sum(axis=(1, 2))))
+    coef = wt.T @ ((sv / (sv**2 + lam[g]))[:, None] * uty)
+    return (scores - mu_s) @ coef + mu_y
 
 
 def _pca_one(w, vis, m, gs, ge, rate):

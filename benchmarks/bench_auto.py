@@ -1,0 +1,94 @@
+"""Speed of ``auto``: fill a 100 x 20,000 trial, and run ``evaluate`` on the seven gait trials.
+
+1. ``fill --method auto`` on the synthetic benchmark trial
+   (``_synthetic.synthetic_points(100, 20000, rate=100, seed=0)``, about 3,000 gaps):
+   the array-level filler ``mocapinterp.auto.fill_auto`` on every interior gap, with
+   one process and with two, and the trial-level ``mocapinterp.fill(trial, "auto")``
+   when available.
+2. ``evaluate`` (default lengths) on Eb015pi, pyCGM2_lower_limb_CGM24_Walking01, BTS,
+   Walking_Hybrid_1_1, codamotion_gaitwands_19970212, newwalk and Qualisys from the
+   corpus (``MOCAPINTERP_CORPUS``, default ``../shared/data/c3d``), skipped when absent.
+
+Run: ``python benchmarks/bench_auto.py [--markers 100 --frames 20000] [--per-length 30]
+[--skip-evaluate]``. Prints wall-clock times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _synthetic import synthetic_points  # noqa: E402
+from mocapinterp.auto import fill_auto  # noqa: E402
+from mocapinterp.gaps import find_gaps  # noqa: E402
+
+GAIT = ["Eb015pi", "pyCGM2_lower_limb_CGM24_Walking01", "BTS", "Walking_Hybrid_1_1",
+        "codamotion_gaitwands_19970212", "newwalk", "Qualisys"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--markers", type=int, default=100)
+    ap.add_argument("--frames", type=int, default=20000)
+    ap.add_argument("--per-length", type=int, default=30)
+    ap.add_argument("--skip-evaluate", action="store_true")
+    ap.add_argument("--skip-serial", action="store_true")
+    a = ap.parse_args(argv)
+
+    pts = synthetic_points(a.markers, a.frames, rate=100.0, seed=0, gaps=True)
+    gaps = find_gaps(pts)
+    interior = gaps.select(gaps.kind == "interior")
+    print(f"trial {a.markers} x {a.frames}: {len(gaps)} gaps, {len(interior)} interior, "
+          f"{int(interior.length.sum())} missing samples")
+    runs = [("auto, 2 processes", 2)] + ([] if a.skip_serial else [("auto, 1 process", 1)])
+    for name, jobs in runs:
+        t0 = time.perf_counter()
+        res = fill_auto(pts, interior, rate=100.0, jobs=jobs)
+        dt = time.perf_counter() - t0
+        filled = sum(r is None for r in res.reasons)
+        used: dict[str, int] = {}
+        for u in res.used:
+            used[u] = used.get(u, 0) + 1
+        top = ", ".join(f"{k}: {v}" for k, v in sorted(used.items(), key=lambda kv: -kv[1])[:6])
+        print(f"{name}: {dt:.1f} s ({1000 * dt / max(len(interior), 1):.1f} ms/gap), "
+              f"{filled}/{len(interior)} filled; chosen {top}")
+    try:
+        import mocapinterp
+
+        trial = mocapinterp.Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0),
+                                  [f"M{i}" for i in range(a.markers)], 100.0)
+        t0 = time.perf_counter()
+        mocapinterp.fill(trial, method="auto")
+        print(f"mocapinterp.fill(trial, 'auto'): {time.perf_counter() - t0:.1f} s")
+    except (AttributeError, TypeError, ImportError) as exc:
+        print(f"mocapinterp.fill(trial, 'auto') not timed: {exc}")
+
+    if not a.skip_evaluate:
+        corpus = Path(os.environ.get("MOCAPINTERP_CORPUS",
+                                     Path(__file__).resolve().parents[1] / "../shared/data/c3d"))
+        files = [corpus / f"{f}.c3d" for f in GAIT]
+        if not all(f.is_file() for f in files):
+            print(f"evaluate skipped: the gait trials are not in {corpus}")
+            return 0
+        from mocapinterp.evaluate import evaluate, format_table
+
+        t0 = time.perf_counter()
+        res = evaluate(files, per_length=a.per_length, seed=0)
+        dt = time.perf_counter() - t0
+        print(format_table(res))
+        per = {}
+        for r in res["records"]:
+            per[r["method"]] = per.get(r["method"], 0.0) + r["seconds"]
+        print(f"evaluate on the seven gait trials: {dt:.1f} s; per method: "
+              + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(per.items())))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,136 @@
+"""Multi-marker fillers: exact on rigid, translating and exactly low-rank motion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mocapinterp.gaps import GapSet, find_gaps
+from mocapinterp.multi import MULTI_METHODS, fill_pattern, fill_pca, fill_rigid, kabsch
+from mocapinterp.multi._core import choose_donors
+
+
+def rotations(angles: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Rodrigues rotations about one unit axis, one per angle."""
+    k = axis / np.linalg.norm(axis)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = angles[:, None, None]
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * (kx @ kx)
+
+
+def rigid_cluster(n_frames=300, n_markers=6, seed=0):
+    rng = np.random.default_rng(seed)
+    shape = rng.normal(scale=80.0, size=(n_markers, 3))
+    t = np.linspace(0, 3, n_frames)
+    rot = rotations(1.3 * np.sin(2 * t) + 0.4 * t, np.array([0.3, 1.0, 0.2]))
+    trans = np.stack([600 * t, 40 * np.sin(5 * t), 900 + 20 * np.cos(3 * t)], 1)
+    return np.einsum("tij,mj->tmi", rot, shape) + trans[:, None, :]
+
+
+def low_rank(n_frames=240, n_markers=12, rank=4, seed=1):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 4, n_frames)
+    basis = np.stack([np.sin(2 * t), np.cos(3 * t), np.sin(5 * t + 1), np.cos(1.3 * t)], 1)[:, :rank]
+    return (basis @ rng.normal(scale=100.0, size=(rank, 3 * n_markers))).reshape(
+        n_frames, n_markers, 3)
+
+
+@pytest.mark.parametrize(("start", "stop"), [(100, 101), (100, 140), (50, 220)])
+def test_rigid_recovers_a_rigid_cluster_exactly(start, stop):
+    truth = rigid_cluster()
+    p = truth.copy()
+    p[start:stop, 0] = np.nan
+    p[10:30, 3] = np.nan  # another marker's gap elsewhere does not matter
+    res = fill_rigid(p, find_gaps(p).select([0]), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6)
+
+
+def test_rigid_with_donors_missing_during_the_gap():
+    truth = rigid_cluster(n_markers=7)
+    p = truth.copy()
+    p[100:150, 0] = np.nan
+    p[120:130, 1] = np.nan  # not a donor: missing during the gap
+    g = find_gaps(p)
+    res = fill_rigid(p, g.select(g.marker == 0), rate=100.0)
+    np.testing.assert_allclose(res.values, truth[100:150, 0], atol=1e-6)
+
+
+def test_rigid_needs_three_donors():
+    truth = rigid_cluster(n_markers=3)
+    p = truth.copy()
+    p[100:150, 0] = np.nan
+    res = fill_rigid(p, find_gaps(p), rate=100.0)
+    assert "3 donor" in res.reasons[0] and np.isnan(res.values).all()
+
+
+@pytest.mark.parametrize(("start", "stop"), [(60, 61), (60, 100), (30, 200)])
+def test_pca_recovers_exactly_low_rank_motion(start, stop):
+    truth = low_rank()
+    p = truth.copy()
+    p[start:stop, 0] = np.nan
+    p[5:25, 4] = np.nan  # other markers have gaps too
+    p[150:170, 7] = np.nan
+    g = find_gaps(p)
+    res = fill_pca(p, g.select(g.marker == 0), rate=60.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6 * 100)
+
+
+def test_pca_fills_a_trailing_gap_from_other_markers():
+    truth = low_rank(rank=3)
+    p = truth.copy()
+    p[200:, 0] = np.nan
+    res = fill_pca(p, find_gaps(p), rate=60.0)
+    np.testing.assert_allclose(res.values, truth[200:, 0], atol=1e-4)
+
+
+def test_pattern_copies_a_translating_donor():
+    t = np.linspace(0, 2, 100)
+    d = np.stack([100 * np.sin(3 * t), 50 * t**2, 10 * np.cos(t)], 1)
+    truth = np.stack([d + [20.0, -5.0, 3.0], d, 3 * d + 7], 1)
+    p = truth.copy()
+    p[30:70, 0] = np.nan
+    res = fill_pattern(p, find_gaps(p), rate=50.0)
+    np.testing.assert_allclose(res.values, truth[30:70, 0], atol=1e-9)
+
+
+@pytest.mark.parametrize("method", sorted(MULTI_METHODS))
+def test_no_donor_visible_during_the_gap(method):
+    truth = rigid_cluster(n_markers=4)
+    p = truth.copy()
+    p[100:150] = np.nan  # everything missing
+    gaps = GapSet(np.array([0]), np.array([100]), np.array([150]), p.shape[0])
+    res = MULTI_METHODS[method][0](p, gaps, rate=100.0)
+    assert res.reasons[0] and np.isnan(res.values).all()
+
+
+@pytest.mark.parametrize("method", sorted(MULTI_METHODS))
+def test_never_visible(method):
+    p = rigid_cluster(n_markers=4)
+    p[:, 0] = np.nan
+    res = MULTI_METHODS[method][0](p, find_gaps(p), rate=100.0)
+    assert res.reasons == ["the marker is never visible"]
+
+
+def test_choose_donors_excludes_markers_missing_in_the_gap():
+    vis = np.ones((50, 4), bool)
+    vis[20:30, 0] = False
+    vis[25, 2] = False
+    donors, rows = choose_donors(vis, 0, 20, 30)
+    assert donors.tolist() == [1, 3]
+    assert not rows[20:30].any() and rows[:20].all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(-3.1, 3.1), st.lists(st.floats(-1, 1), min_size=3, max_size=3),
+       st.integers(3, 8))
+def test_kabsch_recovers_any_rotation(angle, axis, n):
+    ax = np.asarray(axis) + [0.0, 0.0, 1.5]
+    r = rotations(np.array([angle]), ax)[0]
+    a = np.random.default_rng(n).normal(size=(n, 3))
+    rot, ca, cb = kabsch(a, a @ r.T + [1.0, 2.0, 3.0])
+    np.testing.assert_allclose(rot, r, atol=1e-9)
+    np.testing.assert_allclose((a - ca) @ rot.T + cb, a @ r.T + [1.0, 2.0, 3.0], atol=1e-9)

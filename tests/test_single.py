@@ -1,0 +1,127 @@
+"""Single-marker fillers: exact on the cases they must reproduce, honest when they refuse."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mocapinterp.gaps import GapSet, find_gaps
+from mocapinterp.interp._single import (
+    SINGLE_METHODS,
+    fill_hermite,
+    fill_linear,
+    fill_spline,
+    hermite_segments,
+    side_run,
+)
+
+METHODS = sorted(SINGLE_METHODS)
+
+
+def line(n: int, p0=(1.0, -2.0, 3.0), v=(0.5, 0.25, -1.5)) -> np.ndarray:
+    t = np.arange(n, dtype=float)[:, None]
+    return (np.asarray(p0) + t * np.asarray(v))[:, None, :]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(("start", "stop"), [(10, 11), (10, 14), (8, 30), (20, 21)])
+def test_straight_constant_speed_line_is_exact(method, start, stop):
+    truth = line(60)
+    p = truth.copy()
+    p[start:stop] = np.nan
+    res = SINGLE_METHODS[method][0](p, find_gaps(p), rate=100.0, labels=["A"])
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-7)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_input_is_not_modified_and_several_gaps_keep_order(method):
+    truth = np.concatenate([line(80), line(80, p0=(5, 5, 5), v=(-1, 0, 2))], axis=1)
+    p = truth.copy()
+    p[10:13, 0] = np.nan
+    p[40:45, 0] = np.nan
+    p[20:22, 1] = np.nan
+    before = p.copy()
+    gaps = find_gaps(p)
+    res = SINGLE_METHODS[method][0](p, gaps, rate=50.0, labels=["A", "B"])
+    np.testing.assert_array_equal(np.isnan(p), np.isnan(before))
+    frames, markers, _ = gaps.sample_index()
+    np.testing.assert_allclose(res.values, truth[frames, markers], atol=1e-7)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(("start", "stop", "word"), [(0, 5, "leading"), (55, 60, "trailing")])
+def test_no_extrapolation(method, start, stop, word):
+    p = line(60)
+    p[start:stop] = np.nan
+    res = SINGLE_METHODS[method][0](p, find_gaps(p), rate=100.0, labels=["A"])
+    assert word in res.reasons[0]
+    assert np.isnan(res.values).all()
+
+
+def test_hermite_reproduces_a_quadratic():
+    t = np.arange(30.0)
+    p = np.stack([t, 0.5 * t**2, -t**2 + 3], axis=1)[:, None]
+    truth = p.copy()
+    p[12:19] = np.nan
+    res = fill_hermite(p, find_gaps(p))
+    np.testing.assert_allclose(res.values, truth[12:19, 0], atol=1e-9)
+
+
+def test_spline_reproduces_a_cubic():
+    t = np.arange(30.0)
+    p = np.stack([t**3, t**2, t], axis=1)[:, None]
+    truth = p.copy()
+    p[12:16] = np.nan
+    np.testing.assert_allclose(fill_spline(p, find_gaps(p)).values, truth[12:16, 0], rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("k", "expected"),
+    [(1, [[1.5, 3.0, 4.5]]), (2, [[1.0, 2.0, 3.0], [2.0, 4.0, 6.0]])],
+)
+def test_linear_table(k, expected):
+    p = np.zeros((2 + k, 1, 3))
+    p[-1, 0] = [3.0, 6.0, 9.0]
+    p[1:1 + k] = np.nan
+    np.testing.assert_allclose(fill_linear(p, find_gaps(p)).values, expected)
+
+
+def test_spline_needs_two_samples_on_each_side():
+    p = line(20)
+    p[2:5] = np.nan
+    p[0] = np.nan  # only one valid sample before the gap at 2..5
+    gaps = GapSet(np.array([0]), np.array([2]), np.array([5]), 20)
+    res = fill_spline(p, gaps)
+    assert res.reasons[0] == "needs 2 valid samples before the gap, has 1"
+
+
+def test_side_run_stops_at_other_gaps():
+    v = np.array([1, 1, 0, 1, 1, 1, 0, 0, 1, 1, 0, 1], bool)
+    before, after = side_run(v, 6, 8, 10)
+    assert before.tolist() == [3, 4, 5] and after.tolist() == [8, 9]
+
+
+def test_hermite_segments_endpoints():
+    u = np.array([0.0, 1.0])[:, None]
+    out = hermite_segments(np.array([1.0, 2.0]), np.array([3.0, 5.0]),
+                           np.array([9.0, 9.0]), np.array([-9.0, 0.0]), u)
+    np.testing.assert_allclose(out, [[1.0, 2.0], [3.0, 5.0]])
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="frames x markers x 3"):
+        fill_linear(np.zeros((5, 3)), find_gaps(np.zeros((5, 1), bool)))
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.sampled_from(METHODS), st.integers(3, 40), st.integers(1, 25),
+       st.lists(st.floats(-50, 50), min_size=6, max_size=6))
+def test_any_line_any_gap(method, start, length, coefs):
+    truth = line(90, p0=coefs[:3], v=np.asarray(coefs[3:]) / 10)
+    p = truth.copy()
+    p[start:start + length] = np.nan
+    res = SINGLE_METHODS[method][0](p, find_gaps(p), rate=60.0, labels=["A"])
+    np.testing.assert_allclose(res.values, truth[start:start + length, 0], atol=1e-6)
