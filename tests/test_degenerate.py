@@ -339,3 +339,20 @@ def test_nan_coordinates_with_a_valid_residual(tmp_path, capsys, processor):
     mocapinterp.write(t2, tmp_path / "t2.c3d")
     b2 = mocapinterp.read(tmp_path / "t2.c3d")
     assert b2.missing.sum() == 1 and b2.residuals[3, 1] == -1.0
+
+
+# ----------------------------------------------------- a trial that starts late
+@pytest.mark.parametrize("first", [65000, 65535])
+def test_a_trial_starting_near_the_16_bit_frame_limit(tmp_path, capsys, first):
+    """first frame + frames - 1 > 65535: the header saturates, POINT:FRAMES holds the count."""
+    p = line(1000, 2)
+    p[500:510, 1] = np.nan
+    t = make(p, "intel", "int", first_frame=first)
+    path = tmp_path / "late.c3d"
+    mocapinterp.write(t, path)
+    back = mocapinterp.read(path)
+    assert back.points.shape == (1000, 2, 3) and back.first_frame == first
+    assert np.array_equal(back.points[~back.missing], p[~np.isnan(p).any(2)])
+    assert back.warnings == []
+    rows = gap_rows(capsys, path)
+    assert [(r["start"], r["stop"], r["start_frame"]) for r in rows] == [(500, 510, first + 500)]

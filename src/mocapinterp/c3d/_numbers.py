@@ -27,6 +27,10 @@ PROCESSOR_CODES = {84: "intel", 85: "dec", 86: "mips"}
 PROCESSOR_NAMES = {v: k for k, v in PROCESSOR_CODES.items()}
 
 
+class FloatRangeError(OverflowError, ValueError):
+    """A value that a processor's 4-byte float cannot hold (a ValueError too)."""
+
+
 def int_dtype(processor: str) -> np.dtype:
     """16-bit signed integer dtype of a processor."""
     return np.dtype(">i2" if processor == "mips" else "<i2")
@@ -94,9 +98,9 @@ def encode_floats(values: np.ndarray, processor: str) -> bytes:
 
     Raises
     ------
-    OverflowError
-        For a DEC file, when a value is beyond what a VAX float holds (about 1.7e38),
-        or is NaN or infinite.
+    FloatRangeError
+        (an ``OverflowError`` and a ``ValueError``) for a DEC file, when a value is
+        beyond what a VAX float holds (about 1.7e38), or is NaN or infinite.
     """
     x = np.ascontiguousarray(values, dtype=np.float32)
     if processor == "intel":
@@ -106,7 +110,8 @@ def encode_floats(values: np.ndarray, processor: str) -> bytes:
     with np.errstate(over="ignore", invalid="ignore"):
         y = x * np.float32(4.0)
     if not np.isfinite(y).all():
-        raise OverflowError("value not representable as a DEC (VAX) float")
+        raise FloatRangeError("a value is not representable as a DEC (VAX) float "
+                              "(NaN, infinite, or beyond about 1.7e38)")
     bits = y.view(np.uint32)
     words = np.empty(x.shape + (2,), dtype="<u2")
     words[..., 0] = bits >> 16

@@ -201,9 +201,13 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
     if n_long is not None:
         n_frames = n_long
     elif n_param is not None and n_param != n_header:
-        if n_param <= fits and (n_header > fits or n_param == _U16_MAX or n_header == 0):
+        # The header's last frame saturates at 65535 when the trial starts late
+        # (first frame + frames - 1 > 65535): then POINT:FRAMES holds the count.
+        clamped = h.last_frame == _U16_MAX and n_param > n_header
+        if n_param <= fits and (n_header > fits or n_param == _U16_MAX or n_header == 0
+                                or clamped):
             n_frames, how = n_param, "POINT:FRAMES"
-            if n_param != _U16_MAX:
+            if n_param != _U16_MAX and not clamped:
                 warn.append(f"header frames {h.first_frame}..{h.last_frame} ({n_header}) "
                             f"disagree with POINT:FRAMES ({n_param}); used POINT:FRAMES")
         else:
