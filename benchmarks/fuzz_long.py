@@ -76,6 +76,36 @@ def roundtrip(trial) -> str | None:
     return None
 
 
+def cli_round(data: bytes, folder: Path) -> str | None:
+    """Run info, gaps, fill and resample on ``data`` through ``cli.main``: exit 0 or 2 only."""
+    import contextlib
+    import io
+
+    from mocapinterp.cli import main as cli_main
+
+    src = folder / "mutant.c3d"
+    src.write_bytes(data)
+    commands = [["info", src], ["gaps", src, "--json"],
+                ["fill", src, "-o", folder / "f.c3d", "--method", "linear", "--force"],
+                ["fill", src, "-o", folder / "g.c3d", "--force"],
+                ["resample", src, "-o", folder / "r.c3d", "--frames", "7", "--force"]]
+    for argv in commands:
+        err = io.StringIO()
+        try:
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+                code = cli_main([str(a) for a in argv])
+        except SystemExit as exc:
+            code = exc.code
+        except Exception as exc:  # noqa: BLE001 - what we hunt for
+            return f"cli {argv[0]}: {type(exc).__name__}: {str(exc)[:80]}"
+        errors = [ln for ln in err.getvalue().splitlines() if ln.startswith("error: ")]
+        if code not in (0, 2) or (code == 2) != (len(errors) == 1):
+            return f"cli {argv[0]}: exit {code} with {len(errors)} error lines"
+        if code == 2 and argv[0] == "info":
+            return None  # unreadable: the others refuse the same way
+    return None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=20000, help="mutants to try (default 20000)")
@@ -85,6 +115,8 @@ def main(argv=None) -> int:
     ap.add_argument("--time-limit", type=float, default=2.0, help="seconds per read")
     ap.add_argument("--mem-limit", type=float, default=200.0, help="MB beyond the file size")
     ap.add_argument("--roundtrip", action="store_true", help="also write what reads, re-read")
+    ap.add_argument("--cli", type=int, default=0, metavar="N",
+                    help="every Nth mutant also goes through info/gaps/fill/resample")
     ap.add_argument("--save-failures", type=Path, default=None, metavar="DIR")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
@@ -137,6 +169,11 @@ def main(argv=None) -> int:
             problem = "over the memory limit"
         elif o.result == "trial" and args.roundtrip:
             problem = roundtrip(mocapinterp.read(name, _buf=mutant))
+        if problem is None and args.cli and n % args.cli == 0:
+            import tempfile
+
+            with tempfile.TemporaryDirectory() as d:
+                problem = cli_round(mutant, Path(d))
         tally["trial" if o.result == "trial" else "C3DError" if o.result == "C3DError"
               else "bug"] += 1
         if o.seconds > worst_t[0]:

@@ -576,3 +576,54 @@ def test_a_long_count_with_nothing_per_frame_is_not_believed(n, outcome):
         assert "POINT:LONG_FRAMES declares" in o.detail and "holds no data" in o.detail
     else:  # not a usable count: the header's 10 frames stand
         assert mocapinterp.read("x", _buf=_long_empty(n)).n_frames == 10
+
+
+# ------------------------------------------ regressions: what the fuzzer found
+def test_every_cut_inside_the_parameter_section():
+    """Found: a record whose pointer ran past a cut file raised IndexError/ValueError."""
+    data = mocapinterp.sample_path().read_bytes()
+    outcomes = {run_one(data[:cut]).result for cut in range(512, 5121, 11)}
+    assert outcomes <= {"trial", "C3DError"}, outcomes
+
+
+def test_a_group_with_the_impossible_id_minus_128():
+    """Found: group id -128 was accepted, and the writer then failed on int8 overflow."""
+    def edit(b, lay):
+        point = next(r for r in lay.records if r.group and r.name == "POINT")
+        b[point.pos + 1] = 0x80
+
+    data = _patched(edit)
+    t = mocapinterp.read("x", _buf=data)
+    assert "group POINT has the impossible id -128; gave it id 1" in t.warnings
+    assert t.labels[23] == "PV2" and t.points.shape == (450, 26, 3)
+    from mocapinterp.c3d._writer import encode
+
+    back = mocapinterp.read("y", _buf=b"".join(bytes(c) for c in encode(t)))
+    assert back.labels == t.labels and np.array_equal(back.missing, t.missing)
+
+
+def test_a_dec_parameter_holding_the_reserved_operand(tmp_path):
+    """Found: a DEC float parameter that decodes to NaN made the writer raise OverflowError
+    (a traceback from ``mocapinterp fill``); now it is a one-line refusal."""
+    from mocapinterp.cli import main
+
+    src = tmp_path / "dec.c3d"
+    mocapinterp.write(mocapinterp.read(mocapinterp.sample_path()), src, processor="dec")
+    raw = bytearray(src.read_bytes())
+    lay = describe(bytes(raw))
+    gen = next(r for r in lay.records if r.name == "GEN_SCALE" and r.owner == "ANALOG")
+    struct.pack_into("<HH", raw, gen.data_pos, 0x8000, 0)  # sign 1, exponent 0
+    src.write_bytes(bytes(raw))
+    t = mocapinterp.read(src)
+    assert np.isnan(t.parameters.get("ANALOG", "GEN_SCALE").scalar())
+    with pytest.raises(C3DError, match="not representable as a DEC"):
+        mocapinterp.write(t, tmp_path / "out.c3d")
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["fill", str(src), "-o", str(tmp_path / "out.c3d")])
+    assert code == 2 and err.getvalue().count("\n") == 1
+    assert err.getvalue().startswith(f"error: {tmp_path / 'out.c3d'}: cannot write: ")
+    assert not (tmp_path / "out.c3d").exists()

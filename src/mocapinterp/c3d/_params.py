@@ -186,7 +186,9 @@ class ParameterTree:
         key = name.upper()
         if key not in self.groups:
             used = {g.id for g in self.groups.values()}
-            gid = next(i for i in range(1, 128) if i not in used)
+            gid = next((i for i in range(1, 128) if i not in used), None)
+            if gid is None:
+                raise ValueError(f"cannot add group {key}: all 127 group ids are taken")
             self.groups[key] = Group(key, gid, description)
         return self.groups[key]
 
@@ -285,6 +287,7 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
     pos = start + 4
     overflow_noted = False
     seen: set[int] = set()
+    impossible: list[Group] = []
     while True:
         if pos + 2 > end_file:
             if pos < limit:
@@ -322,6 +325,9 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
                 warn.append(f"group {name} appears twice; kept the first")
             elif -gid in by_id:
                 warn.append(f"groups {by_id[-gid].name} and {name} share id {-gid}; kept the first")
+            elif gid == -128:
+                # No parameter can belong to id 128 (ids are signed bytes): a corrupt id.
+                impossible.append(g)
             else:
                 tree.groups[name] = g
                 by_id[-gid] = g
@@ -364,6 +370,20 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
         if pos >= limit:
             # Records start inside the declared section; what follows is data.
             break
+    orphans = sorted({gid for gid, _ in pending if gid not in by_id})
+    for g in impossible:
+        if g.name in tree.groups:
+            continue
+        # One corrupt group id and one set of parameters without a group: they belong.
+        free = orphans[0] if len(impossible) == 1 and len(orphans) == 1 else \
+            next((i for i in range(1, 128) if i not in by_id), None)
+        if free is None:
+            warn.append(f"group {g.name} has the impossible id -128; dropped it")
+            continue
+        warn.append(f"group {g.name} has the impossible id -128; gave it id {free}")
+        g.id = free
+        tree.groups[g.name] = g
+        by_id[free] = g
     for gid, p in pending:
         g = by_id.get(gid)
         if g is None:
