@@ -234,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true", help="replace an existing output")
     s.set_defaults(func=cmd_resample)
 
-    for mod in ("paper", "evaluate"):
+    for mod in ("paper", "evaluate", "batch"):
         try:
             m = importlib.import_module(f"{__package__}.{mod}")
         except ModuleNotFoundError as exc:
@@ -250,7 +250,8 @@ def _where(args: argparse.Namespace) -> str:
     f = getattr(args, "file", None)
     if f is None:
         files = getattr(args, "files", None)
-        f = files[0] if files else None
+        f = files[0] if files and len(files) == 1 else (getattr(args, "out_dir", None) or
+                                                        (files[0] if files else None))
     return str(f) if f is not None else "mocapinterp"
 
 
@@ -282,6 +283,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
         return 130
+    except Exception as exc:  # a bug of ours: still one line, never a traceback
+        if os.environ.get("MOCAPINTERP_DEBUG"):
+            raise
+        sys.stderr.write(f"error: {_where(args)}: internal error ({type(exc).__name__}: {exc}); "
+                         "please report it (MOCAPINTERP_DEBUG=1 shows the traceback)\n")
     return 2
 
 

@@ -1,0 +1,192 @@
+"""Batches: one command over many trials, on every core, one failure never stopping the rest.
+
+``mocapinterp batch fill|resample|info INPUT ... --out-dir DIR`` takes files and
+folders (searched for ``*.c3d``, recursively with ``--recursive``), runs the
+operation on each in its own process, writes each output (and, for ``fill``,
+its per-gap report) into ``DIR``, and a ``summary.csv`` with one row per input.
+A bad input gets its ``error: FILE: ...`` line and a row with the error; the
+others go on. The exit status is 2 when any input failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from ._validate import check_int
+from .c3d import C3DError, atomic_write_bytes
+
+__all__ = ["add_commands", "collect_inputs", "run_batch"]
+
+_SUMMARY_FIELDS = ["input", "output", "status", "frames", "markers", "gaps", "filled_gaps",
+                   "filled_samples", "message"]
+
+
+def collect_inputs(paths: list[str], *, recursive: bool = False) -> list[Path]:
+    """The C3D files named by ``paths`` (files as given; folders searched for ``*.c3d``).
+
+    Raises
+    ------
+    FileNotFoundError
+        When a path does not exist, or nothing is found.
+    """
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            pattern = "**/*" if recursive else "*"
+            out.extend(sorted(q for q in p.glob(pattern)
+                              if q.is_file() and q.suffix.lower() == ".c3d"))
+        elif p.exists():
+            out.append(p)
+        else:
+            raise FileNotFoundError(f"{p}: no such file or folder")
+    if not out:
+        raise FileNotFoundError(f"{', '.join(paths)}: no .c3d files found")
+    return out
+
+
+def _output_name(src: Path, inputs: list[Path]) -> str:
+    """A unique output name: the file name, or with its parent folder when names clash."""
+    names = [p.name.lower() for p in inputs]
+    if names.count(src.name.lower()) == 1:
+        return src.name
+    return f"{src.parent.name}__{src.name}"
+
+
+def _one(task: tuple) -> dict:
+    """Process one input (in a worker process); never raises."""
+    op, src, dst, options, force = task
+    from .c3d import read, write
+    from .fill import fill
+
+    row = {"input": src, "output": "", "status": "ok", "message": ""}
+    try:
+        t = read(src)
+        row.update(frames=t.n_frames, markers=t.n_markers)
+        if t.warnings:
+            row["message"] = "; ".join(t.warnings)
+        if op == "info":
+            from .gaps import find_gaps
+
+            row["gaps"] = len(find_gaps(t.points))
+            return row
+        if op == "fill":
+            out, report = fill(t, **options)
+            row.update(gaps=len(report), filled_gaps=sum(r.filled for r in report),
+                       filled_samples=int(out.filled.sum() - t.filled.sum()))
+            rep = json.dumps([r.as_dict() for r in report], indent=1) + "\n"
+            atomic_write_bytes(rep.encode(), Path(dst).with_suffix(".report.json"),
+                               overwrite=force)
+        else:
+            from .resample import resample
+
+            out = resample(t, **options)
+            row.update(frames=out.n_frames)
+        write(out, dst, overwrite=force)
+        row["output"] = dst
+    except (C3DError, ValueError, KeyError, OSError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        row.update(status="error", message=msg if msg.startswith(src) else f"{src}: {msg}")
+    except MemoryError:
+        row.update(status="error", message=f"{src}: not enough memory")
+    except Exception as exc:  # noqa: BLE001 - one trial's failure must not end the batch
+        row.update(status="error",
+                   message=f"{src}: internal error ({type(exc).__name__}: {exc}); please report")
+    return row
+
+
+def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs: int = 0,
+              force: bool = False) -> list[dict]:
+    """Run ``op`` ("fill", "resample" or "info") on every input; one summary row each.
+
+    Parameters
+    ----------
+    op : str
+    inputs : list of Path
+    out_dir : Path
+        Receives the outputs (created if needed).
+    options : dict
+        Keyword arguments of :func:`mocapinterp.fill` or :func:`mocapinterp.resample`.
+    jobs : int
+        Worker processes (0: one per core).
+
+    Examples
+    --------
+    >>> import mocapinterp, tempfile
+    >>> from pathlib import Path
+    >>> d = Path(tempfile.mkdtemp())
+    >>> rows = run_batch("fill", [mocapinterp.sample_path()], d, {"method": "cr"}, jobs=1)
+    >>> rows[0]["status"], rows[0]["filled_gaps"]
+    ('ok', 1)
+    """
+    jobs = check_int("jobs", jobs, minimum=0)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tasks = []
+    for src in inputs:
+        dst = str(out_dir / _output_name(src, inputs)) if op != "info" else ""
+        tasks.append((op, str(src), dst, options, force))
+    workers = jobs or os.cpu_count() or 1
+    if workers == 1 or len(tasks) == 1:
+        return [_one(t) for t in tasks]
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+        return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    inputs = collect_inputs(args.files, recursive=args.recursive)
+    out_dir = Path(args.out_dir)
+    summary = out_dir / "summary.csv"
+    if summary.exists() and not args.force:
+        raise C3DError(summary, "exists (use --force to replace the batch's outputs)")
+    if args.op == "fill":
+        options = {"method": args.method, "max_gap": args.max_gap, "max_error": args.max_error}
+    elif args.op == "resample":
+        options = {"frames": args.frames, "rate": args.rate, "method": args.method or "cr"}
+        if (args.frames is None) == (args.rate is None):
+            raise ValueError("batch resample needs exactly one of --frames and --rate")
+    else:
+        options = {}
+    rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force)
+    failed = [r for r in rows if r["status"] != "ok"]
+    for r in failed:
+        sys.stderr.write(f"error: {r['message']}\n")
+    text = _summary_csv(rows)
+    atomic_write_bytes(text.encode(), summary, overwrite=True)
+    print(f"{len(rows) - len(failed)} of {len(rows)} trials done, {len(failed)} failed; "
+          f"summary in {summary}")
+    return 2 if failed else 0
+
+
+def _summary_csv(rows: list[dict]) -> str:
+    import io
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=_SUMMARY_FIELDS, extrasaction="ignore",
+                       lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def add_commands(subparsers) -> None:
+    """Add ``batch`` to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "batch", help="fill, resample or summarise many trials on every core",
+        description=__doc__.splitlines()[0])
+    p.add_argument("op", choices=["fill", "resample", "info"])
+    p.add_argument("files", nargs="+", metavar="INPUT", help="C3D files or folders")
+    p.add_argument("--out-dir", required=True, metavar="DIR")
+    p.add_argument("--recursive", action="store_true", help="search folders recursively")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    p.add_argument("--method", default=None, help="fill or resample method")
+    p.add_argument("--max-gap", type=int, metavar="N", help="fill: longest gap to fill")
+    p.add_argument("--max-error", type=float, metavar="MM", help="fill: largest estimate")
+    p.add_argument("--frames", type=int, metavar="N", help="resample: frame count")
+    p.add_argument("--rate", type=float, metavar="HZ", help="resample: new rate")
+    p.add_argument("--force", action="store_true", help="replace existing outputs")
+    p.set_defaults(func=_cmd_batch)

@@ -1,0 +1,45 @@
+"""Batches: many trials, every core, a bad one never stopping the others."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+
+import mocapinterp
+from mocapinterp.cli import main
+
+
+def test_batch_fill_goes_on_past_a_bad_file(tmp_path, sample_path, capsys):
+    src = tmp_path / "in"
+    (src / "sub").mkdir(parents=True)
+    for name in ("a.c3d", "b.c3d", "sub/c.c3d"):
+        shutil.copy(sample_path, src / name)
+    (src / "broken.c3d").write_bytes(b"not a c3d file" * 100)
+    out = tmp_path / "out"
+    code = main(["batch", "fill", str(src), "--recursive", "--out-dir", str(out),
+                 "--method", "cr", "--jobs", "2"])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert captured.err.count("error: ") == 1 and "broken.c3d: not a C3D file" in captured.err
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["ok", "ok", "error", "ok"]
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert all(r["filled_gaps"] == "1" and r["filled_samples"] == "12" for r in ok)
+    for name in ("a.c3d", "b.c3d", "c.c3d", "a.report.json"):
+        assert (out / name).exists()
+    filled = mocapinterp.read(out / "a.c3d")
+    assert (filled.residuals[343:355, 23] == 0).all()
+    # a second run refuses to overwrite without --force
+    assert main(["batch", "fill", str(src), "--out-dir", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err
+
+
+def test_batch_resample_and_info(tmp_path, sample_path, capsys):
+    out = tmp_path / "out"
+    assert main(["batch", "resample", str(sample_path), "--out-dir", str(out),
+                 "--rate", "100"]) == 0
+    assert mocapinterp.read(out / sample_path.name).rate == 100.0
+    assert main(["batch", "info", str(sample_path), "--out-dir", str(tmp_path / "i")]) == 0
+    rows = list(csv.DictReader((tmp_path / "i" / "summary.csv").open()))
+    assert rows[0]["gaps"] == "12" and rows[0]["frames"] == "450"
+    capsys.readouterr()
