@@ -32,7 +32,8 @@ def rigid_cluster(n_frames=300, n_markers=6, seed=0):
 def low_rank(n_frames=240, n_markers=12, rank=4, seed=1):
     rng = np.random.default_rng(seed)
     t = np.linspace(0, 4, n_frames)
-    basis = np.stack([np.sin(2 * t), np.cos(3 * t), np.sin(5 * t + 1), np.cos(1.3 * t)], 1)[:, :rank]
+    basis = np.stack([np.sin(2 * t), np.cos(3 * t), np.sin(5 * t + 1), np.cos(1.3 * t)], 1)
+    basis = basis[:, :rank]
     return (basis @ rng.normal(scale=100.0, size=(rank, 3 * n_markers))).reshape(
         n_frames, n_markers, 3)
 

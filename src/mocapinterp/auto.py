@@ -265,18 +265,30 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         names = list(cset)
         per_gap = [errs[:, c] for c in range(len(cset))]
         # averages of the best three, two at a time, scored on the same validation fills
+        # (and of the two leading multi-marker methods: the incumbent when the
+        # validation gaps had to be shorter than the real one)
         top = [int(c) for c in np.argsort(score)[:3] if np.isfinite(score[c])]
-        for x_i in range(len(top)):
-            for y_i in range(x_i + 1, len(top)):
-                a_, b_ = top[x_i], top[y_i]
-                e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
-                               for j in range(starts.size)])
-                if vlen < length:
-                    e2 = e2 * max(grow[a_], grow[b_])
-                names.append(f"{cset[a_]}+{cset[b_]}")
-                per_gap.append(e2)
-                score = np.append(score, e2.mean())
-        best = _select(score, per_gap, tolerance, wins)
+        pairs = [(top[x], top[y]) for x in range(len(top)) for y in range(x + 1, len(top))]
+        lead = [c for c in range(len(cset)) if cset[c] in multi and np.isfinite(score[c])][:2]
+        if len(lead) == 2 and tuple(lead) not in pairs and tuple(lead[::-1]) not in pairs:
+            pairs.append(tuple(lead))
+        incumbent = 0
+        for a_, b_ in pairs:
+            e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
+                           for j in range(starts.size)])
+            if vlen < length:
+                e2 = e2 * max(grow[a_], grow[b_])
+            if len(lead) == 2 and {a_, b_} == set(lead):
+                incumbent = len(names)
+            names.append(f"{cset[a_]}+{cset[b_]}")
+            per_gap.append(e2)
+            score = np.append(score, e2.mean())
+        if vlen < length and incumbent:
+            order = [incumbent] + [c for c in range(len(names)) if c != incumbent]
+            b = _select(score[order], [per_gap[c] for c in order], tolerance, wins)
+            best = order[b]
+        else:
+            best = _select(score, per_gap, tolerance, wins)
         if not np.isfinite(score[best]):
             reasons.append("auto: no candidate could fill the validation gaps")
             how.append(None)

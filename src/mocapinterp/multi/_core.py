@@ -103,6 +103,41 @@ def choose_donors(vis: np.ndarray, m: int, gs: int, ge: int, *, min_cover: float
     return donors, rows
 
 
+def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
+                   keep: float = 0.6, min_rows: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Donors for a low-rank fill: the nearest markers first, as long as enough frames stay.
+
+    Candidates are visible over the gap and its boundary samples. They are taken in
+    order of their median distance to marker ``m``; one is skipped when it would leave
+    fewer than ``keep`` of ``m``'s visible frames (and at least ``min_rows``) with every
+    chosen donor visible. Returns the donors and those training frames.
+    """
+    n = vis.shape[0]
+    lo, hi = max(gs - 1, 0), min(ge + 1, n)
+    cand = vis[lo:hi].all(axis=0)
+    cand[m] = False
+    train = vis[:, m].copy()
+    train[gs:ge] = False
+    idx = np.flatnonzero(cand)
+    if not train.any() or idx.size == 0:
+        return np.zeros(0, np.int64), np.zeros(n, bool)
+    both = train[:, None] & vis[:, idx]
+    d = np.linalg.norm(w[:, idx] - w[:, m][:, None], axis=2)
+    with np.errstate(invalid="ignore"):
+        dist = np.nanmedian(np.where(both, d, np.nan), axis=0)
+    dist[~np.isfinite(dist)] = np.inf
+    order = idx[np.argsort(dist, kind="stable")]
+    need = max(keep * train.sum(), min(min_rows, train.sum()))
+    rows = train.copy()
+    chosen = []
+    for j in order:
+        new = rows & vis[:, j]
+        if new.sum() >= need:
+            rows = new
+            chosen.append(j)
+    return np.array(chosen, np.int64), rows
+
+
 def _pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int) -> np.ndarray | None:
     """Pin a reconstruction of the gap ``pred[gs:ge]`` to the observed ends; None if impossible.
 
@@ -250,9 +285,9 @@ def fill_pattern(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
 
 def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: float = 1e-8,
-                    power: float = 2.0, min_cover: float = 0.9):
+                    power: float = 2.0, keep: float = 0.6, per_comp: int = 3):
     """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason)."""
-    donors, rows = choose_donors(vis, m, gs, ge, min_cover=min_cover)
+    donors, rows = nearest_donors(w, vis, m, gs, ge, keep=keep)
     n_train = int(rows.sum())
     if donors.size == 0:
         return None, "pca needs a donor marker visible throughout the gap"
@@ -280,7 +315,7 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     u_, s_, vt = np.linalg.svd(z[tr], full_matrices=False)
     energy = np.cumsum(s_**2) / max(float((s_**2).sum()), 1e-300)
     k = int(np.searchsorted(energy, var_keep) + 1)
-    k = max(1, min(k, s_.size, max(1, n_train // 3)))
+    k = max(1, min(k, s_.size, max(1, n_train // per_comp)))
     if ridge == "cv":
         pred_use = _ridge_cv(z, tr, yr, s_, vt) + cen
     else:
