@@ -1,0 +1,142 @@
+"""auto: chooses only among what it validated, fills exactly what is exact, says how it knows."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mocapinterp import auto as A
+from mocapinterp.gaps import GapSet, find_gaps
+from mocapinterp.interp._single import FillerResult
+
+
+def cluster(n_frames=400, seed=0):
+    """Four markers of a rigid cluster translating and rotating slowly, plus a far one."""
+    rng = np.random.default_rng(seed)
+    shape = rng.normal(scale=60.0, size=(5, 3))
+    t = np.linspace(0, 4, n_frames)
+    a = 0.6 * np.sin(1.5 * t)
+    c, s, z, o = np.cos(a), np.sin(a), 0 * t, 1 + 0 * t
+    rot = np.stack([np.stack([c, -s, z], 1), np.stack([s, c, z], 1), np.stack([z, z, o], 1)], 1)
+    trans = np.stack([500 * t, 30 * np.sin(3 * t), 900 + 0 * t], 1)
+    return np.einsum("tij,mj->tmi", rot, shape) + trans[:, None]
+
+
+def test_validation_starts_are_near_valid_and_disjoint():
+    v = np.ones(300, bool)
+    v[100:120] = False
+    v[150:152] = False
+    starts = A.validation_starts(v, 100, 120, 4)
+    assert starts.size == 4
+    for s in starts:
+        assert v[s - 3:s + 20 + 3].all()
+    assert all(abs(a - b) >= 20 for i, a in enumerate(starts) for b in starts[i + 1:])
+    assert np.abs(starts - 100).max() < 120
+
+
+def test_validation_starts_none_when_no_room():
+    v = np.zeros(50, bool)
+    v[:10] = True
+    assert A.validation_starts(v, 10, 50, 3).size == 0
+
+
+def test_line_is_filled_exactly_with_a_zero_estimate():
+    t = np.arange(300.0)[:, None]
+    p = np.stack([np.hstack([t, 2 * t, 0 * t + k]) for k in range(4)], 1)
+    truth = p.copy()
+    p[100:110, 0] = np.nan
+    p[200:240, 2] = np.nan
+    gaps = find_gaps(p)
+    res = A.fill_auto(p, gaps, rate=100.0, jobs=1)
+    frames, markers, _ = gaps.sample_index()
+    np.testing.assert_allclose(res.values, truth[frames, markers], atol=1e-6)
+    assert res.reasons == [None, None]
+    np.testing.assert_allclose(res.estimate, 0.0, atol=1e-6)
+    assert all("validation: 5 hidden" in h for h in res.estimate_how)
+
+
+def test_rigid_cluster_is_filled_exactly():
+    truth = cluster()
+    p = truth.copy()
+    p[150:230, 1] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=100.0)
+    np.testing.assert_allclose(res.values, truth[150:230, 1], atol=1e-5)
+    assert res.estimate[0] < 1e-4
+
+
+def test_never_picks_a_method_it_did_not_validate(monkeypatch):
+    """A candidate that fails every validation but would happily fill must never be used."""
+    calls: list[tuple[str, bool]] = []
+    funcs = A._funcs()
+    real = {}
+
+    def wrap(name, func):
+        def inner(points, gaps, **kw):
+            validation = points is not real["points"]
+            calls.append((name, validation))
+            if name == "linear" and validation:  # refuses every validation gap
+                n = int(gaps.length.sum())
+                return FillerResult(np.full((n, 3), np.nan), ["refused"] * len(gaps))
+            return func(points, gaps, **kw)
+        return inner
+
+    monkeypatch.setattr(A, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
+    t = np.arange(200.0)[:, None]
+    p = np.stack([np.hstack([t, 0 * t, 0 * t + k]) for k in range(4)], 1)
+    p[80:85, 0] = np.nan
+    real["points"] = p
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("linear", "hermite"), jobs=1)
+    validated = {n for n, v in calls if v and n != "linear"}
+    for u in res.used:
+        assert set(u.split("+")) <= validated
+    real_calls = {n for n, v in calls if not v}
+    assert real_calls <= validated
+
+
+def test_edge_gaps_use_only_multi_marker_methods():
+    truth = cluster()
+    p = truth.copy()
+    p[:40, 2] = np.nan
+    p[370:, 3] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=100.0)
+    for u in res.used:
+        assert set(u.split("+")) <= {"pca", "rigid", "pattern"}
+    np.testing.assert_allclose(res.values[:40], truth[:40, 2], atol=1e-4)
+
+
+def test_single_marker_only_candidates_leave_edge_gaps():
+    p = cluster()
+    p[:40, 2] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("hermite",))
+    assert "no candidate that uses other markers" in res.reasons[0]
+    assert np.isnan(res.values).all() and res.used == [None]
+
+
+def test_no_room_to_validate_is_said():
+    p = cluster(n_frames=60)
+    p[:, 0] = np.nan
+    p[20:22, 0] = 1.0  # two lonely samples, then the gap, nothing after to validate on
+    p[22:58, 0] = np.nan
+    gaps = GapSet(np.array([0]), np.array([22]), np.array([58]), 60)
+    res = A.fill_auto(p, gaps, rate=100.0)
+    assert res.reasons[0].startswith("auto: no valid stretch")
+
+
+def test_two_processes_give_the_same_result():
+    truth = cluster(n_frames=300)
+    p = truth.copy()
+    rng = np.random.default_rng(3)
+    for m in range(5):
+        for s in rng.choice(np.arange(20, 260, 30), 3, replace=False):
+            p[s:s + rng.integers(1, 12), m] = np.nan
+    gaps = find_gaps(p)
+    one = A.fill_auto(p, gaps, rate=100.0, jobs=1)
+    two = A.fill_auto(p, gaps, rate=100.0, jobs=2)
+    np.testing.assert_array_equal(one.values, two.values)
+    assert one.used == two.used and one.reasons == two.reasons
+
+
+def test_unknown_candidate_is_refused():
+    p = cluster(n_frames=50)
+    with pytest.raises(ValueError, match="unknown candidate 'nope'"):
+        A.fill_auto(p, find_gaps(p), candidates=("nope",))

@@ -1,0 +1,145 @@
+"""The evaluation harness: reproducible positions inside valid data, honest statistics, CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mocapinterp import evaluate as E
+
+SAMPLE = files("mocapinterp") / "data" / "Eb015pi.c3d"
+CORPUS = Path(os.environ.get("MOCAPINTERP_CORPUS",
+                             Path(__file__).parents[1] / "../shared/data/c3d"))
+
+
+def test_positions_are_inside_valid_data_with_margin():
+    rng = np.random.default_rng(0)
+    valid = rng.random((500, 6)) > 0.02
+    g = E.hide_positions(valid, 7, 40, 3, np.random.default_rng(1))
+    assert len(g) == 40
+    for m, s, e in zip(g.marker, g.start, g.stop, strict=True):
+        assert e - s == 7 and valid[s - 3:e + 3, m].all()
+
+
+def test_positions_are_reproducible_and_seeded():
+    valid = np.ones((300, 4), bool)
+    a = E.hide_positions(valid, 5, 10, 2, E._rng_for(0, "x", 5))
+    b = E.hide_positions(valid, 5, 10, 2, E._rng_for(0, "x", 5))
+    c = E.hide_positions(valid, 5, 10, 2, E._rng_for(1, "x", 5))
+    assert a.start.tolist() == b.start.tolist() and a.marker.tolist() == b.marker.tolist()
+    assert a.start.tolist() != c.start.tolist()
+
+
+def test_targets_restrict_the_markers():
+    valid = np.ones((100, 3), bool)
+    g = E.hide_positions(valid, 5, 30, 2, np.random.default_rng(0),
+                         np.array([False, True, False]))
+    assert set(g.marker.tolist()) == {1}
+
+
+def test_too_long_gives_no_positions():
+    assert len(E.hide_positions(np.ones((10, 2), bool), 9, 5, 2, np.random.default_rng(0))) == 0
+
+
+def test_exact_method_scores_zero_and_stats_are_right():
+    t = np.arange(400.0)[:, None]
+    pts = np.stack([np.hstack([t, -t, 0 * t + k]) for k in range(3)], 1)
+    trial = E.EvalTrial("line", pts, 100.0, ["a", "b", "c"], np.ones(3, bool))
+    methods = E.available_methods()
+    recs = E.evaluate_trial(trial, [5, 20], {"linear": methods["linear"]}, per_length=8)
+    assert len(recs) == 16
+    assert max(r["rmse"] for r in recs) < 1e-9
+    s = E.summarise(recs)
+    assert {r["length"] for r in s["pooled"]} == {5, 20}
+    assert all(r["n"] == 8 and r["median"] < 1e-9 for r in s["pooled"])
+
+
+def test_stats_of_known_errors():
+    recs = [dict(file="f", method="m", length=1, rmse=float(r), max_error=2.0 * r,
+                 estimate=float(e), used=None, seconds=0.0)
+            for r, e in [(1, 1.5), (2, 5), (3, 3), (4, float("nan")), (float("nan"), 1)]]
+    (row,) = E.summarise(recs)["pooled"]
+    assert row["n"] == 5 and row["n_unfilled"] == 1
+    assert row["median"] == 2.5 and row["mean"] == 2.5 and row["median_max"] == 5.0
+    assert row["p90"] == pytest.approx(3.7)
+    assert row["estimate_within_2x"] == pytest.approx(2 / 3)
+
+
+def test_evaluate_the_bundled_trial():
+    r = E.evaluate([SAMPLE], lengths=[0.1, 0.5], methods=["linear", "pca"], per_length=6)
+    rows = {(x["method"], x["length"]): x for x in r["pooled"]}
+    assert set(rows) == {("linear", 0.1), ("linear", 0.5), ("pca", 0.1), ("pca", 0.5)}
+    assert all(x["n"] == 6 and np.isfinite(x["median"]) for x in rows.values())
+    # the other markers know better than a straight line over half a second
+    assert rows[("pca", 0.5)]["median"] < rows[("linear", 0.5)]["median"]
+    again = E.evaluate([SAMPLE], lengths=[0.1, 0.5], methods=["linear", "pca"], per_length=6)
+    assert [x["rmse"] for x in again["records"]] == [x["rmse"] for x in r["records"]]
+
+
+@pytest.mark.parametrize(("kw", "msg"), [
+    (dict(methods=["nope"]), "unknown method 'nope'"),
+    (dict(per_length=0), "per_length must be at least 1"),
+    (dict(lengths=[-1.0]), "lengths must be a finite number greater than 0"),
+    (dict(lengths=[0.1], frames=[3]), "not both"),
+])
+def test_bad_parameters(kw, msg):
+    with pytest.raises(ValueError, match=msg):
+        E.evaluate([SAMPLE], **kw)
+
+
+def _parser():
+    p = argparse.ArgumentParser()
+    sub = p.add_subparsers()
+    E.add_commands(sub)
+    return p
+
+
+def test_cli_json_csv_table_and_plot(tmp_path, capsys):
+    base = ["evaluate", str(SAMPLE), "--frames", "3", "--methods", "linear", "hermite",
+            "--per-length", "4"]
+    args = _parser().parse_args(base + ["--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {r["method"] for r in out["pooled"]} == {"linear", "hermite"}
+    assert out["unit"] == "frames"
+    args = _parser().parse_args(base + ["--csv"])
+    args.func(args)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("scope,file,method,length") and len(lines) == 1 + 2 + 2
+    png = tmp_path / "p.png"
+    args = _parser().parse_args(base + ["--plot", str(png)])
+    args.func(args)
+    assert "median" in capsys.readouterr().out and png.stat().st_size > 1000
+    args = _parser().parse_args(base + ["--plot", str(png)])
+    with pytest.raises(ValueError, match="--force"):
+        args.func(args)
+
+
+def test_cli_json_and_csv_exclude_each_other():
+    with pytest.raises(SystemExit):
+        _parser().parse_args(["evaluate", "x.c3d", "--json", "--csv"])
+
+
+def test_cli_missing_file():
+    args = _parser().parse_args(["evaluate", "/nonexistent/x.c3d"])
+    with pytest.raises(ValueError, match="no such file"):
+        args.func(args)
+    assert args.file == "/nonexistent/x.c3d"
+
+
+@pytest.mark.corpus
+def test_auto_on_a_real_trial_it_has_never_seen():
+    path = CORPUS / "codamotion_gaitwands_19970212.c3d"
+    if not path.is_file():
+        pytest.skip(f"corpus not found at {CORPUS} (set MOCAPINTERP_CORPUS)")
+    r = E.evaluate([path], lengths=[0.05], methods=["auto", "linear"], per_length=5)
+    rows = {x["method"]: x for x in r["pooled"]}
+    assert rows["auto"]["n_unfilled"] == 0
+    assert rows["auto"]["median"] <= rows["linear"]["median"]
+    assert "estimate_within_2x" in rows["auto"]
