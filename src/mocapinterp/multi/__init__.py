@@ -1,0 +1,17 @@
+"""Multi-marker gap fillers (``rigid``, ``pattern``, ``pca``): see :mod:`._core`."""
+
+from ._core import MULTI_METHODS, fill_pattern, fill_pca, fill_rigid, kabsch
+
+__all__ = ["MULTI_METHODS", "fill_pattern", "fill_pca", "fill_rigid", "kabsch"]
+
+
+def _register() -> None:
+    try:
+        from ..fill import register_filler
+    except ImportError:  # pragma: no cover - fill.py not there
+        return
+    for name, (func, desc) in MULTI_METHODS.items():
+        register_filler(name, func, multi_marker=True, description=desc)
+
+
+_register()
