@@ -293,8 +293,12 @@ def test_a_large_write_killed_from_outside(tmp_path, with_old):
         p = _child(tmp_path, out, "normal", frames=frames, markers=20)
         deadline = time.monotonic() + 120
         while p.poll() is None and time.monotonic() < deadline:
-            parts = [q for q in tmp_path.iterdir() if q.name.endswith(".part")]
-            if parts and parts[0].stat().st_size > 0:
+            try:
+                growing = any(q.stat().st_size > 0 for q in tmp_path.iterdir()
+                              if q.name.endswith(".part"))
+            except FileNotFoundError:  # renamed between listing and stat
+                growing = False
+            if growing:
                 p.send_signal(signal.SIGKILL)
                 caught = True
                 break
