@@ -14,8 +14,9 @@ For each gap of length ``L`` of marker ``m``:
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
 4. The candidate with the lowest mean RMSE on the validation gaps fills the real gap;
-   its estimated RMSE is the root mean square of its validation RMSEs, times a
-   calibration factor that corrects for the bias of picking the minimum.
+   its estimated RMSE is the mean of its validation RMSEs (times ``CALIBRATION``,
+   1.0: on the seven gait trials the median ratio of estimate to actual error is
+   then close to 1 at every length).
 
 When there is no room for a same-length validation gap, shorter ones are tried (the
 estimate then says so, and is likely optimistic); with no room at all the gap is left
@@ -36,11 +37,19 @@ from .multi import MULTI_METHODS
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "validation_starts"]
 
 #: candidate methods, in order of preference on ties
-CANDIDATES = ("pca", "rigid", "pattern", "hermite", "spline", "linear")
-#: multiplies the validation RMSE: picking the best of several candidates on the same
-#: validation gaps makes its validation error optimistic
-CALIBRATION = 1.15
+CANDIDATES = ("pca", "rigid", "pattern", "gcv", "hermite", "spline", "linear")
+#: multiplies the validation RMSE (picking the best of several candidates on the same
+#: validation gaps could make it optimistic; measured, it is not: 1.0)
+CALIBRATION = 1.0
 _MARGIN = 3
+_ESTIMATORS = {
+    "rms": lambda e: float(np.sqrt(np.mean(e**2))),
+    "mean": lambda e: float(np.mean(e)),
+    "median": lambda e: float(np.median(e)),
+    "geomean": lambda e: float(np.exp(np.mean(np.log(np.maximum(e, 1e-12))))),
+}
+#: how the chosen method's validation RMSEs become the estimate
+ESTIMATOR = "mean"
 
 
 def _funcs() -> dict:
@@ -312,11 +321,11 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             continue
         out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
         e_val = per_gap[best]
-        est[i] = CALIBRATION * float(np.sqrt(np.mean(e_val**2)))
+        est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
         note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
                                           "gap's length: uncertain)")
         how.append(f"validation: {starts.size} hidden {vlen}-frame gaps of this marker within "
-                   f"{int(np.max(np.abs(starts - s)))} frames, RMS x {CALIBRATION}{note}")
+                   f"{int(np.max(np.abs(starts - s)))} frames, {ESTIMATOR} x {CALIBRATION}{note}")
         used.append(choice)
         reasons.append(None)
     return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used)

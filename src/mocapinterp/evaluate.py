@@ -166,9 +166,11 @@ def hide_positions(valid: np.ndarray, length: int, n: int, margin: int, rng: np.
 def available_methods() -> dict[str, Callable]:
     """Name -> filler of every registered method (fill registry plus this package's own)."""
     out: dict[str, Callable] = {}
-    try:
-        from . import fill as _fill  # type: ignore[attr-defined]
-    except ImportError:
+    import importlib
+
+    try:  # the module, not the ``fill`` function the package exports under that name
+        _fill = importlib.import_module(f"{__package__}.fill")
+    except ImportError:  # pragma: no cover
         _fill = None
     if _fill is not None:
         load = getattr(_fill, "_load_methods", None)

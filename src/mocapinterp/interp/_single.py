@@ -38,6 +38,7 @@ __all__ = [
     "fill_linear",
     "fill_pchip",
     "fill_spline",
+    "gcv_smooth",
     "hermite_segments",
 ]
 
@@ -311,14 +312,84 @@ def fill_akima(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     return _run_per_gap(points, gaps, window, 2, _scipy_fit("akima"))
 
 
+_GCV_LAMBDAS = np.logspace(-3, 6, 37)
+
+
+def _penalty_banded(n: int, lam: float) -> np.ndarray:
+    """Upper banded form (3 x n) of ``lam * D2' D2`` (second differences), for solveh_banded."""
+    ab = np.zeros((3, n))
+    diag = np.full(n, 6.0)
+    diag[[0, -1]] = 1.0
+    if n > 2:
+        diag[[1, -2]] = 5.0
+    off1 = np.full(n - 1, -4.0)
+    off1[[0, -1]] = -2.0
+    ab[2] = diag
+    ab[1, 1:] = off1
+    ab[0, 2:] = 1.0
+    return ab * lam
+
+
+def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
+    """Discrete cubic smoothing spline through samples ``y`` at integer frames ``t``, at ``tg``.
+
+    Minimises ``sum (y - z)^2 + lam * sum (second difference of z)^2`` over every frame
+    from ``t.min()`` to ``t.max()`` (the Whittaker-Henderson smoother: inside a gap its
+    solution is a cubic, as for a cubic smoothing spline). ``lam`` is chosen per
+    coordinate by generalised cross-validation on the observed samples (with long gaps
+    shortened to 20 frames for the choice), then the full problem is solved as a banded
+    system.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.r_[0:10, 14:24]; y = np.stack([t, 2.0 * t, 0 * t], 1)
+    >>> np.round(gcv_smooth(t, y, np.arange(10, 14))[:, 1], 6).tolist()
+    [20.0, 22.0, 24.0, 26.0]
+    """
+    from scipy.linalg import solveh_banded
+
+    t = np.asarray(t, np.int64)
+    t0 = int(t.min())
+    # lambda by GCV on a compact version (gaps longer than 20 frames shortened)
+    steps = np.diff(t)
+    tc = np.concatenate([[0], np.cumsum(np.minimum(steps, 21))])
+    nc = int(tc[-1]) + 1
+    w = np.zeros(nc)
+    w[tc] = 1.0
+    yc = np.zeros((nc, y.shape[1]))
+    yc[tc] = y
+    d = np.diff(np.eye(nc), 2, axis=0)
+    a = np.diag(w)[None] + _GCV_LAMBDAS[:, None, None] * (d.T @ d)[None]
+    hat = np.linalg.inv(a)[:, tc][:, :, tc]  # G x m x m: maps observed y to fitted
+    z = hat @ y  # G x m x 3
+    rss = ((z - y[None]) ** 2).sum(axis=1)
+    m = tc.size
+    tr = np.trace(hat, axis1=1, axis2=2)
+    g = m * rss / np.maximum(m - tr, 1e-9)[:, None] ** 2
+    best = np.argmin(g, axis=0)
+    # the full problem, one banded solve per coordinate
+    n = int(t.max()) - t0 + 1
+    wf = np.zeros(n)
+    wf[t - t0] = 1.0
+    out = np.empty((tg.size, y.shape[1]))
+    for c in range(y.shape[1]):
+        ab = _penalty_banded(n, float(_GCV_LAMBDAS[best[c]]))
+        ab[2] += wf
+        rhs = np.zeros(n)
+        rhs[t - t0] = y[:, c]
+        out[:, c] = solveh_banded(ab, rhs)[tg - t0]
+    return out
+
+
 def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
              labels: list[str] | None = None, window: int = 12) -> FillerResult:
     """Cubic smoothing spline with the smoothing chosen by generalised cross-validation.
 
-    The spline (in the spirit of Woltring's GCVSPL; here scipy's
-    ``make_smoothing_spline``) is fitted to up to ``window`` valid samples on each
-    side and evaluated inside the gap. It suits noisy data where an interpolating
-    spline would follow the noise at the gap's edges.
+    In the spirit of Woltring's GCVSPL: up to ``window`` valid samples on each side are
+    smoothed by :func:`gcv_smooth` (a discrete cubic smoothing spline on the frame grid,
+    its smoothing chosen per coordinate by GCV), which also bridges the gap. It suits
+    noisy data where an interpolating spline would follow the noise at the gap's edges.
 
     Examples
     --------
@@ -329,17 +400,11 @@ def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     [30.0, 33.0, 36.0, 39.0]
     """
     points = _check(points, gaps)
-    from scipy.interpolate import make_smoothing_spline
 
     def fit(t, y, tg, col):
         if t.size < 5:
             return _scipy_fit("spline")(t, y, tg, col)
-        # centre and scale so GCV works on well-conditioned numbers
-        mu = y.mean(axis=0)
-        sd = y.std(axis=0)
-        sd[sd == 0] = 1.0
-        f = make_smoothing_spline(t.astype(float), (y - mu) / sd, axis=0)
-        return f(tg.astype(float)) * sd + mu
+        return gcv_smooth(t, y, tg)
 
     return _run_per_gap(points, gaps, window, 2, fit)
 
