@@ -248,32 +248,40 @@ USAGE = {
     "fill unknown method": (["fill", SAMPLE, "-o", "{out}", "--method", "nope"],
                             ["nope", "cr", "linear", "spline"]),
     "fill negative max-gap": (["fill", SAMPLE, "-o", "{out}", "--max-gap", "-3"],
-                              ["max_gap", "-3"]),
-    "fill zero max-gap": (["fill", SAMPLE, "-o", "{out}", "--max-gap", "0"], ["max_gap"]),
+                              ["max_gap must be at least 1, got -3"]),
+    "fill zero max-gap": (["fill", SAMPLE, "-o", "{out}", "--max-gap", "0"],
+                          ["max_gap must be at least 1, got 0"]),
     "fill text max-gap": (["fill", SAMPLE, "-o", "{out}", "--max-gap", "ten"], ["ten"]),
     "fill unknown marker": (["fill", SAMPLE, "-o", "{out}", "--markers", "PV2", "NOPE"],
                             ["NOPE", "PV2", "RFT1"]),
     "fill negative max-error": (["fill", SAMPLE, "-o", "{out}", "--max-error", "-1"],
-                                ["max_error"]),
+                                ["max_error must be a finite number greater than 0"]),
     "fill extrapolate single": (["fill", SAMPLE, "-o", "{out}", "--method", "cr",
                                  "--extrapolate"], ["cannot extrapolate", "pca"]),
     "gaps unknown marker": (["gaps", SAMPLE, "--marker", "NOPE"], ["NOPE", "PV2"]),
-    "resample rate 0": (["resample", SAMPLE, "-o", "{out}", "--rate", "0"], ["rate"]),
-    "resample rate negative": (["resample", SAMPLE, "-o", "{out}", "--rate", "-50"], ["rate"]),
-    "resample rate nan": (["resample", SAMPLE, "-o", "{out}", "--rate", "nan"], ["rate"]),
-    "resample frames 1": (["resample", SAMPLE, "-o", "{out}", "--frames", "1"], ["frames"]),
-    "resample frames 0": (["resample", SAMPLE, "-o", "{out}", "--frames", "0"], ["frames"]),
+    "resample rate 0": (["resample", SAMPLE, "-o", "{out}", "--rate", "0"],
+                        ["rate must be a finite number greater than 0, got 0"]),
+    "resample rate negative": (["resample", SAMPLE, "-o", "{out}", "--rate", "-50"],
+                               ["rate must be a finite number greater than 0, got -50"]),
+    "resample rate nan": (["resample", SAMPLE, "-o", "{out}", "--rate", "nan"],
+                          ["rate must be a finite number greater than 0, got nan"]),
+    "resample frames 1": (["resample", SAMPLE, "-o", "{out}", "--frames", "1"],
+                          ["frames must be at least 2, got 1"]),
+    "resample frames 0": (["resample", SAMPLE, "-o", "{out}", "--frames", "0"],
+                          ["frames must be at least 2, got 0"]),
     "resample unknown method": (["resample", SAMPLE, "-o", "{out}", "--frames", "100",
                                  "--method", "nope"], ["nope", "cr", "bp", "cmp"]),
     "resample no frames or rate": (["resample", SAMPLE, "-o", "{out}"], ["--frames", "--rate"]),
     "compare unknown marker": (["compare", SAMPLE, "--marker", "NOPE", "--frames", "100"],
                                ["NOPE", "PV2"]),
-    "compare frames 1": (["compare", SAMPLE, "--marker", "PV2", "--frames", "1"], ["frames"]),
+    "compare frames 1": (["compare", SAMPLE, "--marker", "PV2", "--frames", "1"],
+                         ["frames must be at least 2, got 1"]),
     "compare unknown method": (["compare", SAMPLE, "--marker", "PV2", "--frames", "100",
                                 "--methods", "nope"], ["nope", "cr"]),
     "evaluate unknown method": (["evaluate", SAMPLE, "--methods", "nope", "--frames", "5"],
                                 ["nope", "linear"]),
-    "evaluate frames 0": (["evaluate", SAMPLE, "--frames", "0"], ["0"]),
+    "evaluate frames 0": (["evaluate", SAMPLE, "--frames", "0"],
+                          ["frames must be at least 1, got 0"]),
     "unknown command": (["frobnicate", SAMPLE], ["frobnicate"]),
     "no command": ([], ["COMMAND"]),
 }
@@ -307,3 +315,29 @@ def test_python_dash_m_runs_a_command():
 def test_corpus_location_is_reported_when_absent(monkeypatch, tmp_path):
     monkeypatch.setenv("MOCAPINTERP_CORPUS", str(tmp_path / "nowhere"))
     assert corpus_dir() == tmp_path / "nowhere"
+
+
+# ------------------------------------------------------------------ batch
+@pytest.mark.parametrize("bad", BAD)
+def test_batch_on_bad_input(tmp_path, bad_inputs, bad):
+    """batch: one error line per failed trial, a summary on stdout, exit 2, no C3D output."""
+    path, needle = bad_inputs[bad]
+    needle = {"missing": "no such file", "directory": "no .c3d files found"}.get(bad, needle)
+    out = tmp_path / "out"
+    code, text, err = cli(["batch", "fill", path, "--out-dir", out, "--jobs", "1"])
+    line = assert_one_error(code, text, err, needle)
+    assert line.startswith(f"error: {path}: "), line
+    assert not [p for p in out.rglob("*.c3d")] if out.exists() else True
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["fill", "--method", "nope"], "unknown method 'nope'; choose one of: "),
+    (["fill", "--max-gap", "-2"], "max_gap must be at least 1, got -2"),
+    (["resample", "--rate", "0"], "rate must be a finite number greater than 0, got 0"),
+    (["resample", "--frames", "1"], "frames must be at least 2, got 1"),
+])
+def test_batch_bad_usage(tmp_path, argv, needle):
+    out = tmp_path / "out"
+    code, text, err = cli(["batch", argv[0], SAMPLE, "--out-dir", out, "--jobs", "1", *argv[1:]])
+    assert_one_error(code, text, err, needle)
+    assert not [p for p in out.rglob("*.c3d")] if out.exists() else True
