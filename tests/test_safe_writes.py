@@ -72,6 +72,10 @@ COMMANDS = {
     "compare": ["compare", "{in}", "--marker", "PV2", "--frames", "100", "200"],
     "evaluate": ["evaluate", "{in}", "--frames", "5", "--per-length", "3",
                  "--methods", "linear", "spline"],
+    "batch-fill": ["batch", "fill", "{in}", "--out-dir", "{out}/b", "--jobs", "1"],
+    "batch-resample": ["batch", "resample", "{in}", "--out-dir", "{out}/c", "--jobs", "1",
+                       "--frames", "100"],
+    "batch-info": ["batch", "info", "{in}", "--out-dir", "{out}/d", "--jobs", "1"],
     "fill-refused": ["fill", "{in}", "-o", "{in}"],
     "fill-forced-elsewhere": ["fill", "{in}", "-o", "{out}/forced.c3d", "--force"],
 }
@@ -90,7 +94,7 @@ def test_the_input_is_never_modified(tmp_path, inp, command):
     assert code == (2 if command == "fill-refused" else 0), err
     assert sha(inp) == before and inp.stat().st_mtime_ns == mtime
     assert sorted(p.name for p in inp.parent.iterdir()) == ["trial.c3d"]  # nothing beside it
-    assert not [p for p in out.iterdir() if p.name.endswith(".part")]
+    assert not [p for p in out.rglob("*") if p.name.endswith(".part")]
 
 
 @pytest.mark.slow
