@@ -627,3 +627,35 @@ def test_a_dec_parameter_holding_the_reserved_operand(tmp_path):
     assert code == 2 and err.getvalue().count("\n") == 1
     assert err.getvalue().startswith(f"error: {tmp_path / 'out.c3d'}: cannot write: ")
     assert not (tmp_path / "out.c3d").exists()
+
+
+def _tiny_records_file(n_records: int) -> bytes:
+    """A valid-looking file whose parameter section is ``n_records`` tiny byte parameters."""
+    recs = bytearray(bytes([5, 0xFF]) + b"POINT" + struct.pack("<h", 3) + b"\x00")
+    for k in range(n_records):
+        name = f"P{k:06d}".encode()
+        body = bytes([1, 0, 7, 0])  # type 1 (byte), no dimensions, value 7, no description
+        recs += bytes([len(name), 1]) + name + struct.pack("<h", 2 + len(body)) + body
+    section = bytes([1, 0x50, 255, 84]) + bytes(recs)
+    section += b"\x00" * (-len(section) % 512)
+    head = bytearray(512)
+    head[0], head[1] = 2, 0x50
+    struct.pack_into("<HHHHH", head, 2, 0, 0, 1, 10, 0)
+    struct.pack_into("<f", head, 12, -1.0)
+    struct.pack_into("<H", head, 16, 2 + len(section) // 512)
+    struct.pack_into("<f", head, 20, 100.0)
+    return bytes(head) + section + b"\x00" * 512
+
+
+def test_a_huge_parameter_section_of_tiny_records_is_bounded():
+    """Found by a targeted probe: 300,000 nine-byte records (a 4.5 MB file) took 20 s and
+    130 MB; records are now followed to at most 255 blocks, the most a section can hold."""
+    data = _tiny_records_file(300_000)
+    t0 = time.perf_counter()
+    t = mocapinterp.read("x", _buf=data)
+    assert time.perf_counter() - t0 < TIME_LIMIT_S  # measured without tracemalloc
+    assert t.points.shape == (10, 0, 3)
+    assert len(t.parameters["POINT"].params) == 8704  # what fits in 255 blocks
+    assert any("continue past 255 blocks" in w for w in t.warnings)
+    o = run_one(data)
+    assert o.result == "trial" and o.peak_bytes <= MEM_LIMIT_BYTES + len(data)

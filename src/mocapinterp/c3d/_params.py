@@ -32,6 +32,8 @@ TYPE_SIZE = {-1: 1, 1: 1, 2: 2, 4: 4}
 # A character parameter whose first dimension is 0 holds no bytes, but its other
 # dimensions still count strings: more than this many is taken as corruption.
 _MAX_EMPTY_STRINGS = 65535
+_MAX_BLOCKS = 255
+_MAX_REPEATED = 10  # warnings about repeated parameters, then one summary line
 
 
 def _s8(b: int) -> int:
@@ -280,6 +282,12 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
     warn = warnings if warnings is not None else []
     end_file = len(buf)
     limit = end_file if limit is None else min(limit, end_file)
+    # The section's size is a byte in its header: at most 255 blocks. Records are
+    # followed past the declared count (some writers get it wrong) but not past
+    # that, which bounds the work to ~130 kB of records whatever the file claims.
+    cap = start + _MAX_BLOCKS * 512
+    capped = limit > cap
+    limit = min(limit, cap)
     i16 = int_dtype(processor)
     tree = ParameterTree()
     pending: list[tuple[int, Parameter]] = []
@@ -369,6 +377,9 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
         pos = nxt
         if pos >= limit:
             # Records start inside the declared section; what follows is data.
+            if capped and pos + 2 <= end_file and buf[pos] != 0:
+                warn.append(f"parameter records continue past {_MAX_BLOCKS} blocks, the most "
+                            "a parameter section can hold; read no further")
             break
     orphans = sorted({gid for gid, _ in pending if gid not in by_id})
     for g in impossible:
@@ -384,6 +395,7 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
         g.id = free
         tree.groups[g.name] = g
         by_id[free] = g
+    twice: list[str] = []
     for gid, p in pending:
         g = by_id.get(gid)
         if g is None:
@@ -393,9 +405,14 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
             tree.groups[gname] = g
             by_id[gid] = g
         if p.name in g.params:
-            warn.append(f"parameter {g.name}:{p.name} appears twice; kept the first")
+            twice.append(f"{g.name}:{p.name}")
             continue
         g.params[p.name] = p
+    for name in twice[:_MAX_REPEATED]:
+        warn.append(f"parameter {name} appears twice; kept the first")
+    if len(twice) > _MAX_REPEATED:
+        warn.append(f"... and {len(twice) - _MAX_REPEATED} more parameters appear twice; "
+                    "kept the first of each")
     return tree
 
 
