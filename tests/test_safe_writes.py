@@ -105,14 +105,37 @@ def test_paper_does_not_modify_its_input(tmp_path, inp):
     assert sha(inp) == before
 
 
-def test_reading_opens_read_only(inp, monkeypatch):
-    """The reader never asks for write access (a read-only file reads)."""
-    os.chmod(inp, 0o444)
-    try:
-        t = mocapinterp.read(inp)
-        assert t.points.shape == (450, 26, 3)
-    finally:
-        os.chmod(inp, 0o644)
+def test_reading_opens_read_only(tmp_path, monkeypatch):
+    """The reader asks for nothing but read access: ``open(.., "rb")``, and a read-only
+    memory map for large files (checked by spying, since root ignores file modes)."""
+    import builtins
+    import mmap
+
+    import mocapinterp.c3d._reader as reader
+
+    modes, maps = [], []
+    real_open, real_mmap = builtins.open, mmap.mmap
+
+    def spy_open(file, mode="r", *a, **k):
+        modes.append(mode)
+        return real_open(file, mode, *a, **k)
+
+    def spy_mmap(fileno, length, *a, **k):
+        maps.append(k.get("access"))
+        return real_mmap(fileno, length, *a, **k)
+
+    monkeypatch.setattr(reader, "open", spy_open, raising=False)
+    monkeypatch.setattr(reader.mmap, "mmap", spy_mmap)
+    mocapinterp.read(SAMPLE)
+    big = tmp_path / "big.c3d"  # large enough to be memory-mapped
+    t = np.arange(20000.0)[:, None]
+    pts = np.stack([t + np.arange(40), 2 * t + 0 * np.arange(40), np.ones((20000, 40))], -1)
+    mocapinterp.write(mocapinterp.Trial(pts, np.ones((20000, 40)),
+                                        [f"M{k}" for k in range(40)], rate=100.0), big)
+    before = sha(big)
+    assert mocapinterp.read(big).points.shape == (20000, 40, 3)
+    assert modes and set(modes) == {"rb"} and all(m == mmap.ACCESS_READ for m in maps)
+    assert sha(big) == before
 
 
 # ------------------------------------------------ refusing to overwrite
