@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import faulthandler
 import importlib.util
 import signal
 import sys
@@ -76,8 +77,11 @@ def roundtrip(trial) -> str | None:
     return None
 
 
-def cli_round(data: bytes, folder: Path) -> str | None:
-    """Run info, gaps, fill and resample on ``data`` through ``cli.main``: exit 0 or 2 only."""
+def cli_round(data: bytes, folder: Path, limit: float = 20.0) -> str | None:
+    """Run info, gaps, fill and resample on ``data`` through ``cli.main``: exit 0 or 2 only.
+
+    Each command gets ``limit`` seconds (SIGALRM) before it counts as a hang.
+    """
     import contextlib
     import io
 
@@ -91,13 +95,18 @@ def cli_round(data: bytes, folder: Path) -> str | None:
                 ["resample", src, "-o", folder / "r.c3d", "--frames", "7", "--force"]]
     for argv in commands:
         err = io.StringIO()
+        signal.setitimer(signal.ITIMER_REAL, limit)
         try:
             with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
                 code = cli_main([str(a) for a in argv])
         except SystemExit as exc:
             code = exc.code
+        except _Hang:
+            return f"cli {' '.join(str(a) for a in argv[:1] + argv[2:])}: hang (over {limit:g} s)"
         except Exception as exc:  # noqa: BLE001 - what we hunt for
             return f"cli {argv[0]}: {type(exc).__name__}: {str(exc)[:80]}"
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
         errors = [ln for ln in err.getvalue().splitlines() if ln.startswith("error: ")]
         if code not in (0, 2) or (code == 2) != (len(errors) == 1):
             return f"cli {argv[0]}: exit {code} with {len(errors)} error lines"
@@ -117,6 +126,8 @@ def main(argv=None) -> int:
     ap.add_argument("--roundtrip", action="store_true", help="also write what reads, re-read")
     ap.add_argument("--cli", type=int, default=0, metavar="N",
                     help="every Nth mutant also goes through info/gaps/fill/resample")
+    ap.add_argument("--watchdog", type=float, default=300.0, metavar="S",
+                    help="print all stacks and stop if one input takes this long (300)")
     ap.add_argument("--save-failures", type=Path, default=None, metavar="DIR")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
@@ -153,6 +164,9 @@ def main(argv=None) -> int:
         name, data, lay = layouts[n % len(layouts)]
         mutant, desc = F.mutate(data, lay, rng)
         n += 1
+        # A watchdog outside Python: if anything below gets stuck where SIGALRM cannot
+        # interrupt it (C code, a lock), print every thread's stack and stop.
+        faulthandler.dump_traceback_later(args.watchdog, exit=True)
         signal.setitimer(signal.ITIMER_REAL, 2 * args.time_limit + 1)
         try:
             o = F.run_one(mutant, name)
@@ -185,6 +199,7 @@ def main(argv=None) -> int:
             example.setdefault(problem, f"{name} [{desc}]")
             if args.save_failures:
                 (args.save_failures / f"{len(kinds):03d}-{kinds[problem]}.c3d").write_bytes(mutant)
+        faulthandler.cancel_dump_traceback_later()
         if not args.quiet and n % 1000 == 0:
             el = time.monotonic() - t_start
             print(f"  {n} inputs, {el:.0f} s, {dict(tally)}, {sum(kinds.values())} failures",
