@@ -13,14 +13,23 @@ For each gap of length ``L`` of marker ``m``:
 3. Every candidate method fills every validation gap; the errors against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
-4. The candidate with the lowest mean RMSE on the validation gaps fills the real gap;
+4. Selection guards against noise: the first candidate in order of preference
+   (``CANDIDATES``: pca, rigid, pattern, gcv, hermite, spline, linear; the first that
+   validated) is kept unless another has a mean validation RMSE lower by more than
+   ``tolerance`` (10 %) and is better on at least ``wins`` (60 %) of the validation
+   gaps; with weak evidence (fewer than three, or shorter, validation gaps) it must
+   be better by 30 % and on every one. The chosen candidate fills the real gap;
    its estimated RMSE is the mean of its validation RMSEs (times ``CALIBRATION``,
    1.0: on the seven gait trials the median ratio of estimate to actual error is
    then close to 1 at every length).
 
-When there is no room for a same-length validation gap, shorter ones are tried (the
-estimate then says so, and is likely optimistic); with no room at all the gap is left
-unfilled, with the reason.
+When there is no room for a same-length validation gap, shorter ones are tried, and
+their errors are scaled up to the real length by how each kind of method's error
+typically grows (single-marker ~ L^2, multi-marker ~ L^0.5); the estimate says so.
+With no room at all the gap is left unfilled, with the reason. Leading and trailing
+gaps only ever get multi-marker candidates.
+
+With many gaps (200 or more) the work is split between two processes (``jobs``).
 """
 
 from __future__ import annotations
@@ -42,6 +51,8 @@ CANDIDATES = ("pca", "rigid", "pattern", "gcv", "hermite", "spline", "linear")
 #: validation gaps could make it optimistic; measured, it is not: 1.0)
 CALIBRATION = 1.0
 _MARGIN = 3
+WEAK_BELOW = 3
+WEAK_TOL = 0.3
 _ESTIMATORS = {
     "rms": lambda e: float(np.sqrt(np.mean(e**2))),
     "mean": lambda e: float(np.mean(e)),
@@ -274,28 +285,24 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         names = list(cset)
         per_gap = [errs[:, c] for c in range(len(cset))]
         # averages of the best three, two at a time, scored on the same validation fills
-        # (and of the two leading multi-marker methods: the incumbent when the
-        # validation gaps had to be shorter than the real one)
+        # (and always of the two leading multi-marker methods)
         top = [int(c) for c in np.argsort(score)[:3] if np.isfinite(score[c])]
         pairs = [(top[x], top[y]) for x in range(len(top)) for y in range(x + 1, len(top))]
         lead = [c for c in range(len(cset)) if cset[c] in multi and np.isfinite(score[c])][:2]
         if len(lead) == 2 and tuple(lead) not in pairs and tuple(lead[::-1]) not in pairs:
             pairs.append(tuple(lead))
-        incumbent = 0
         for a_, b_ in pairs:
             e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
                            for j in range(starts.size)])
             if vlen < length:
                 e2 = e2 * max(grow[a_], grow[b_])
-            if len(lead) == 2 and {a_, b_} == set(lead):
-                incumbent = len(names)
             names.append(f"{cset[a_]}+{cset[b_]}")
             per_gap.append(e2)
             score = np.append(score, e2.mean())
-        if vlen < length and incumbent:
-            order = [incumbent] + [c for c in range(len(names)) if c != incumbent]
-            b = _select(score[order], [per_gap[c] for c in order], tolerance, wins)
-            best = order[b]
+        # weak evidence (shorter or fewer than WEAK_BELOW validation gaps): a challenger
+        # must beat the incumbent on every validation gap and by WEAK_TOL on average
+        if vlen < length or starts.size < WEAK_BELOW:
+            best = _select(score, per_gap, WEAK_TOL, 1.0)
         else:
             best = _select(score, per_gap, tolerance, wins)
         if not np.isfinite(score[best]):
