@@ -509,12 +509,20 @@ TARGETED = {
     "point count the data cannot hold": (
         _rec16(lambda lay: _param(lay, "POINT", "USED").data_pos, 30000), "C3DError",
         "file is truncated: 450 frames of 240128 bytes need 108057600 bytes"),
-    "analog count that does not divide": (_w16(4, 65535), "C3DError",
-                                          "65535 analog samples per frame, which 16 channels"),
+    "analog count that does not divide": (
+        _w16(4, 65535), "trial", "header says 65535 analog samples per frame, which 16 "
+        "channels (ANALOG:USED) cannot share; used ANALOG:USED x ANALOG:RATE/POINT rate = 64"),
+    "analog count that does not divide, no analog rate": (
+        lambda b, lay: (struct.pack_into("<H", b, 4, 65535),
+                        struct.pack_into("<f", b, _param(lay, "ANALOG", "RATE").data_pos, 0.0)),
+        "C3DError", "header says 65535 analog samples per frame, which 16 channels "
+        "(ANALOG:USED) cannot share"),
     "analog channels the data cannot hold": (
         lambda b, lay: (struct.pack_into("<H", b, 4, 16 * 4000),
                         struct.pack_into("<H", b, 18, 4000)),
-        "trial", "data section holds only 1 complete frames of the 450 declared"),
+        "trial", "header says 64000 analog samples per frame, but then the data section "
+        "holds only 1 of the 450 frames; ANALOG:USED 16 x ANALOG:RATE/POINT rate 4 = 64 fits "
+        "them all; used that"),
     "record pointing backwards": (
         _rec16(lambda lay: lay.records[5].offset_pos, -784, signed=True), "C3DError",
         "points backwards (offset -784)"),
@@ -545,7 +553,12 @@ def test_each_inconsistency_is_named(case):
     if expected == "C3DError":
         assert text in o.detail, o.detail
     else:
-        assert any(text in w for w in mocapinterp.read("x", _buf=data).warnings)
+        t = mocapinterp.read("x", _buf=data)
+        assert any(text in w for w in t.warnings), t.warnings
+        if case.startswith("analog"):  # recovered exactly
+            s = mocapinterp.read(mocapinterp.sample_path())
+            assert np.array_equal(t.points, s.points, equal_nan=True)
+            assert np.array_equal(t.analog, s.analog) and t.analog_rate == s.analog_rate
 
 
 def _long_empty(n_frames: float) -> bytes:

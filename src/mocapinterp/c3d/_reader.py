@@ -148,8 +148,17 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
     if a_used is not None and a_used > 0:
         ratio = per_frame // a_used if per_frame % a_used == 0 else 0
         if ratio == 0 and per_frame:
-            raise C3DError(path, f"header says {per_frame} analog samples per frame, which "
-                                 f"{a_used} channels (ANALOG:USED) cannot share")
+            # The header's count is wrong; ANALOG:RATE / point rate may give the layout.
+            a_rate = _float_param(tree, "ANALOG", "RATE")
+            alt_ratio = int(round(a_rate / rate)) if a_rate and a_rate > 0 else 0
+            if alt_ratio < 1 or abs(alt_ratio * rate - a_rate) > 1e-6 * a_rate or \
+                    a_used * alt_ratio > _U16_MAX:
+                raise C3DError(path, f"header says {per_frame} analog samples per frame, "
+                                     f"which {a_used} channels (ANALOG:USED) cannot share")
+            warn.append(f"header says {per_frame} analog samples per frame, which {a_used} "
+                        f"channels (ANALOG:USED) cannot share; used ANALOG:USED x "
+                        f"ANALOG:RATE/POINT rate = {a_used * alt_ratio}")
+            per_frame, ratio = a_used * alt_ratio, alt_ratio
         n_analog = a_used if per_frame else 0
         if a_used and not per_frame:
             warn.append(f"ANALOG:USED is {a_used} but the header holds no analog samples; "
@@ -227,6 +236,22 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
         raise C3DError(path, f"{how} declares {_count(n_frames)} frames, but a frame holds no "
                              "data (0 points, 0 analog samples), so the count cannot be "
                              "checked against the file")
+    if n_frames > fits and bpf and a_used:
+        # The declared frames do not fit. If the header's analog layout is the odd one
+        # out, ANALOG:USED x (ANALOG:RATE / point rate) may describe frames that do.
+        a_rate = _float_param(tree, "ANALOG", "RATE")
+        alt_ratio = int(round(a_rate / rate)) if a_rate and a_rate > 0 else 0
+        alt = a_used * alt_ratio
+        if alt_ratio >= 1 and abs(alt_ratio * rate - a_rate) <= 1e-6 * a_rate and \
+                alt != per_frame and alt <= _U16_MAX:
+            alt_bpf = (4 * n_points + alt) * word
+            if (size - data_start) // alt_bpf >= n_frames:
+                warn.append(f"header says {per_frame} analog samples per frame, but then the "
+                            f"data section holds only {fits} of the {n_frames} frames; "
+                            f"ANALOG:USED {a_used} x ANALOG:RATE/POINT rate {alt_ratio} = "
+                            f"{alt} fits them all; used that")
+                per_frame, ratio, n_analog, bpf = alt, alt_ratio, a_used, alt_bpf
+                fits = (size - data_start) // bpf
     if n_frames > fits and bpf:
         have = max(size - data_start, 0)
         if fits == 0:
