@@ -409,8 +409,6 @@ def test_fill_keeps_valid_samples_bit_for_bit_corpus(tmp_path, name):
     assert _check_fill_keeps_valid_samples(src, tmp_path) > 0
 
 
-@pytest.mark.xfail(reason="atomic_write_bytes keeps mkstemp's 0600 mode: outputs are private "
-                          "to their owner instead of 0o666 & ~umask (_writer.py)", strict=False)
 def test_outputs_get_the_usual_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)

@@ -40,6 +40,15 @@ def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool 
         raise FileNotFoundError(f"{target}: folder {folder} does not exist")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
     try:
+        # mkstemp makes the file private (0600); give it the mode a plain open() would
+        # (or the replaced file's own mode).
+        try:
+            mode = target.stat().st_mode & 0o777
+        except OSError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as fh:
             if isinstance(data_chunks, bytes | bytearray | memoryview):
                 fh.write(data_chunks)
