@@ -137,20 +137,38 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
 
 
+def _options(args: argparse.Namespace) -> dict:
+    """The operation's keyword arguments, checked once, before any file is touched."""
+    from ._validate import check_choice, check_positive_float
+    from .fill import available_methods, default_method
+
+    check_int("--jobs", args.jobs, minimum=0)
+    if args.op == "fill":
+        method = args.method or default_method()
+        check_choice("method", method, available_methods())
+        check_int("max_gap", args.max_gap, minimum=1, allow_none=True)
+        check_positive_float("max_error", args.max_error, allow_none=True)
+        return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error}
+    if args.op == "resample":
+        from .resample import PAPER_METHODS
+
+        if (args.frames is None) == (args.rate is None):
+            raise ValueError("batch resample needs exactly one of --frames and --rate")
+        check_int("frames", args.frames, minimum=2, allow_none=True)
+        check_positive_float("rate", args.rate, allow_none=True)
+        method = args.method or "cr"
+        check_choice("method", method, PAPER_METHODS)
+        return {"frames": args.frames, "rate": args.rate, "method": method}
+    return {}
+
+
 def _cmd_batch(args: argparse.Namespace) -> int:
+    options = _options(args)
     inputs = collect_inputs(args.files, recursive=args.recursive)
     out_dir = Path(args.out_dir)
     summary = out_dir / "summary.csv"
     if summary.exists() and not args.force:
         raise C3DError(summary, "exists (use --force to replace the batch's outputs)")
-    if args.op == "fill":
-        options = {"method": args.method, "max_gap": args.max_gap, "max_error": args.max_error}
-    elif args.op == "resample":
-        options = {"frames": args.frames, "rate": args.rate, "method": args.method or "cr"}
-        if (args.frames is None) == (args.rate is None):
-            raise ValueError("batch resample needs exactly one of --frames and --rate")
-    else:
-        options = {}
     rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force)
     failed = [r for r in rows if r["status"] != "ok"]
     for r in failed:
@@ -182,7 +200,8 @@ def add_commands(subparsers) -> None:
     p.add_argument("files", nargs="+", metavar="INPUT", help="C3D files or folders")
     p.add_argument("--out-dir", required=True, metavar="DIR")
     p.add_argument("--recursive", action="store_true", help="search folders recursively")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    p.add_argument("--jobs", type=int, default=0,
+                   help="worker processes (default 0: one per core)")
     p.add_argument("--method", default=None, help="fill or resample method")
     p.add_argument("--max-gap", type=int, metavar="N", help="fill: longest gap to fill")
     p.add_argument("--max-error", type=float, metavar="MM", help="fill: largest estimate")
