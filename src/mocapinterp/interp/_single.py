@@ -159,12 +159,15 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
     out = np.full((int(lengths.sum()), 3), np.nan)
     reasons: list[str | None] = []
     offsets = np.concatenate([[0], np.cumsum(lengths)])
-    valid = ~np.isnan(points).any(axis=2)
+    width = max(int(width), 1)
     for i in range(len(gaps)):
         reason = _edge_reason(gaps, i)
         if reason is None:
             m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
-            before, after = side_run(valid[:, m], s, e, max(int(width), 1))
+            lo, hi = max(0, s - width), min(points.shape[0], e + width)
+            valid = np.zeros(points.shape[0], bool)  # only the frames side_run looks at
+            valid[lo:hi] = ~np.isnan(points[lo:hi, m]).any(axis=1)
+            before, after = side_run(valid, s, e, width)
             if before.size < need:
                 reason = f"needs {need} valid samples before the gap, has {before.size}"
             elif after.size < need:
@@ -312,7 +315,7 @@ def fill_akima(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     return _run_per_gap(points, gaps, window, 2, _scipy_fit("akima"))
 
 
-_GCV_LAMBDAS = np.logspace(-3, 6, 37)
+_GCV_LAMBDAS = np.logspace(-3, 6, 19)
 
 
 def _penalty_banded(n: int, lam: float) -> np.ndarray:

@@ -104,7 +104,8 @@ def choose_donors(vis: np.ndarray, m: int, gs: int, ge: int, *, min_cover: float
 
 
 def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
-                   keep: float = 0.6, min_rows: int = 10) -> tuple[np.ndarray, np.ndarray]:
+                   keep: float = 0.6, min_rows: int = 10, max_donors: int | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Donors for a low-rank fill: the nearest markers first, as long as enough frames stay.
 
     Candidates are visible over the gap and its boundary samples. They are taken in
@@ -135,6 +136,8 @@ def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
         if new.sum() >= need:
             rows = new
             chosen.append(j)
+            if max_donors is not None and len(chosen) >= max_donors:
+                break
     return np.array(chosen, np.int64), rows
 
 
@@ -160,6 +163,29 @@ def _pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int) -> np.ndarra
     return None
 
 
+#: donors are looked for among this many markers, the nearest to the gap's ends
+MAX_CANDIDATES = 24
+
+
+def _nearest_subset(w, vis, m, gs, ge):
+    """Keep marker ``m`` and the ``MAX_CANDIDATES`` markers nearest to it at the gap's ends
+    among those visible throughout the gap (all of them when there are few)."""
+    n = w.shape[0]
+    lo, hi = max(gs - 1, 0), min(ge + 1, n)
+    cand = vis[lo:hi].all(axis=0)
+    cand[m] = False
+    idx = np.flatnonzero(cand)
+    if idx.size <= MAX_CANDIDATES:
+        keep = np.concatenate([[m], idx])
+    else:
+        ends = [f for f in (gs - 1, ge) if 0 <= f < n and vis[f, m]]
+        if not ends:
+            return w, vis, m
+        d = np.mean([np.linalg.norm(w[f, idx] - w[f, m], axis=1) for f in ends], axis=0)
+        keep = np.concatenate([[m], idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]])
+    return w[:, keep], vis[:, keep], 0
+
+
 def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
@@ -177,7 +203,8 @@ def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult
         a, b = window_bounds(n_frames, s, e, rate)
         w = points[a:b]
         vis = ~np.isnan(w).any(axis=2)
-        vals, reason = one(w, vis, m, s - a, e - a, rate)
+        w, vis, m_local = _nearest_subset(w, vis, m, s - a, e - a)
+        vals, reason = one(w, vis, m_local, s - a, e - a, rate)
         if vals is not None:
             out[offsets[i]:offsets[i + 1]] = vals
         reasons.append(reason)
@@ -285,9 +312,10 @@ def fill_pattern(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
 
 def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: float = 1e-8,
-                    power: float = 2.0, keep: float = 0.6, per_comp: int = 3):
+                    power: float = 2.0, keep: float = 0.6, per_comp: int = 3,
+                    max_donors: int | None = 10):
     """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason)."""
-    donors, rows = nearest_donors(w, vis, m, gs, ge, keep=keep)
+    donors, rows = nearest_donors(w, vis, m, gs, ge, keep=keep, max_donors=max_donors)
     n_train = int(rows.sum())
     if donors.size == 0:
         return None, "pca needs a donor marker visible throughout the gap"
