@@ -124,8 +124,9 @@ def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
         return np.zeros(0, np.int64), np.zeros(n, bool)
     both = train[:, None] & vis[:, idx]
     d = np.linalg.norm(w[:, idx] - w[:, m][:, None], axis=2)
-    with np.errstate(invalid="ignore"):
-        dist = np.nanmedian(np.where(both, d, np.nan), axis=0)
+    cnt = both.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dist = np.where(both, d, 0.0).sum(axis=0) / cnt  # mean distance where both visible
     dist[~np.isfinite(dist)] = np.inf
     order = idx[np.argsort(dist, kind="stable")]
     need = max(keep * train.sum(), min(min_rows, train.sum()))
@@ -223,10 +224,11 @@ def _rigid_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
     both = vis[:, m][:, None] & vis[:, donors]
     both[gs:ge] = False
     dist = np.linalg.norm(w[:, donors] - w[:, m][:, None], axis=2)
-    dist = np.where(both, dist, np.nan)
+    dist = np.where(both, dist, 0.0)
     cnt = both.sum(axis=0)
-    with np.errstate(invalid="ignore"):
-        spread = np.nanstd(dist, axis=0)
+    k = np.maximum(cnt, 1)
+    mean = dist.sum(axis=0) / k
+    spread = np.sqrt(np.maximum((dist**2).sum(axis=0) / k - mean**2, 0.0))
     spread[cnt < 3] = np.inf
     order = np.argsort(spread)
     best = donors[order[:n_donors]]
@@ -280,10 +282,11 @@ def _pattern_one(w, vis, m, gs, ge, rate):
     both = vis[:, m][:, None] & vis[:, donors]
     both[gs:ge] = False
     off = w[:, m][:, None] - w[:, donors]
-    off = np.where(both[..., None], off, np.nan)
     cnt = both.sum(axis=0)
-    with np.errstate(invalid="ignore"):
-        var = np.nansum(np.nanvar(off, axis=0), axis=1)
+    k = np.maximum(cnt, 1)[:, None]
+    off = np.where(both[..., None], off, 0.0)
+    mean = off.sum(axis=0) / k
+    var = ((off**2).sum(axis=0) / k - mean**2).sum(axis=1)
     var[cnt < 2] = np.inf
     d = donors[int(np.argmin(var))]
     return _pin(w[:, d], w, m, gs, ge), None
