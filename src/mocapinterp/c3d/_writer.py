@@ -19,6 +19,7 @@ from ._params import Parameter, ParameterTree, serialize_parameters
 __all__ = ["write", "encode", "atomic_write_bytes"]
 
 _PROCESSORS = ("intel", "dec", "mips")
+_ONES3 = np.ones(3)
 _STORAGES = ("int", "float")
 
 
@@ -313,7 +314,7 @@ def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
     def run(b: slice) -> None:
         p = trial.points[b]
         with np.errstate(invalid="ignore", over="ignore"):
-            missing = ~np.isfinite(np.einsum("fmk,fmk->fm", p, p))
+            missing = ~np.isfinite(p @ _ONES3)  # x + y + z: NaN or inf when any is
             fourth = _fourth_words(trial, raw4, b, missing, scale)
             pts = out[b, :4 * M].reshape(b.stop - b.start, M, 4)
             if storage == "int":
