@@ -140,3 +140,19 @@ def test_unknown_candidate_is_refused():
     p = cluster(n_frames=50)
     with pytest.raises(ValueError, match="unknown candidate 'nope'"):
         A.fill_auto(p, find_gaps(p), candidates=("nope",))
+
+
+def test_falls_back_to_the_next_validated_candidate_when_the_choice_cannot_fill():
+    """One valid sample between two gaps: spline validates (margins elsewhere) but cannot
+    fill the real gap; auto then uses the next validated candidate instead of giving up."""
+    t = np.arange(300.0)[:, None]
+    p = np.stack([np.hstack([t, 3 * t, 0 * t + k]) for k in range(3)], 1)
+    truth = p.copy()
+    p[100:105, 0] = np.nan
+    p[106:110, 0] = np.nan
+    gaps = find_gaps(p)
+    res = A.fill_auto(p, gaps, rate=100.0, candidates=("spline", "linear"), jobs=1)
+    assert res.reasons == [None, None]
+    assert res.used[1] == "linear"
+    frames, markers, _ = gaps.sample_index()
+    np.testing.assert_allclose(res.values, truth[frames, markers], atol=1e-9)

@@ -310,21 +310,33 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
-        choice = names[best]
-        parts = choice.split("+")
+        # the real gap can have poorer surroundings than its validation gaps (one valid
+        # sample between two gaps): if the choice cannot fill it, take the next validated
+        # candidate by validation score
         one = gaps.select([i])
-        vals = []
+        order = [best] + [int(c) for c in np.argsort(score, kind="stable")
+                          if c != best and np.isfinite(score[c])]
+        real_fill: dict[str, np.ndarray | None] = {}
         fail = None
-        for p_ in parts:
-            r = funcs[p_](points, one, rate=rate, labels=labels)
-            if r.reasons[0] is not None:
-                fail = r.reasons[0]
+        vals = None
+        for cand in order:
+            parts = names[cand].split("+")
+            for p_ in parts:
+                if p_ not in real_fill:
+                    r = funcs[p_](points, one, rate=rate, labels=labels)
+                    ok = r.reasons[0] is None and np.isfinite(np.asarray(r.values)).all()
+                    real_fill[p_] = np.asarray(r.values) if ok else None
+                    if not ok and fail is None:
+                        fail = f"{p_}: {r.reasons[0]}"
+            if all(real_fill[p_] is not None for p_ in parts):
+                vals = [real_fill[p_] for p_ in parts]
+                best = cand
                 break
-            vals.append(np.asarray(r.values))
-        if fail is not None:
-            reasons.append(f"auto chose {choice}, which then failed: {fail}")
+        choice = names[best]
+        if vals is None:
+            reasons.append(f"auto: no validated candidate could fill this gap ({fail})")
             how.append(None)
-            used.append(choice)
+            used.append(None)
             continue
         out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
         e_val = per_gap[best]
