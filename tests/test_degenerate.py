@@ -284,9 +284,6 @@ def test_two_gaps_one_sample_apart(tmp_path, capsys, enc):
     assert code == 0 and "filled 2 of 2 gaps (2 samples" in text
 
 
-@pytest.mark.xfail(reason="hermite takes a zero velocity from a single valid sample between "
-                          "two gaps (end_velocity with one sample), so it misses a straight line",
-                   strict=False)
 def test_hermite_two_gaps_one_sample_apart_reproduces_a_line():
     p = line(20, 3)
     p[[4, 6], 2] = np.nan

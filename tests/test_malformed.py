@@ -219,10 +219,6 @@ COMMANDS = ["info", "info-json", "gaps", "fill", "resample", "compare", "paper",
 @pytest.mark.parametrize("bad", BAD)
 @pytest.mark.parametrize("command", COMMANDS)
 def test_every_command_on_bad_input(tmp_path, bad_inputs, bad, command, request):
-    if (command, bad) == ("evaluate", "directory"):
-        request.applymarker(pytest.mark.xfail(
-            reason="evaluate's handler answers 'no such file' for a folder (evaluate.py)",
-            strict=False))
     path, needle = bad_inputs[bad]
     argv = _commands(path, tmp_path)[command]
     code, out, err = cli(argv)

@@ -36,6 +36,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
@@ -191,8 +193,12 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     bounds = np.unique(np.concatenate([[0], edges, [len(gaps)]]))
     _SHARED.update(points=np.asarray(points, dtype=float), gaps=gaps, kw=kw)
     try:
-        with mp.get_context("fork").Pool(jobs) as pool:
-            parts = pool.map(_chunk, list(zip(bounds[:-1], bounds[1:], strict=True)))
+        # a worker that dies raises BrokenProcessPool here instead of hanging the pool;
+        # the gaps are then done in this process
+        with ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork")) as pool:
+            parts = list(pool.map(_chunk, list(zip(bounds[:-1], bounds[1:], strict=True))))
+    except BrokenProcessPool:
+        parts = [_chunk((a, b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     finally:
         _SHARED.clear()
     return FillerResult(

@@ -436,7 +436,8 @@ def _handler(args: argparse.Namespace) -> int:
     for f in args.files:
         if not Path(f).is_file():
             args.file = f
-            raise ValueError("no such file")
+            raise ValueError("is a directory, not a C3D file" if Path(f).is_dir()
+                             else "no such file")
     res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
                    frames=args.frames, methods=args.methods, per_length=args.per_length,
                    seed=args.seed, margin=args.margin)

@@ -240,9 +240,12 @@ def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         s, e = tg[0], tg[-1] + 1
         before = t[t < s]
         after = t[t >= e]
-        v0 = end_velocity(col, before, at_end=True)
-        v1 = end_velocity(col, after, at_end=False)
         dur = float(e - (s - 1))
+        # one valid sample on a side (a neighbouring gap) gives no velocity there:
+        # the chord across the gap stands in for it
+        chord = (col[e] - col[s - 1]) / dur
+        v0 = end_velocity(col, before, at_end=True) if before.size >= 2 else chord
+        v1 = end_velocity(col, after, at_end=False) if after.size >= 2 else chord
         u = ((tg - (s - 1)) / dur)[:, None]
         return hermite_segments(col[s - 1], col[e], v0 * dur, v1 * dur, u)
 
