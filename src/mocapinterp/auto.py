@@ -18,10 +18,16 @@ For each gap of length ``L`` of marker ``m``:
    validated) is kept unless another has a mean validation RMSE lower by more than
    ``tolerance`` (10 %) and is better on at least ``wins`` (60 %) of the validation
    gaps; with weak evidence (fewer than three, or shorter, validation gaps) it must
-   be better by 30 % and on every one. The chosen candidate fills the real gap;
+   be better by 30 % and on every one. A long gap (``LONG_S``, 0.5 s, or more) on
+   weak evidence, or on unrepresentative evidence (a validation gap has less than
+   ``REPRESENTATIVE``, 80 %, of the real gap's training frames: the marker visible in
+   the multi-marker fill's window), keeps the first candidate outright: measured on
+   the seven gait trials, challengers chosen there lost to pca more often than not.
+   The chosen candidate fills the real gap;
    its estimated RMSE is the mean of its validation RMSEs (times ``CALIBRATION``,
    1.0: on the seven gait trials the median ratio of estimate to actual error is
-   then close to 1 at every length).
+   then close to 1 up to 0.25 s; for long gaps kept on unrepresentative evidence it
+   is pessimistic, about 2 at 1 s, and ``estimate_how`` says so).
 
 When there is no room for a same-length validation gap, shorter ones are tried, and
 their errors are scaled up to the real length by how each kind of method's error
@@ -55,6 +61,12 @@ CALIBRATION = 1.0
 _MARGIN = 3
 WEAK_BELOW = 3
 WEAK_TOL = 0.3
+#: gaps of at least this many seconds are "long": on weak or unrepresentative
+#: validation evidence they keep the first candidate (pca)
+LONG_S = 0.5
+#: a long gap's validation is representative when every validation gap has at least
+#: this share of the real gap's training frames (the marker visible in the fill's window)
+REPRESENTATIVE = 0.8
 _ESTIMATORS = {
     "rms": lambda e: float(np.sqrt(np.mean(e**2))),
     "mean": lambda e: float(np.mean(e)),
@@ -143,6 +155,26 @@ def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins
                 and np.mean(per_gap[c] < per_gap[inc]) >= wins):
             best, best_score = c, score[c]
     return best
+
+
+def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarray,
+                    vlen: int, rate: float) -> float:
+    """How much of the marker a multi-marker fill could learn from around the least
+    favoured validation gap, as a share of what it has around the real gap ``[start,
+    stop)``: visible frames of the marker in each gap's window (``window_bounds``)."""
+    from .multi._core import window_bounds
+
+    n = valid_m.size
+    a, b = window_bounds(n, start, stop, rate)
+    real = int(valid_m[a:b].sum())
+    least = real
+    for sv in starts:
+        sv = int(sv)
+        a, b = window_bounds(n, sv, sv + vlen, rate)
+        v = valid_m[a:b].copy()
+        v[sv - a:sv - a + vlen] = False
+        least = min(least, int(v.sum()))
+    return least / max(real, 1)
 
 
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
@@ -305,9 +337,20 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             names.append(f"{cset[a_]}+{cset[b_]}")
             per_gap.append(e2)
             score = np.append(score, e2.mean())
-        # weak evidence (shorter or fewer than WEAK_BELOW validation gaps): a challenger
-        # must beat the incumbent on every validation gap and by WEAK_TOL on average
-        if vlen < length or starts.size < WEAK_BELOW:
+        weak = vlen < length or starts.size < WEAK_BELOW
+        prior = False
+        if length >= round(LONG_S * rate) and (weak or _training_share(
+                valid_all[:, m], s, e, starts, vlen, rate) < REPRESENTATIVE):
+            # a long gap on weak or unrepresentative evidence (the validation gaps are
+            # shorter, fewer than WEAK_BELOW, or have less of the marker around them to
+            # learn from than the real gap): keep the prior, the first candidate in
+            # order of preference (pca, the strongest long-gap method); measured, the
+            # validation's challengers lose to it more often than not there
+            best = _select(score, per_gap, np.inf, 1.0)
+            prior = True
+        elif weak:
+            # weak evidence (shorter or fewer than WEAK_BELOW validation gaps): a
+            # challenger must beat the incumbent on every validation gap and by WEAK_TOL
             best = _select(score, per_gap, WEAK_TOL, 1.0)
         else:
             best = _select(score, per_gap, tolerance, wins)
@@ -349,6 +392,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
         note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
                                           "gap's length: uncertain)")
+        if prior and best == int(np.flatnonzero(np.isfinite(score))[0]):
+            note += ("; long gap on weak or unrepresentative validation: the first "
+                     "candidate kept, estimate likely pessimistic")
         how.append(f"validation: {starts.size} hidden {vlen}-frame gaps of this marker within "
                    f"{int(np.max(np.abs(starts - s)))} frames, {ESTIMATOR} x {CALIBRATION}{note}")
         used.append(choice)
