@@ -355,6 +355,8 @@ def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.nd
 
     scale = per_channel("SCALE", 1.0)
     offset = per_channel("OFFSET", 0.0)
+    if _is_unsigned(tree):  # an unsigned format's int16 offsets are unsigned too
+        offset = np.where(offset < 0, offset + 65536, offset)
     gen = _float_param(tree, "ANALOG", "GEN_SCALE")
     # A negative GEN_SCALE is read as its magnitude, as python-c3d does: the one
     # file that has one (Dance.c3d, PhoeniX, GEN_SCALE = -1 in a float file) uses
@@ -423,8 +425,6 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
         if L.storage == "int" and unsigned:
             raw_analog = raw_analog.view(uint_dtype(processor))
         scale, offset, gen = _analog_scaling(tree, n_a, warn)
-        if unsigned:  # an unsigned format's offsets are unsigned too
-            offset = np.where(offset < 0, offset + 65536, offset)
         # computed frame-major (the file's order), returned as its channels x samples view
         a_in = raw_analog.transpose(1, 2, 0)  # frames x ratio x channels, a view
         frame_major = np.empty((F, ratio, n_a), dtype=np.float64)

@@ -15,6 +15,8 @@ from ._errors import C3DError
 from ._header import Header, build_header
 from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype
 from ._params import Parameter, ParameterTree, serialize_parameters
+from ._reader import _analog_scaling as _reader_scaling
+from ._reader import _is_unsigned
 
 __all__ = ["write", "encode", "atomic_write_bytes"]
 
@@ -99,12 +101,6 @@ def _set_float(tree: ParameterTree, group: str, name: str, value: float) -> None
     tree.set(group, Parameter.from_numbers(name, np.float32(value), 4))
 
 
-def _analog_scaling(tree: ParameterTree, n: int) -> tuple[np.ndarray, np.ndarray, float]:
-    from ._reader import _analog_scaling as scaling
-
-    return scaling(tree, n, [])
-
-
 def encode(trial: Trial, *, processor: str | None = None, storage: str | None = None
            ) -> list[bytes]:
     """The bytes of a C3D file for ``trial`` (header, parameters, data), as chunks."""
@@ -174,10 +170,7 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     # --- analog words
     unsigned = False
     if n_a:
-        fmt = tree.get("ANALOG", "FORMAT")
-        unsigned_fmt = fmt is not None and fmt.type == -1 and \
-            "".join(fmt.strings).strip().upper().startswith("UNS")
-        unsigned = storage == "int" and unsigned_fmt
+        unsigned = storage == "int" and _is_unsigned(tree)
         raw = trial._raw_analog
         frame_major = None
         if isinstance(raw, tuple) and raw[1] is trial.analog and \
@@ -192,9 +185,7 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
             if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage or \
                     raw is None and storage == "float":
                 _init_analog_scaling(tree, trial.analog, storage)
-            scale_a, offset_a, gen = _analog_scaling(tree, n_a)
-            if unsigned_fmt:
-                offset_a = np.where(offset_a < 0, offset_a + 65536, offset_a)
+            scale_a, offset_a, gen = _reader_scaling(tree, n_a, [])
             denom = scale_a[:, None] * gen
             denom = np.where(denom == 0, 1.0, denom)
             analog_words = trial.analog / denom + offset_a[:, None]
