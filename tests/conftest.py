@@ -8,8 +8,10 @@ absent; everything else runs on the bundled sample and generated data.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import mocapinterp
@@ -28,6 +30,16 @@ def corpus_file(name: str) -> Path:
     if not p.is_file():
         pytest.skip(f"corpus file {name} not found in {corpus_dir()} (set MOCAPINTERP_CORPUS)")
     return p
+
+
+def read_with_python_c3d(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """python-c3d's reading of a file: points (frames x markers x 5: x, y, z, residual,
+    cameras) and analog (frames x channels x samples per frame)."""
+    c3d = pytest.importorskip("c3d")
+    with warnings.catch_warnings(), open(path, "rb") as fh:
+        warnings.simplefilter("ignore")
+        frames = [(p.copy(), a.copy()) for _, p, a in c3d.Reader(fh).read_frames()]
+    return np.array([f[0] for f in frames]), np.array([f[1] for f in frames])
 
 
 @pytest.fixture(scope="session")

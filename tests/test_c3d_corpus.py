@@ -7,13 +7,11 @@ and we in float64).
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 
 import mocapinterp
-from conftest import corpus_file
+from conftest import corpus_file, read_with_python_c3d
 
 ezc3d = pytest.importorskip("ezc3d")
 pyc3d = pytest.importorskip("c3d")
@@ -69,12 +67,7 @@ def test_agrees_with_ezc3d(name):
 def test_agrees_with_python_c3d(name):
     path = corpus_file(name)
     t = mocapinterp.read(path)
-    with warnings.catch_warnings(), open(path, "rb") as fh:
-        warnings.simplefilter("ignore")
-        r = pyc3d.Reader(fh)
-        frames = [(p.copy(), a.copy()) for _, p, a in r.read_frames()]
-    P = np.array([f[0] for f in frames])
-    A = np.array([f[1] for f in frames])
+    P, A = read_with_python_c3d(path)
     assert P.shape[:2] == (t.n_frames, t.n_markers)
     missing = (P[..., 3] < 0) | np.isnan(P[..., :3]).any(2) | (P[..., :3] == 0).all(2)
     np.testing.assert_array_equal(missing, t.missing)

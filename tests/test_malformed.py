@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import warnings
 
 import numpy as np
 import pytest
 
 import mocapinterp
-from conftest import corpus_dir, corpus_file
+from conftest import corpus_dir, corpus_file, read_with_python_c3d
 from mocapinterp import C3DError
 from mocapinterp.cli import main
 
@@ -102,15 +101,7 @@ def test_dynamic_duplicate_labels_are_kept():
     assert len(t.labels) == 34 and len(set(t.labels)) == 26  # BTS repeats labels
 
 
-def _py_c3d(path):
-    c3d = pytest.importorskip("c3d")
-    with warnings.catch_warnings(), open(path, "rb") as fh:
-        warnings.simplefilter("ignore")
-        r = c3d.Reader(fh)
-        frames = [(p.copy(), a.copy()) for _, p, a in r.read_frames()]
-    P = np.array([f[0] for f in frames])
-    A = np.array([f[1] for f in frames])
-    return P, A
+_py_c3d = read_with_python_c3d
 
 
 @pytest.mark.corpus
