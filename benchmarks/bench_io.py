@@ -5,9 +5,19 @@ times, in one run, on the same files:
 
 - reading with mocapinterp, ezc3d and python-c3d, and a plain numpy read of the
   same bytes (the floor: no decoder can beat copying the file into memory);
-- writing the same trial with each library.
+- writing the same trial with each library, like with like: ours with
+  ``durable=True`` (the default: ``fdatasync`` before the atomic rename) against
+  each peer's write followed by an ``os.fsync`` of the file, and ours with
+  ``durable=False`` against the peer's write as it is (neither python-c3d nor
+  ezc3d flushes to the disk). The ratio of our default against the peers as
+  they are is printed too.
 
-Run: ``python benchmarks/bench_io.py [--quick]``. Prints times and ratios.
+Every time is measured several times (``--repeat``; the peers, which are much
+slower, ``--peer-repeat`` times) and reported as the minimum and the median:
+on a shared machine the minimum is the closest to the machine's speed, the
+median says how steady it is. The load average is printed with each trial.
+
+Run: ``python benchmarks/bench_io.py [--quick] [--repeat N] [--peer-repeat N]``.
 """
 
 from __future__ import annotations
@@ -15,6 +25,7 @@ from __future__ import annotations
 import argparse
 import gc
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -53,14 +64,40 @@ def make_trial(n_markers: int, n_frames: int, n_analog: int = 0, rate: float = 1
                  format=C3DFormat("intel", "float", 0.1))
 
 
-def best(fn, repeat: int = 3) -> float:
+def timings(fn, repeat: int = 3) -> list[float]:
+    """Wall-clock seconds of ``repeat`` calls of ``fn``."""
     times = []
     for _ in range(repeat):
         gc.collect()
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return times
+
+
+def best(fn, repeat: int = 3) -> float:
+    """The fastest of ``repeat`` calls of ``fn``, in seconds."""
+    return min(timings(fn, repeat))
+
+
+def fsynced(write, path: str):
+    """``write(path)`` followed by an ``os.fsync`` of the written file."""
+    def run() -> None:
+        write(path)
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    return run
+
+
+def load() -> str:
+    """The load averages (1, 5, 15 min), as ``uptime`` prints them."""
+    try:
+        return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "unknown"
 
 
 def peak_mb(fn) -> float:
@@ -128,8 +165,8 @@ def numpy_copy(path: str) -> None:
     np.fromfile(path, dtype=np.uint8).copy()
 
 
-def run(n_markers: int, n_frames: int, n_analog: int, folder: str, skip_pyc3d_write: bool
-        ) -> None:
+def run(n_markers: int, n_frames: int, n_analog: int, folder: str, skip_pyc3d_write: bool,
+        repeat: int = 7, peer_repeat: int = 3) -> None:
     print(f"\n== {n_markers} markers x {n_frames} frames"
           + (f", {n_analog} analog channels at 1 kHz" if n_analog else "") + " ==")
     trial = make_trial(n_markers, n_frames, n_analog)
@@ -156,31 +193,44 @@ def run(n_markers: int, n_frames: int, n_analog: int, folder: str, skip_pyc3d_wr
           f"peak memory {ours_peak:.0f} MB for a {size:.0f} MB file")
     if ez_frames != u.n_frames:
         print(f"  note: ezc3d returned {ez_frames} frames of {u.n_frames}")
-    w = {}
     out = os.path.join(folder, "w.c3d")
-    w["mocapinterp write"] = best(lambda: mocapinterp.write(u, out, overwrite=True))
-    no_sync = best(lambda: mocapinterp.write(u, out, overwrite=True, durable=False))
-    w["ezc3d write"] = best(lambda: write_ezc3d(u, out), repeat=1)
+    print(f"  write, {repeat} runs each ({peer_repeat} for the peers); load average {load()}:")
+    w: dict[str, list[float]] = {}
+    w["mocapinterp, durable (fdatasync)"] = timings(
+        lambda: mocapinterp.write(u, out, overwrite=True), repeat)
+    w["mocapinterp, durable=False"] = timings(
+        lambda: mocapinterp.write(u, out, overwrite=True, durable=False), repeat)
+    peers = {"ezc3d": write_ezc3d}
     if not skip_pyc3d_write:
-        w["python-c3d write"] = best(lambda: write_pyc3d(u, out), repeat=1)
+        peers["python-c3d"] = write_pyc3d
+    for name, fn in peers.items():
+        w[f"{name}, as is (no fsync)"] = timings(lambda fn=fn: fn(u, out), peer_repeat)
+        w[f"{name} + os.fsync"] = timings(fsynced(lambda p, fn=fn: fn(u, p), out), peer_repeat)
     for k, v in w.items():
-        print(f"  {k:28s} {v:8.3f} s")
-    print(f"  {'mocapinterp write, no fsync':28s} {no_sync:8.3f} s  (the peers do not fsync)")
-    ours_w = w["mocapinterp write"]
-    print("  write (with fsync): " + ", ".join(f"{v / ours_w:.1f}x faster than {k.split()[0]}"
-                                               for k, v in w.items() if k != "mocapinterp write"))
-    print("  write (no fsync):   " + ", ".join(f"{v / no_sync:.1f}x faster than {k.split()[0]}"
-                                               for k, v in w.items() if k != "mocapinterp write"))
+        print(f"  {k:34s} min {min(v):8.3f} s   median {statistics.median(v):8.3f} s")
+    for stat, f in (("min", min), ("median", statistics.median)):
+        durable = f(w["mocapinterp, durable (fdatasync)"])
+        fast = f(w["mocapinterp, durable=False"])
+        for name in peers:
+            print(f"  write ratio ({stat}s) vs {name}: "
+                  f"like for like {f(w[f'{name} + os.fsync']) / durable:.1f}x (both flushed), "
+                  f"{f(w[f'{name}, as is (no fsync)']) / fast:.1f}x (neither); "
+                  f"our default vs as is {f(w[f'{name}, as is (no fsync)']) / durable:.1f}x")
+    print(f"  load average after: {load()}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only the 100 x 20,000 trial")
+    ap.add_argument("--repeat", type=int, default=7, help="runs of each of our writes")
+    ap.add_argument("--peer-repeat", type=int, default=3, help="runs of each peer's write")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
-        run(100, 20_000, 16, d, skip_pyc3d_write=False)
+        run(100, 20_000, 16, d, skip_pyc3d_write=False, repeat=args.repeat,
+            peer_repeat=args.peer_repeat)
         if not args.quick:
-            run(200, 100_000, 0, d, skip_pyc3d_write=False)
+            run(200, 100_000, 0, d, skip_pyc3d_write=False, repeat=args.repeat,
+                peer_repeat=args.peer_repeat)
 
 
 if __name__ == "__main__":

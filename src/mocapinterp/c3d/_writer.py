@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import os
 import tempfile
+import threading
+from collections import deque
+from collections.abc import Iterator
+from itertools import islice
 from pathlib import Path
 
 import numpy as np
 
 from .._validate import check_choice
 from ..trial import Trial
-from ._blocks import for_each_block
+from ._blocks import for_each_block, frame_blocks
 from ._errors import C3DError
 from ._header import Header, build_header
 from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype
@@ -23,17 +27,24 @@ __all__ = ["write", "encode", "atomic_write_bytes"]
 _PROCESSORS = ("intel", "dec", "mips")
 _ONES3 = np.ones(3)
 _STORAGES = ("int", "float")
+_BLOCK_SAMPLES = 1 << 14  # samples per block of the data section (see _encode_data)
+_STREAM_BYTES = 1 << 21  # bytes per piece of a streamed data section (see _stream_data)
+_FLUSH_BYTES = 1 << 24  # a durable write starts flushing every this many bytes (_EarlyFlush)
 
 
 def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool = False,
                        durable: bool = True) -> None:
-    """Write ``data_chunks`` (bytes-like, or an iterable of them) to ``path`` atomically.
+    """Write ``data_chunks`` to ``path`` atomically.
+
+    ``data_chunks`` is bytes-like, or an iterable of chunks, each bytes-like (a
+    numpy array is written as its buffer) or an iterator of bytes-like pieces.
 
     A temporary file in the target folder receives the data and is renamed over
     ``path`` only when complete: nothing is left under ``path`` if writing fails
     or the process is killed. With ``durable`` (the default) the data are also
     flushed to the disk (``fdatasync``) before the rename, so that a power cut
-    cannot leave an empty file under the new name either.
+    cannot leave an empty file under the new name either; a large file starts
+    flushing in the background while the rest is written (see `_EarlyFlush`).
     """
     target = Path(path)
     if target.exists() and not overwrite:
@@ -53,12 +64,28 @@ def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool 
             mode = 0o666 & ~umask
         os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as fh:
-            if isinstance(data_chunks, bytes | bytearray | memoryview):
-                fh.write(data_chunks)
-            else:
-                for chunk in data_chunks:
-                    fh.write(chunk)
-            fh.flush()
+            flusher = _EarlyFlush(fh.fileno()) if durable else None
+            try:
+                if isinstance(data_chunks, bytes | bytearray | memoryview):
+                    fh.write(data_chunks)
+                else:
+                    for chunk in data_chunks:
+                        if isinstance(chunk, Iterator):
+                            try:
+                                for piece in chunk:
+                                    fh.write(piece)
+                                    if flusher is not None:
+                                        flusher.wrote(memoryview(piece).nbytes)
+                            finally:
+                                close = getattr(chunk, "close", None)
+                                if close is not None:
+                                    close()  # stops a generator's work at once on a failure
+                        else:
+                            fh.write(chunk)
+                fh.flush()
+            finally:
+                if flusher is not None:
+                    flusher.finish()
             if durable:
                 getattr(os, "fdatasync", os.fsync)(fh.fileno())
         os.replace(tmp, target)
@@ -68,6 +95,42 @@ def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool 
         except OSError:
             pass
         raise
+
+
+class _EarlyFlush:
+    """Flush what is already written of a file to the disk while more is written.
+
+    For a durable write of a large file: every ``_FLUSH_BYTES`` written, one
+    background ``fdatasync`` starts (when none is running), so that the disk
+    works while the rest is encoded; the final ``fdatasync`` then has only the
+    tail to wait for. Durability rests on that final flush alone.
+    """
+
+    def __init__(self, fd: int) -> None:
+        self._fd = fd
+        self._pending = 0
+        self._thread: threading.Thread | None = None
+
+    def wrote(self, n: int) -> None:
+        """Count ``n`` more bytes written; start a flush when enough are."""
+        self._pending += n
+        if self._pending < _FLUSH_BYTES or (self._thread is not None
+                                            and self._thread.is_alive()):
+            return
+        self._pending = 0
+        self._thread = threading.Thread(target=self._flush, daemon=True)
+        self._thread.start()
+
+    def _flush(self) -> None:
+        try:
+            getattr(os, "fdatasync", os.fsync)(self._fd)
+        except OSError:
+            pass  # the final flush reports it
+
+    def finish(self) -> None:
+        """Wait for a running flush (before the file is closed)."""
+        if self._thread is not None:
+            self._thread.join()
 
 
 def _labels_param(tree: ParameterTree, group: str, name: str, labels: list[str]) -> None:
@@ -101,9 +164,32 @@ def _set_float(tree: ParameterTree, group: str, name: str, value: float) -> None
     tree.set(group, Parameter.from_numbers(name, np.float32(value), 4))
 
 
-def encode(trial: Trial, *, processor: str | None = None, storage: str | None = None
-           ) -> list[bytes]:
-    """The bytes of a C3D file for ``trial`` (header, parameters, data), as chunks."""
+def encode(trial: Trial, *, processor: str | None = None, storage: str | None = None,
+           _stream: bool = False) -> list:
+    """The bytes of a C3D file for ``trial`` (header, parameters, data), as chunks.
+
+    Parameters
+    ----------
+    trial : Trial
+    processor : {"intel", "dec", "mips"}, optional
+    storage : {"int", "float"}, optional
+        Default: the trial's source format.
+    _stream : bool
+        Private (for `write`): the data section of an Intel or MIPS float file
+        comes as one iterator of pieces, encoded as they are consumed, instead
+        of one array. Other files are encoded at once either way.
+
+    Returns
+    -------
+    list
+        Bytes-like chunks (bytes, arrays) to write in order; with ``_stream``,
+        one of them may be an iterator of arrays.
+
+    Raises
+    ------
+    ValueError
+        When the trial cannot be written in this format.
+    """
     processor = processor or trial.format.processor
     storage = storage or trial.format.storage
     check_choice("processor", processor, _PROCESSORS)
@@ -221,10 +307,13 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     raw4 = trial._raw_fourth
     keep4 = raw4 is not None and raw4.shape == (F, M) and storage == trial.format.storage
     fm = frame_major if frame_major is not None else _frame_major(analog_words, F, ratio)
-    body = _encode_data(trial, raw4 if keep4 else None, fm, storage, processor, scale)
-    pad = -(body.nbytes if isinstance(body, np.ndarray) else len(body)) % 512
-    data = [body, b"\x00" * pad]
-    return [header, params, *data]
+    if _stream and storage == "float" and processor != "dec":
+        body = _stream_data(trial, raw4 if keep4 else None, fm, processor, scale)
+        size = F * (4 * M + fm.shape[1]) * 4
+    else:
+        body = _encode_data(trial, raw4 if keep4 else None, fm, storage, processor, scale)
+        size = body.nbytes if isinstance(body, np.ndarray) else len(body)
+    return [header, params, body, b"\x00" * (-size % 512)]
 
 
 def _integral(words: np.ndarray) -> bool:
@@ -259,27 +348,126 @@ def _frame_major(analog_words: np.ndarray, F: int, ratio: int) -> np.ndarray:
 
 
 def _fourth_words(trial: Trial, raw4: np.ndarray | None, b: slice, missing: np.ndarray,
-                  scale: float) -> np.ndarray:
-    """The fourth word of each sample of frames ``b``.
+                  miss_at: tuple[np.ndarray, np.ndarray], scale: float, dest: np.ndarray
+                  ) -> None:
+    """Store the fourth word of each sample of frames ``b`` into ``dest``.
 
     Valid samples keep their stored word (camera mask and residual) when there is
     one; samples made valid since they were read, or without a stored word, are
     encoded from ``residuals`` and ``camera_masks``; filled samples get 0 and
     missing ones -1.
+
+    Parameters
+    ----------
+    trial : Trial
+    raw4 : ndarray or None
+        The stored fourth words (frames x markers), or None.
+    b : slice
+        The frames.
+    missing : ndarray of bool, shape (frames in ``b``, markers)
+    miss_at : tuple of two ndarray
+        The frames (within ``b``) and markers of the missing samples.
+    scale : float
+        The point scale (residuals are stored in its units).
+    dest : ndarray
+        The output's fourth words of frames ``b`` (frames x markers, a view).
     """
     if raw4 is not None:
-        fourth = raw4[b].astype(np.float64)
-        redo = ~(fourth >= 0) & ~missing
+        r = raw4[b]
+        if r.dtype.kind != dest.dtype.kind or r.dtype.itemsize != dest.dtype.itemsize:
+            r = r.astype(np.float64)  # the words as numbers, converted once below
+        dest[...] = r  # a float32 or 16-bit word to the same type: exact
+        with np.errstate(invalid="ignore"):
+            redo = ~(r >= 0)  # negative or NaN: no word to keep
+        redo &= ~missing
     else:
-        fourth = np.zeros(missing.shape)
+        dest[...] = 0
         redo = ~missing
     if redo.any():
         res = np.clip(np.rint(np.nan_to_num(trial.residuals[b][redo], nan=0.0) / scale), 0, 255)
         cams = trial.camera_masks[b][redo].astype(np.int64) & 0x7F
-        fourth[redo] = (cams << 8) + res
-    fourth[trial.filled[b] & ~missing] = 0.0
-    fourth[missing] = -1.0
-    return fourth
+        dest[redo] = (cams << 8) + res
+    filled = trial.filled[b]
+    if filled.any():
+        dest[filled & ~missing] = 0
+    dest[miss_at] = -1
+
+
+def _store_coordinates(dest: np.ndarray, values: np.ndarray) -> None:
+    """``dest[..., :3] = values``, one coordinate at a time.
+
+    The same conversion, several times faster: numpy's inner loop then runs
+    over the markers of a frame rather than over the three coordinates.
+    """
+    for k in range(3):
+        np.copyto(dest[..., k], values[..., k], casting="unsafe")
+
+
+def _data_dtype(storage: str, processor: str) -> np.dtype:
+    """The type of the data section's words (DEC floats are encoded from ``<f4``)."""
+    if storage == "int":
+        return np.dtype(int_dtype(processor))
+    return np.dtype(">f4" if processor == "mips" else "<f4")
+
+
+def _check_analog_words(frame_major: np.ndarray, storage: str) -> None:
+    """Raise ValueError when an integer file cannot hold the analog words."""
+    if storage == "int" and frame_major.shape[1]:
+        words = np.asarray(frame_major)
+        if words.dtype.kind == "f" and words.size and (
+                not np.isfinite(words).all() or words.min() < -32768 or words.max() > 65535):
+            raise ValueError("an analog value is beyond the 16-bit range")
+
+
+def _encode_frames(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
+                   storage: str, scale: float, b: slice, dest: np.ndarray) -> None:
+    """Encode the frames ``b`` of the data section into ``dest``.
+
+    Parameters
+    ----------
+    trial : Trial
+    raw4 : ndarray or None
+        Stored fourth words to keep (see `_fourth_words`).
+    frame_major : ndarray
+        The analog words, frames x (ratio x channels).
+    storage : {"int", "float"}
+    scale : float
+        The point scale.
+    b : slice
+        The frames.
+    dest : ndarray
+        Frames in ``b`` x words per frame, of the file's word type.
+
+    Raises
+    ------
+    ValueError
+        When an integer file cannot hold a coordinate.
+    """
+    M = trial.points.shape[1]
+    p = trial.points[b]
+    pts = dest[:, :4 * M].reshape(b.stop - b.start, M, 4)
+    with np.errstate(invalid="ignore", over="ignore"):
+        if storage == "float":
+            _store_coordinates(pts, p)  # first: the pass that reads p from memory
+        missing = ~np.isfinite(p @ _ONES3)  # x + y + z: NaN or inf when any is
+        frame, marker = np.divmod(np.flatnonzero(missing), max(M, 1))  # few, usually
+        if storage == "int":
+            coords = np.rint(p / scale)
+            coords[frame, marker] = 0.0
+            if coords.size and np.abs(coords).max() > 32767:
+                raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
+                                 "write as float")
+            _store_coordinates(pts, coords)
+        else:
+            pts[frame, marker, :3] = 0
+        _fourth_words(trial, raw4, b, missing, (frame, marker), scale, pts[..., 3])
+        if dest.shape[1] > 4 * M:
+            if storage == "int":
+                w = frame_major[b].astype(np.int64)
+                w[w > 32767] -= 65536  # unsigned words keep their bits
+                dest[:, 4 * M:] = w
+            else:
+                dest[:, 4 * M:] = frame_major[b]
 
 
 def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
@@ -287,53 +475,62 @@ def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
     """The data section as one array (or bytes, for DEC), in the file's encoding.
 
     Samples with a non-finite coordinate are written as missing (coordinates 0,
-    fourth word -1).
+    fourth word -1). The frames are encoded straight into the output array, in
+    blocks of about ``_BLOCK_SAMPLES`` samples: small enough that a block's
+    coordinates, read once from memory, are still in the core's cache for the
+    passes that follow (two threads for a large trial; numpy releases the GIL).
     """
     F, M = trial.points.shape[:2]
-    A = frame_major.shape[1]
-    W = 4 * M + A
-    if storage == "int":
-        out = np.empty((F, W), dtype=int_dtype(processor))
-    else:
-        out = np.empty((F, W), dtype=">f4" if processor == "mips" else "<f4")
-    if storage == "int" and A:
-        words = np.asarray(frame_major)
-        if words.dtype.kind == "f" and words.size and (
-                not np.isfinite(words).all() or words.min() < -32768 or words.max() > 65535):
-            raise ValueError("an analog value is beyond the 16-bit range")
-
-    def run(b: slice) -> None:
-        p = trial.points[b]
-        with np.errstate(invalid="ignore", over="ignore"):
-            missing = ~np.isfinite(p @ _ONES3)  # x + y + z: NaN or inf when any is
-            fourth = _fourth_words(trial, raw4, b, missing, scale)
-            pts = out[b, :4 * M].reshape(b.stop - b.start, M, 4)
-            if storage == "int":
-                coords = np.rint(p / scale)
-                coords[missing] = 0.0
-                if coords.size and np.abs(coords).max() > 32767:
-                    raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
-                                     "write as float")
-                pts[..., :3] = coords
-            else:
-                pts[..., :3] = p
-                pts[missing, :3] = 0.0
-            pts[..., 3] = fourth
-            if A:
-                if storage == "int":
-                    w = frame_major[b].astype(np.int64)
-                    w[w > 32767] -= 65536  # unsigned words keep their bits
-                    out[b, 4 * M:] = w
-                else:
-                    out[b, 4 * M:] = frame_major[b]
-
-    for_each_block(F, M, run)
+    out = np.empty((F, 4 * M + frame_major.shape[1]), dtype=_data_dtype(storage, processor))
+    _check_analog_words(frame_major, storage)
+    for_each_block(F, M, lambda b: _encode_frames(trial, raw4, frame_major, storage, scale, b,
+                                                  out[b]), _BLOCK_SAMPLES)
     if processor != "dec" or storage == "int":
         return out
     try:
         return encode_floats(out, processor)
     except OverflowError:
         raise ValueError("a value is too large for a DEC float file") from None
+
+
+def _stream_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
+                 processor: str, scale: float) -> Iterator[np.ndarray]:
+    """The data section of an Intel or MIPS float file, as consecutive pieces.
+
+    The same bytes as `_encode_data`, but never all in memory: each piece (about
+    ``_STREAM_BYTES``) is encoded while the previous ones are being written, on
+    two threads, so that encoding and the copy into the file overlap, and no
+    buffer the size of the file is allocated (and zeroed by the system). Cannot
+    fail on the data: float files hold every coordinate.
+    """
+    F, M = trial.points.shape[:2]
+    W = 4 * M + frame_major.shape[1]
+    dtype = _data_dtype("float", processor)
+    step = max(1, _STREAM_BYTES // (4 * max(W, 1)))
+    spans = [slice(i, min(i + step, F)) for i in range(0, F, step)]
+
+    def piece(span: slice) -> np.ndarray:
+        buf = np.empty((span.stop - span.start, W), dtype=dtype)
+        for b in frame_blocks(span.stop - span.start, M, _BLOCK_SAMPLES):
+            _encode_frames(trial, raw4, frame_major, "float", scale,
+                           slice(span.start + b.start, span.start + b.stop), buf[b])
+        return buf
+
+    if len(spans) < 3:
+        for span in spans:
+            yield piece(span)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        todo = iter(spans)
+        pending = deque(pool.submit(piece, span) for span in islice(todo, 3))
+        while pending:
+            buf = pending.popleft().result()
+            span = next(todo, None)
+            if span is not None:
+                pending.append(pool.submit(piece, span))
+            yield buf
 
 
 def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None,
@@ -375,7 +572,7 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
     (450, 26, 3)
     """
     try:
-        chunks = encode(trial, processor=processor, storage=storage)
+        chunks = encode(trial, processor=processor, storage=storage, _stream=True)
     except ValueError as exc:
         raise C3DError(path, f"cannot write: {exc}") from None
     target = Path(path)
@@ -390,5 +587,7 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
         atomic_write_bytes(chunks, target, overwrite=overwrite, durable=durable)
     except FileExistsError:
         raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
+    except ValueError as exc:  # from data encoded while it is written
+        raise C3DError(path, f"cannot write: {exc}") from None
     except OSError as exc:
         raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
