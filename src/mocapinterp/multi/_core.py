@@ -31,7 +31,8 @@ import numpy as np
 from ..gaps import GapSet
 from ..interp._single import FillerResult
 
-__all__ = ["MULTI_METHODS", "fill_pca", "fill_pattern", "fill_rigid", "kabsch"]
+__all__ = ["MULTI_METHODS", "fill_lpca", "fill_pca", "fill_pattern", "fill_rigid", "kabsch",
+           "rigid_donors"]
 
 
 # --------------------------------------------------------------------------------------
@@ -216,11 +217,17 @@ def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult
 # rigid
 
 
-def _rigid_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
-    donors, rows = choose_donors(vis, m, gs, ge, min_cover=0.5)
+def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
+                 n_donors: int = 4) -> np.ndarray:
+    """The (up to ``n_donors``) donors whose distances to marker ``m`` vary least.
+
+    Candidates are visible throughout the gap ``[gs, ge)`` and its boundary samples and in
+    half of ``m``'s visible frames; the spread (standard deviation) of each one's distance
+    to ``m`` is measured where both are visible. Fewer than three: an empty array.
+    """
+    donors, _rows = choose_donors(vis, m, gs, ge, min_cover=0.5)
     if donors.size < 3:
-        return None, f"rigid needs 3 donor markers visible throughout the gap, has {donors.size}"
-    # how constant each donor's distance to m stays, where both are visible
+        return np.zeros(0, np.int64)
     both = vis[:, m][:, None] & vis[:, donors]
     both[gs:ge] = False
     dist = np.linalg.norm(w[:, donors] - w[:, m][:, None], axis=2)
@@ -230,11 +237,16 @@ def _rigid_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
     mean = dist.sum(axis=0) / k
     spread = np.sqrt(np.maximum((dist**2).sum(axis=0) / k - mean**2, 0.0))
     spread[cnt < 3] = np.inf
-    order = np.argsort(spread)
-    best = donors[order[:n_donors]]
-    best = best[np.isfinite(spread[order[:n_donors]])]
+    order = np.argsort(spread, kind="stable")[:n_donors]
+    best = donors[order][np.isfinite(spread[order])]
+    return best if best.size >= 3 else np.zeros(0, np.int64)
+
+
+def _rigid_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
+    best = rigid_donors(w, vis, m, gs, ge, n_donors)
     if best.size < 3:
-        return None, "rigid needs 3 donors that share visible frames with the marker"
+        return None, ("rigid needs 3 donor markers visible throughout the gap and "
+                      "with the marker elsewhere")
     n = w.shape[0]
     tg = np.arange(gs, ge)
     refs = [r for r in (gs - 1, ge) if 0 <= r < n and vis[r, m] and vis[r, best].all()]
@@ -316,9 +328,14 @@ def fill_pattern(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
 def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: float = 1e-8,
                     power: float = 2.0, keep: float = 0.6, per_comp: int = 3,
-                    max_donors: int | None = 10):
-    """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason)."""
-    donors, rows = nearest_donors(w, vis, m, gs, ge, keep=keep, max_donors=max_donors)
+                    max_donors: int | None = 10, donors=None, rows=None):
+    """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason).
+
+    ``donors`` and ``rows`` (training frames), when given, are used instead of
+    :func:`nearest_donors`' choice.
+    """
+    if donors is None:
+        donors, rows = nearest_donors(w, vis, m, gs, ge, keep=keep, max_donors=max_donors)
     n_train = int(rows.sum())
     if donors.size == 0:
         return None, "pca needs a donor marker visible throughout the gap"
@@ -422,8 +439,105 @@ def fill_pca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     return _per_gap(points, gaps, rate, _pca_one)
 
 
+# --------------------------------------------------------------------------------------
+# lpca: pca in the local frame of the marker's most rigid donors
+
+
+def _lpca_cluster(w, vis, m, gs, ge, cluster):
+    """lpca with one cluster: the pinned reconstruction of the gap, or (None, reason)."""
+    n = w.shape[0]
+    cv = vis[:, cluster].all(axis=1)
+    ref = next((r for r in (gs - 1, ge) if 0 <= r < n and cv[r]), None)
+    if ref is None:
+        return None, "lpca needs its donors visible next to the gap"
+    # pca's donors and training frames where the cluster is seen (distances, and so the
+    # choice, are the same in the cluster's frame)
+    lvis = vis & cv[:, None]
+    donors, rows = nearest_donors(w, lvis, m, gs, ge, keep=0.6, max_donors=10)
+    if donors.size == 0:
+        return None, "lpca needs a donor marker visible throughout the gap"
+    keep = np.concatenate([[m], donors])
+    # the cluster's rigid motion from the reference frame to every frame it is seen in
+    t = np.flatnonzero(cv)
+    r_, ca, c_ = kabsch(w[ref, cluster], w[t][:, cluster])
+    # the marker and the donors in the cluster's frame; then pca there, and back
+    loc = np.full((n, keep.size, 3), np.nan)
+    loc[t] = np.einsum("tji,tmj->tmi", r_, w[t][:, keep] - c_[:, None]) + ca
+    sub_vis = lvis[:, keep]
+    loc[~sub_vis] = np.nan
+    pred, reason = pca_reconstruct(loc, sub_vis, 0, gs, ge, donors=np.arange(1, keep.size),
+                                   rows=rows)
+    if pred is None:
+        return None, reason.replace("pca", "lpca", 1)
+    if not np.isfinite(pred[gs:ge]).all():
+        return None, "lpca: donors not visible throughout the gap"
+    back = np.full((n, 3), np.nan)
+    back[t] = np.einsum("tij,tj->ti", r_, pred[t] - ca) + c_
+    out = _pin(back, w, m, gs, ge)
+    if out is None:
+        return None, "lpca needs the marker visible next to the gap"
+    return out, None
+
+
+#: for gaps of at least LPCA_NESTED_S seconds, lpca averages the reconstructions with
+#: the 3, 4, ... LPCA_MAX most rigid donors as the frame; shorter gaps use the 4 most rigid
+LPCA_MAX = 5
+LPCA_NESTED_S = 0.5
+
+
+def _lpca_one(w, vis, m, gs, ge, rate):
+    ranked = rigid_donors(w, vis, m, gs, ge, LPCA_MAX)
+    if ranked.size < 3:
+        return None, ("lpca needs 3 donor markers visible throughout the gap and "
+                      "with the marker elsewhere")
+    fills, reason = [], None
+    sizes = range(3, ranked.size + 1) if ge - gs >= LPCA_NESTED_S * rate else [
+        min(4, ranked.size)]
+    for k in sizes:
+        out, why = _lpca_cluster(w, vis, m, gs, ge, ranked[:k])
+        if out is None:
+            reason = reason or why
+        else:
+            fills.append(out)
+    if not fills:
+        return None, reason
+    return np.mean(fills, axis=0), None
+
+
+def fill_lpca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+              labels: list[str] | None = None) -> FillerResult:
+    """PCA reconstruction in the local frame of the marker's most rigid donors, pinned.
+
+    The donors whose distances to the marker vary least (as in ``rigid``) define a
+    moving frame (Kabsch fit per frame); every marker is expressed in it and ``pca``
+    reconstructs the marker there. A rigid cluster makes the marker's local position
+    nearly constant, so little training data is needed (``rigid``'s strength); what the
+    cluster does not explain, the other markers' local motion does (``pca``'s). The
+    result is the mean of the reconstructions with the 3, 4, ... ``LPCA_MAX`` (5) most
+    rigid donors as the frame (for gaps of ``LPCA_NESTED_S``, 0.5 s, or more; shorter
+    gaps use the 4 most rigid): measured on seven gait trials, the mean of these nested
+    clusters has 5-10 % less error at 1-2 s than one cluster, and none at 0.25 s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.linspace(0, 2, 100)[:, None]
+    >>> base = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]])
+    >>> c, s = np.cos(t), np.sin(t); z = 0 * t
+    >>> rot = np.stack([np.hstack([c, -s, z]), np.hstack([s, c, z]),
+    ...                 np.hstack([z, z, 1 + z])], 1)
+    >>> p = np.einsum("tij,mj->tmi", rot, base) + 3 * t[:, None]
+    >>> truth = p[40:60, 4].copy(); p[40:60, 4] = np.nan
+    >>> bool(np.allclose(fill_lpca(p, find_gaps(p), rate=50).values, truth))
+    True
+    """
+    return _per_gap(points, gaps, rate, _lpca_one)
+
+
 MULTI_METHODS = {
     "rigid": (fill_rigid, "rigid-body fill from the donors with the most constant distances"),
     "pattern": (fill_pattern, "shape of the most similar donor marker, pinned to the ends"),
     "pca": (fill_pca, "low-rank (PCA) reconstruction from nearby markers, pinned to the ends"),
+    "lpca": (fill_lpca, "pca in the moving frame of the marker's most rigid donors, pinned"),
 }
