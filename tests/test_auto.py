@@ -118,8 +118,23 @@ def test_no_room_to_validate_is_said():
     p[20:22, 0] = 1.0  # two lonely samples, then the gap, nothing after to validate on
     p[22:58, 0] = np.nan
     gaps = GapSet(np.array([0]), np.array([22]), np.array([58]), 60)
-    res = A.fill_auto(p, gaps, rate=100.0)
+    res = A.fill_auto(p, gaps, rate=100.0, siblings=0)
     assert res.reasons[0].startswith("auto: no valid stretch")
+
+
+def test_siblings_validate_a_gap_the_marker_has_no_room_for():
+    # as above, but now the nearest other markers are hidden over the gap's frames instead
+    full = cluster(n_frames=60)
+    p = full.copy()
+    p[:, 0] = np.nan
+    p[15:22, 0] = full[15:22, 0]  # too few samples for a 36-frame validation gap
+    gaps = GapSet(np.array([0]), np.array([22]), np.array([58]), 60)
+    res = A.fill_auto(p, gaps, rate=100.0)
+    assert res.reasons[0] is None
+    assert "nearest markers hidden over the same frames" in res.estimate_how[0]
+    assert "gaps of this marker" not in res.estimate_how[0]
+    np.testing.assert_allclose(res.values, full[22:58, 0], atol=1e-6)
+    assert res.estimate[0] < 1e-6
 
 
 def test_two_processes_give_the_same_result():

@@ -51,10 +51,10 @@ from .gaps import GapSet
 from .interp._single import SINGLE_METHODS, FillerResult
 from .multi import MULTI_METHODS
 
-__all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "validation_starts"]
+__all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "sibling_markers", "validation_starts"]
 
 #: candidate methods, in order of preference on ties
-CANDIDATES = ("pca", "rigid", "pattern", "gcv", "hermite", "spline", "linear")
+CANDIDATES = ("lpca", "pca", "rigid", "pattern", "gcv", "hermite", "spline", "linear")
 #: multiplies the validation RMSE (picking the best of several candidates on the same
 #: validation gaps could make it optimistic; measured, it is not: 1.0)
 CALIBRATION = 1.0
@@ -67,6 +67,18 @@ LONG_S = 0.5
 #: a long gap's validation is representative when every validation gap has at least
 #: this share of the real gap's training frames (the marker visible in the fill's window)
 REPRESENTATIVE = 0.8
+#: gaps of at least this many seconds are also validated on sibling markers (and any
+#: gap whose own validation is weak)
+SIBLINGS_S = 0.25
+#: gaps shorter than SHORT_S seconds do not try the SHORT_SKIP candidates (unless the
+#: candidates are given): there ``lpca`` does what ``pca`` does, and ``pattern`` is rarely
+#: chosen; measured on the seven gait trials, leaving them out costs nothing at 0.05-0.1 s
+SHORT_S = 0.25
+SHORT_SKIP = ("pca", "pattern")
+#: racing: after RACE_AFTER validation cases only the RACE_KEEP candidates with the lowest
+#: mean error so far (and the incumbent, the first in order of preference) go on
+RACE_AFTER = 2
+RACE_KEEP = 4
 _ESTIMATORS = {
     "rms": lambda e: float(np.sqrt(np.mean(e**2))),
     "mean": lambda e: float(np.mean(e)),
@@ -74,7 +86,7 @@ _ESTIMATORS = {
     "geomean": lambda e: float(np.exp(np.mean(np.log(np.maximum(e, 1e-12))))),
 }
 #: how the chosen method's validation RMSEs become the estimate
-ESTIMATOR = "mean"
+ESTIMATOR = "median"
 
 
 def _funcs() -> dict:
@@ -117,6 +129,68 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
             if len(picked) == k:
                 break
     return np.array(picked, np.int64)
+
+
+def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, stop: int,
+                    k: int, *, margin: int = _MARGIN) -> np.ndarray:
+    """Up to ``k`` other markers nearest to marker ``m`` that are visible over its gap.
+
+    A sibling is valid over ``[start - margin, stop + margin)`` (cut to the trial) and is
+    ranked by its mean distance to ``m`` at the gap's observed boundary frames. Hiding a
+    sibling over the same frames gives a validation case with exactly the real gap's
+    surroundings: the same window, the same training frames, the same other markers.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.zeros((20, 4, 3)); p[:, :, 0] = [0.0, 1.0, 5.0, 2.0]
+    >>> p[5:10, 0] = np.nan; p[8, 3] = np.nan
+    >>> v = ~np.isnan(p).any(axis=2)
+    >>> sibling_markers(p, v, 0, 5, 10, 2).tolist()
+    [1, 2]
+    """
+    n = valid.shape[0]
+    lo, hi = max(start - margin, 0), min(stop + margin, n)
+    ok = valid[lo:hi].all(axis=0)
+    ok[m] = False
+    idx = np.flatnonzero(ok)
+    ends = [f for f in (start - 1, stop) if 0 <= f < n and valid[f, m]]
+    if idx.size == 0 or not ends or k <= 0:
+        return np.zeros(0, np.int64)
+    d = np.mean([np.linalg.norm(points[f, idx] - points[f, m], axis=1) for f in ends], axis=0)
+    idx = idx[np.argsort(d, kind="stable")[:max(3 * k, 10)]]
+    # a measured marker is validated on measured markers: points computed from others
+    # (segment axes, joint centres stored as points) are exactly rigid with two or more
+    # other points, and their near-perfect fills say nothing of a measured marker's
+    a, b = max(start - 2 * (stop - start) - margin, 0), min(stop + 2 * (stop - start) + margin, n)
+    computed = _computed(points[a:b], valid[a:b], np.concatenate([[m], idx]))
+    idx = idx[computed[1:] == computed[0]]
+    return idx[:k].astype(np.int64)
+
+
+#: a point whose distances to two or more other points vary by less than this share of
+#: the distance (standard deviation over a window) is taken as computed, not measured
+COMPUTED_REL = 1e-4
+
+
+def _computed(w: np.ndarray, vis: np.ndarray, which: np.ndarray) -> np.ndarray:
+    """Per marker in ``which``: is it exactly rigid with two other points over window ``w``?"""
+    out = np.zeros(which.size, bool)
+    for i, j in enumerate(which):
+        both = vis[:, j][:, None] & vis
+        both[:, j] = False
+        cnt = both.sum(axis=0)
+        use = cnt >= 3
+        if not use.any():
+            continue
+        dist = np.linalg.norm(w[:, use] - w[:, j][:, None], axis=2)
+        bu = both[:, use]
+        dist = np.where(bu, dist, 0.0)
+        c = cnt[use]
+        mean = dist.sum(axis=0) / c
+        sd = np.sqrt(np.maximum((dist**2).sum(axis=0) / c - mean**2, 0.0))
+        out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= 2
+    return out
 
 
 def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
@@ -177,11 +251,28 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
     return least / max(real, 1)
 
 
+def _difficulty(points: np.ndarray, m: int, s: int, e: int, k: int = 4) -> float:
+    """RMS 3-D second difference of marker ``m`` over ``k`` frames each side of ``[s, e)``."""
+    n = points.shape[0]
+    parts = []
+    for a, b in ((max(s - k - 2, 0), s), (e, min(e + k + 2, n))):
+        x = points[a:b, m]
+        if x.shape[0] >= 3:
+            d = x[2:] - 2 * x[1:-1] + x[:-2]
+            d = d[np.isfinite(d).all(axis=1)]
+            parts.append(np.sum(d**2, axis=1))
+    v = np.concatenate(parts) if parts else np.zeros(0)
+    return float(np.sqrt(np.mean(v))) if v.size else float("nan")
+
+
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((x - y) ** 2, axis=1))))
 
 
 _SHARED: dict = {}
+#: when a list, each filled gap's validation errors are appended to it (for studying
+#: the estimate: ``benchmarks``-style scripts set it, normal use never does)
+_DEBUG: list | None = None
 
 
 def _chunk(args):
@@ -194,7 +285,7 @@ def _chunk(args):
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
               labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
               n_validation: int = 5, tolerance: float = 0.1, wins: float = 0.6,
-              jobs: int | None = None) -> FillerResult:
+              siblings: int = 3, jobs: int | None = None) -> FillerResult:
     """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
 
     Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
@@ -213,7 +304,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     (True, True)
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
-              tolerance=tolerance, wins=wins)
+              tolerance=tolerance, wins=wins, siblings=siblings)
     if jobs is None:  # two processes pay off only for many gaps
         jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 else 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
@@ -242,8 +333,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
 
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
-                      candidates, n_validation: int, tolerance: float, wins: float
-                      ) -> FillerResult:
+                      candidates, n_validation: int, tolerance: float, wins: float,
+                      siblings: int = 0) -> FillerResult:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
@@ -271,7 +362,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
-        cset = [c for c in cands if kind == "interior" or c in multi]
+        cset = [c for c in cands if (kind == "interior" or c in multi) and not (
+            candidates is None and c in SHORT_SKIP and length < SHORT_S * rate)]
         if not cset:
             reasons.append(f"{kind} gap: no candidate that uses other markers")
             how.append(None)
@@ -285,26 +377,67 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             starts = validation_starts(valid_all[:, m], s, e, n_validation, length=vlen)
         if starts.size == 0:
             starts = validation_starts(valid_all[:, m], s, e, n_validation, length=1, margin=1)
-        if starts.size == 0:
+        # siblings: the nearest other markers, hidden over the real gap's own frames
+        # (for long gaps, and where the marker's own validation gaps are few or short)
+        own_weak = vlen < length or starts.size < WEAK_BELOW
+        sib = (sibling_markers(points, valid_all, m, s, e, siblings)
+               if siblings and (own_weak or length >= round(SIBLINGS_S * rate)) else [])
+        if len(sib) and 2 * vlen < length:
+            # own validation gaps under half the real length say little once siblings
+            # give same-length evidence
+            starts = starts[:0]
+            vlen = length
+        if starts.size == 0 and len(sib) == 0:
             reasons.append("auto: no valid stretch of this marker to validate a fill on")
             how.append(None)
             used.append(None)
             continue
-        # validation: every candidate on every validation gap
-        errs = np.full((starts.size, len(cset)), np.inf)
-        fills: list[list[np.ndarray | None]] = []
-        truths = []
-        for j, sv in enumerate(starts):
+        # validation cases: (marker, start, window, gap start in the window)
+        cases = []
+        for sv in starts:
             sv = int(sv)
             w, g0 = _validation_window(points, miss_real[:vlen] if vlen == length else
                                        miss_real[(length - vlen) // 2:(length - vlen) // 2 + vlen],
                                        m, s, e if vlen == length else s + vlen, sv, kind,
                                        rate)
-            truth = points[sv:sv + vlen, m]
+            cases.append((m, sv, w, g0))
+        n_own = len(cases)
+        for k in sib:
+            w, g0 = _validation_window(points, np.zeros_like(miss_real), k, s, e, s, kind,
+                                       rate)
+            cases.append((int(k), s, w, g0))
+        vl = [vlen] * n_own + [length] * len(sib)
+        # validation: every candidate on every validation gap
+        errs = np.full((len(cases), len(cset)), np.inf)
+        fills: list[list[np.ndarray | None]] = []
+        truths = []
+        # shorter validation gaps than the real one: each candidate's errors are scaled
+        # by how its error typically grows with gap length (single-marker ~ L^2,
+        # multi-marker ~ L^0.5), so short validations do not favour splines
+        grow = np.array([(length / vlen) ** (0.5 if c in multi else 2.0) if vlen < length
+                         else 1.0 for c in cset])
+        alive = np.ones(len(cset), bool)
+        for j, (mk, sv, w, g0) in enumerate(cases):
+            if j == RACE_AFTER and len(cases) > RACE_AFTER:
+                # racing: a candidate far behind the best on the first cases is not tried
+                # on the rest (its score becomes inf: it can no longer be chosen)
+                part = errs[:j].copy()
+                part[:n_own] *= grow[None, :]
+                mean = np.where(np.isfinite(part).all(axis=0), part.mean(axis=0), np.inf)
+                if np.isfinite(mean).any():
+                    rank = np.argsort(np.argsort(mean, kind="stable"), kind="stable")
+                    keep = (rank < RACE_KEEP) & np.isfinite(mean)
+                    keep[np.flatnonzero(np.isfinite(mean))[0]] = True  # the incumbent stays
+                    alive &= keep
+            n_v = vl[j]
+            truth = points[sv:sv + n_v, mk]
             truths.append(truth)
-            one = GapSet(np.array([m]), np.array([g0]), np.array([g0 + vlen]), w.shape[0])
+            one = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]), w.shape[0])
             row = []
             for c_i, c in enumerate(cset):
+                if not alive[c_i]:
+                    row.append(None)
+                    continue
                 r = funcs[c](w, one, rate=rate, labels=labels)
                 v = np.asarray(r.values)
                 if r.reasons[0] is None and np.isfinite(v).all():
@@ -313,12 +446,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 else:
                     row.append(None)
             fills.append(row)
-        if vlen < length:
-            # shorter validation gaps than the real one: scale each candidate's errors by
-            # how its error typically grows with gap length (single-marker ~ L^2,
-            # multi-marker ~ L^0.5), so short validations do not favour splines
-            grow = np.array([(length / vlen) ** (0.5 if c in multi else 2.0) for c in cset])
-            errs = errs * grow[None, :]
+        errs[:n_own] = errs[:n_own] * grow[None, :]
         score = np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
         names = list(cset)
         per_gap = [errs[:, c] for c in range(len(cset))]
@@ -329,18 +457,22 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         lead = [c for c in range(len(cset)) if cset[c] in multi and np.isfinite(score[c])][:2]
         if len(lead) == 2 and tuple(lead) not in pairs and tuple(lead[::-1]) not in pairs:
             pairs.append(tuple(lead))
+        weights = [(1.0,)] * len(cset)
         for a_, b_ in pairs:
             e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
-                           for j in range(starts.size)])
+                           for j in range(len(cases))])
             if vlen < length:
-                e2 = e2 * max(grow[a_], grow[b_])
+                e2[:n_own] = e2[:n_own] * max(grow[a_], grow[b_])
             names.append(f"{cset[a_]}+{cset[b_]}")
+            weights.append((0.5, 0.5))
             per_gap.append(e2)
             score = np.append(score, e2.mean())
-        weak = vlen < length or starts.size < WEAK_BELOW
+        # evidence with the real gap's length: own same-length gaps and the siblings
+        n_rep = (n_own if vlen == length else 0) + len(sib)
+        weak = n_rep < WEAK_BELOW
         prior = False
-        if length >= round(LONG_S * rate) and (weak or _training_share(
-                valid_all[:, m], s, e, starts, vlen, rate) < REPRESENTATIVE):
+        if length >= round(LONG_S * rate) and (weak or (len(sib) == 0 and _training_share(
+                valid_all[:, m], s, e, starts, vlen, rate) < REPRESENTATIVE)):
             # a long gap on weak or unrepresentative evidence (the validation gaps are
             # shorter, fewer than WEAK_BELOW, or have less of the marker around them to
             # learn from than the real gap): keep the prior, the first candidate in
@@ -387,16 +519,28 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
-        out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
+        out[offsets[i]:offsets[i + 1]] = sum(wt * v for wt, v in zip(weights[best], vals,
+                                                                     strict=True))
         e_val = per_gap[best]
+        if _DEBUG is not None:
+            _DEBUG.append(dict(per_case=[float(x) for x in e_val], n_own=n_own, vlen=vlen,
+                               length=length, prior=prior, choice=names[best],
+                               d_real=_difficulty(points, m, s, e),
+                               d_cases=[_difficulty(w_, mk_, g_, g_ + vl[j_])
+                                        for j_, (mk_, _sv, w_, g_) in enumerate(cases)]))
         est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
         note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
                                           "gap's length: uncertain)")
         if prior and best == int(np.flatnonzero(np.isfinite(score))[0]):
             note += ("; long gap on weak or unrepresentative validation: the first "
                      "candidate kept, estimate likely pessimistic")
-        how.append(f"validation: {starts.size} hidden {vlen}-frame gaps of this marker within "
-                   f"{int(np.max(np.abs(starts - s)))} frames, {ESTIMATOR} x {CALIBRATION}{note}")
+        parts_how = []
+        if n_own:
+            parts_how.append(f"{n_own} hidden {vlen}-frame gaps of this marker within "
+                             f"{int(np.max(np.abs(starts - s)))} frames")
+        if len(sib):
+            parts_how.append(f"{len(sib)} nearest markers hidden over the same frames")
+        how.append(f"validation: {' and '.join(parts_how)}, {ESTIMATOR} x {CALIBRATION}{note}")
         used.append(choice)
         reasons.append(None)
     return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used)
