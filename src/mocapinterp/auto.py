@@ -10,32 +10,39 @@ For each gap of length ``L`` of marker ``m``:
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
    or trailing real gap is validated on a leading or trailing validation gap (the data
    is cut at its start or end).
-3. Every candidate method fills every validation gap; the errors against the hidden
+3. *Siblings* (for gaps of ``SIBLINGS_S``, 0.25 s, or more, and whenever the marker's
+   own validation gaps are fewer than three or shorter than ``L``): up to three other
+   markers, the nearest to ``m`` at the gap's ends and visible over the gap, are hidden
+   over the real gap's own frames. These cases have exactly the real gap's window,
+   training frames and missing markers, which same-marker gaps elsewhere in a short
+   trial do not. A measured marker is only validated on measured siblings: points that
+   are exactly rigid with two or more others (segment axes, joint centres stored as
+   points) are skipped.
+4. Every candidate method fills every validation case (*racing*: after two cases only
+   the four best so far, and the incumbent, go on); the errors against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
-4. Selection guards against noise: the first candidate in order of preference
-   (``CANDIDATES``: pca, rigid, pattern, gcv, hermite, spline, linear; the first that
-   validated) is kept unless another has a mean validation RMSE lower by more than
-   ``tolerance`` (10 %) and is better on at least ``wins`` (60 %) of the validation
-   gaps; with weak evidence (fewer than three, or shorter, validation gaps) it must
-   be better by 30 % and on every one. A long gap (``LONG_S``, 0.5 s, or more) on
-   weak evidence, or on unrepresentative evidence (a validation gap has less than
-   ``REPRESENTATIVE``, 80 %, of the real gap's training frames: the marker visible in
-   the multi-marker fill's window), keeps the first candidate outright: measured on
-   the seven gait trials, challengers chosen there lost to pca more often than not.
-   The chosen candidate fills the real gap;
-   its estimated RMSE is the mean of its validation RMSEs (times ``CALIBRATION``,
-   1.0: on the seven gait trials the median ratio of estimate to actual error is
-   then close to 1 up to 0.25 s; for long gaps kept on unrepresentative evidence it
-   is pessimistic, about 2 at 1 s, and ``estimate_how`` says so).
+5. Selection guards against noise: the first candidate in order of preference
+   (``CANDIDATES``: lpca, pca, rigid, pattern, gcv, hermite, spline, linear; below
+   ``SHORT_S``, 0.25 s, without pca and pattern) is kept unless another has a mean
+   validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
+   ``wins`` (60 %) of the cases; with weak evidence (fewer than three cases of the
+   real length) it must be better by 30 % and on every one. A long gap (``LONG_S``,
+   0.5 s, or more) on weak evidence, or, without siblings, on unrepresentative
+   evidence (a validation gap has less than ``REPRESENTATIVE``, 80 %, of the real
+   gap's training frames), keeps the first candidate outright.
+   The chosen candidate fills the real gap; its estimated RMSE is the median of its
+   validation RMSEs (times ``CALIBRATION``, 1.0).
 
 When there is no room for a same-length validation gap, shorter ones are tried, and
 their errors are scaled up to the real length by how each kind of method's error
 typically grows (single-marker ~ L^2, multi-marker ~ L^0.5); the estimate says so.
-With no room at all the gap is left unfilled, with the reason. Leading and trailing
-gaps only ever get multi-marker candidates.
+Own validation gaps under half the real length are dropped when siblings exist. With
+no room at all, and no sibling, the gap is left unfilled, with the reason. Leading
+and trailing gaps only ever get multi-marker candidates.
 
-With many gaps (200 or more) the work is split between two processes (``jobs``).
+With many gaps (200 or more) the work is split between two processes (``jobs``), each
+with one BLAS thread.
 """
 
 from __future__ import annotations
@@ -279,7 +286,12 @@ def _chunk(args):
     lo, hi = args
     d = _SHARED
     g = d["gaps"].select(np.arange(lo, hi))
-    return _fill_auto_serial(d["points"], g, **d["kw"])
+    try:  # one BLAS thread per worker: the matrices are small, and the cores are taken
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover
+        return _fill_auto_serial(d["points"], g, **d["kw"])
+    with threadpool_limits(1):
+        return _fill_auto_serial(d["points"], g, **d["kw"])
 
 
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
@@ -310,8 +322,10 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
         return _fill_auto_serial(points, gaps, **kw)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)
-    work = np.cumsum(gaps.length + 20)
-    n_chunks = 4 * jobs
+    # (measured: a gap costs about the same up to ~0.5 s; many small chunks keep both
+    # processes busy to the end)
+    work = np.cumsum(gaps.length + 50)
+    n_chunks = 16 * jobs
     edges = np.searchsorted(work, np.linspace(0, work[-1], n_chunks + 1)[1:-1])
     bounds = np.unique(np.concatenate([[0], edges, [len(gaps)]]))
     _SHARED.update(points=np.asarray(points, dtype=float), gaps=gaps, kw=kw)

@@ -51,6 +51,13 @@ def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     rot : (..., 3, 3), ca : (3,), cb : (..., 3)
         ``b ≈ (a - ca) @ rot.T + cb``.
 
+    Notes
+    -----
+    The rotation is the orthogonal polar factor of the cross-covariance, found by a
+    scaled Newton iteration on all frames at once (a few array operations instead of a
+    3 x 3 SVD per frame); frames where that is not a proper rotation (a reflection,
+    collinear points) take the SVD with the determinant correction.
+
     Examples
     --------
     >>> import numpy as np
@@ -62,17 +69,45 @@ def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     ca = a.mean(axis=0)
     cb = b.mean(axis=-2)
     h = np.einsum("ni,...nj->...ij", a - ca, b - cb[..., None, :])
-    u, _s, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.einsum("...ji,...kj->...ik", vt, u)))
-    d = np.where(d == 0, 1.0, d)
-    vt = vt.copy()
-    vt[..., 2, :] *= d[..., None]
-    rot = np.einsum("...ji,...kj->...ik", vt, u)
-    return rot, ca, cb
+    shape = h.shape[:-2]
+    ht = np.swapaxes(h, -1, -2).reshape(-1, 3, 3)
+    rot = np.empty_like(ht)
+    good = np.linalg.det(ht) > 1e-9 * np.einsum("tij,tij->t", ht, ht) ** 1.5
+    if good.any():
+        idx = np.flatnonzero(good)
+        q, ok = _polar(ht[idx])
+        rot[idx] = q
+        good[idx[~ok]] = False
+    if not good.all():
+        u, _s, vt = np.linalg.svd(np.swapaxes(ht[~good], -1, -2))
+        d = np.sign(np.linalg.det(np.einsum("...ji,...kj->...ik", vt, u)))
+        d = np.where(d == 0, 1.0, d)
+        vt[..., 2, :] *= d[..., None]
+        rot[~good] = np.einsum("...ji,...kj->...ik", vt, u)
+    return rot.reshape(*shape, 3, 3), ca, cb
+
+
+def _polar(x: np.ndarray, iters: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Orthogonal polar factors of (t, 3, 3) matrices with positive determinant, by
+    Newton's iteration ``X <- (g X + X^-T / g) / 2`` with Frobenius scaling ``g``; and
+    whether each converged to a rotation."""
+    c = np.moveaxis(x, 0, -1).reshape(9, -1)
+    c = c / np.sqrt((c * c).sum(axis=0))
+    for _ in range(iters):
+        a, b, k, d, e, f, g, h, i = c
+        cof = np.stack([e * i - f * h, f * g - d * i, d * h - e * g,
+                        k * h - b * i, a * i - k * g, b * g - a * h,
+                        b * f - k * e, k * d - a * f, a * e - b * d])
+        inv_t = cof / (a * cof[0] + b * cof[1] + k * cof[2])
+        gam = np.sqrt(np.sqrt((inv_t * inv_t).sum(axis=0) / (c * c).sum(axis=0)))
+        c = 0.5 * (gam * c + inv_t / gam)
+    q = np.moveaxis(c.reshape(3, 3, -1), -1, 0)
+    err = np.abs(np.einsum("tki,tkj->tij", q, q) - np.eye(3)).max(axis=(1, 2), initial=0.0)
+    return q, err < 1e-10
 
 
 def window_bounds(n_frames: int, start: int, stop: int, rate: float,
-                  factor: float = 2.0, minimum_s: float = 1.0) -> tuple[int, int]:
+                  factor: float = 4.0, minimum_s: float = 0.5) -> tuple[int, int]:
     """The frames ``[a, b)`` around a gap that a multi-marker fill learns from.
 
     Half-width ``max(factor * gap length, minimum_s * rate)`` frames on each side.
@@ -352,7 +387,8 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     yr = w[use, m] - cen
     tr = rows[use]
     # weights favouring donors near the marker (median distance over training frames)
-    dist = np.median(np.linalg.norm(xr[tr] - yr[tr][:, None], axis=2), axis=0)
+    step = max(1, n_train // 64)  # the median distance from at most ~64 training frames
+    dist = np.median(np.linalg.norm(xr[tr][::step] - yr[tr][::step][:, None], axis=2), axis=0)
     scale = max(float(np.median(dist)), 1e-9)
     wt = (scale / np.maximum(dist, 1e-3 * scale)) ** power
     flat = xr.reshape(xr.shape[0], -1)
