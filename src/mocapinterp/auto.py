@@ -10,7 +10,7 @@ For each gap of length ``L`` of marker ``m``:
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
    or trailing real gap is validated on a leading or trailing validation gap (the data
    is cut at its start or end).
-3. *Siblings* (for gaps of ``SIBLINGS_S``, 0.25 s, or more, and whenever the marker's
+3. *Siblings* (for gaps of ``SIBLINGS_S``, 0.5 s, or more, and whenever the marker's
    own validation gaps are fewer than three or shorter than ``L``): up to three other
    markers, the nearest to ``m`` at the gap's ends and visible over the gap, are hidden
    over the real gap's own frames. These cases have exactly the real gap's window,
@@ -24,7 +24,7 @@ For each gap of length ``L`` of marker ``m``:
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
 5. Selection guards against noise: the first candidate in order of preference
    (``CANDIDATES``: lpca, pca, rigid, pattern, gcv, hermite, spline, linear; below
-   ``SHORT_S``, 0.25 s, without pca and pattern) is kept unless another has a mean
+   ``SHORT_S``, 0.25 s, without pca, rigid and pattern) is kept unless another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
    ``wins`` (60 %) of the cases; with weak evidence (fewer than three cases of the
    real length) it must be better by 30 % and on every one. A long gap (``LONG_S``,
@@ -76,12 +76,13 @@ LONG_S = 0.5
 REPRESENTATIVE = 0.8
 #: gaps of at least this many seconds are also validated on sibling markers (and any
 #: gap whose own validation is weak)
-SIBLINGS_S = 0.25
+SIBLINGS_S = 0.5
 #: gaps shorter than SHORT_S seconds do not try the SHORT_SKIP candidates (unless the
-#: candidates are given): there ``lpca`` does what ``pca`` does, and ``pattern`` is rarely
-#: chosen; measured on the seven gait trials, leaving them out costs nothing at 0.05-0.1 s
+#: candidates are given): there ``lpca`` does what ``pca`` and ``rigid`` do, and
+#: ``pattern`` is rarely chosen; measured on the seven gait trials, leaving them out
+#: costs nothing at 0.05-0.1 s (median 0.65 / 1.25 mm without, 0.65 / 1.35 with all)
 SHORT_S = 0.25
-SHORT_SKIP = ("pca", "pattern")
+SHORT_SKIP = ("pca", "pattern", "rigid")
 #: racing: after RACE_AFTER validation cases only the RACE_KEEP candidates with the lowest
 #: mean error so far (and the incumbent, the first in order of preference) go on
 RACE_AFTER = 2
