@@ -8,7 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapinterp.gaps import GapSet, find_gaps
-from mocapinterp.multi import MULTI_METHODS, fill_pattern, fill_pca, fill_rigid, kabsch
+from mocapinterp.multi import (
+    MULTI_METHODS,
+    fill_lpca,
+    fill_pattern,
+    fill_pca,
+    fill_rigid,
+    kabsch,
+)
 from mocapinterp.multi._core import choose_donors
 
 
@@ -65,6 +72,40 @@ def test_rigid_needs_three_donors():
     p[100:150, 0] = np.nan
     res = fill_rigid(p, find_gaps(p), rate=100.0)
     assert "3 donor" in res.reasons[0] and np.isnan(res.values).all()
+
+
+# one frame (a single cluster) and 0.4 s / 1.7 s at 100 Hz (nested clusters from 0.5 s)
+@pytest.mark.parametrize(("start", "stop"), [(100, 101), (100, 140), (50, 220)])
+def test_lpca_recovers_a_rigid_cluster_exactly(start, stop):
+    truth = rigid_cluster(n_markers=7)
+    p = truth.copy()
+    p[start:stop, 0] = np.nan
+    p[10:30, 3] = np.nan
+    p[120:125, 6] = np.nan  # a marker missing during (some of) the gap is no donor
+    g = find_gaps(p)
+    res = fill_lpca(p, g.select(g.marker == 0), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6)
+
+
+def test_lpca_needs_three_donors():
+    p = rigid_cluster(n_markers=3)
+    p[100:150, 0] = np.nan
+    res = fill_lpca(p, find_gaps(p), rate=100.0)
+    assert "3 donor" in res.reasons[0] and np.isnan(res.values).all()
+
+
+@pytest.mark.parametrize("points", [
+    np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]]),         # collinear: rotation not unique
+    np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]),
+])
+def test_kabsch_gives_proper_rotations_for_reflections_and_degenerate_sets(points):
+    mirrored = points * [1.0, 1.0, -1.0]  # a reflection of the set: no rotation maps it
+    rot, _ca, _cb = kabsch(points, np.stack([points, mirrored, points[:, ::-1]]))
+    np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("tki,tkj->tij", rot, rot), np.eye(3)[None].repeat(3, 0),
+                               atol=1e-12)
+    np.testing.assert_allclose(rot[0], np.eye(3), atol=1e-9)
 
 
 @pytest.mark.parametrize(("start", "stop"), [(60, 61), (60, 100), (30, 200)])
