@@ -259,28 +259,11 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
     return least / max(real, 1)
 
 
-def _difficulty(points: np.ndarray, m: int, s: int, e: int, k: int = 4) -> float:
-    """RMS 3-D second difference of marker ``m`` over ``k`` frames each side of ``[s, e)``."""
-    n = points.shape[0]
-    parts = []
-    for a, b in ((max(s - k - 2, 0), s), (e, min(e + k + 2, n))):
-        x = points[a:b, m]
-        if x.shape[0] >= 3:
-            d = x[2:] - 2 * x[1:-1] + x[:-2]
-            d = d[np.isfinite(d).all(axis=1)]
-            parts.append(np.sum(d**2, axis=1))
-    v = np.concatenate(parts) if parts else np.zeros(0)
-    return float(np.sqrt(np.mean(v))) if v.size else float("nan")
-
-
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((x - y) ** 2, axis=1))))
 
 
 _SHARED: dict = {}
-#: when a list, each filled gap's validation errors are appended to it (for studying
-#: the estimate: ``benchmarks``-style scripts set it, normal use never does)
-_DEBUG: list | None = None
 
 
 def _chunk(args):
@@ -472,14 +455,12 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         lead = [c for c in range(len(cset)) if cset[c] in multi and np.isfinite(score[c])][:2]
         if len(lead) == 2 and tuple(lead) not in pairs and tuple(lead[::-1]) not in pairs:
             pairs.append(tuple(lead))
-        weights = [(1.0,)] * len(cset)
         for a_, b_ in pairs:
             e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
                            for j in range(len(cases))])
             if vlen < length:
                 e2[:n_own] = e2[:n_own] * max(grow[a_], grow[b_])
             names.append(f"{cset[a_]}+{cset[b_]}")
-            weights.append((0.5, 0.5))
             per_gap.append(e2)
             score = np.append(score, e2.mean())
         # evidence with the real gap's length: own same-length gaps and the siblings
@@ -534,15 +515,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
-        out[offsets[i]:offsets[i + 1]] = sum(wt * v for wt, v in zip(weights[best], vals,
-                                                                     strict=True))
+        out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
         e_val = per_gap[best]
-        if _DEBUG is not None:
-            _DEBUG.append(dict(per_case=[float(x) for x in e_val], n_own=n_own, vlen=vlen,
-                               length=length, prior=prior, choice=names[best],
-                               d_real=_difficulty(points, m, s, e),
-                               d_cases=[_difficulty(w_, mk_, g_, g_ + vl[j_])
-                                        for j_, (mk_, _sv, w_, g_) in enumerate(cases)]))
         est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
         note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
                                           "gap's length: uncertain)")
