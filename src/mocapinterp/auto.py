@@ -183,21 +183,16 @@ COMPUTED_REL = 1e-4
 
 def _computed(w: np.ndarray, vis: np.ndarray, which: np.ndarray) -> np.ndarray:
     """Per marker in ``which``: is it exactly rigid with two other points over window ``w``?"""
+    from .multi._core import distance_spread
+
     out = np.zeros(which.size, bool)
     for i, j in enumerate(which):
         both = vis[:, j][:, None] & vis
         both[:, j] = False
-        cnt = both.sum(axis=0)
-        use = cnt >= 3
-        if not use.any():
-            continue
-        dist = np.linalg.norm(w[:, use] - w[:, j][:, None], axis=2)
-        bu = both[:, use]
-        dist = np.where(bu, dist, 0.0)
-        c = cnt[use]
-        mean = dist.sum(axis=0) / c
-        sd = np.sqrt(np.maximum((dist**2).sum(axis=0) / c - mean**2, 0.0))
-        out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= 2
+        use = np.flatnonzero(both.sum(axis=0) >= 3)
+        if use.size:
+            mean, sd, _cnt = distance_spread(w, j, use, both[:, use])
+            out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= 2
     return out
 
 
@@ -270,11 +265,9 @@ def _chunk(args):
     lo, hi = args
     d = _SHARED
     g = d["gaps"].select(np.arange(lo, hi))
-    try:  # one BLAS thread per worker: the matrices are small, and the cores are taken
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover
-        return _fill_auto_serial(d["points"], g, **d["kw"])
-    with threadpool_limits(1):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):  # one BLAS thread per worker: small matrices, cores taken
         return _fill_auto_serial(d["points"], g, **d["kw"])
 
 
@@ -417,8 +410,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         alive = np.ones(len(cset), bool)
         for j, (mk, sv, w, g0) in enumerate(cases):
             if j == RACE_AFTER and len(cases) > RACE_AFTER:
-                # racing: a candidate far behind the best on the first cases is not tried
-                # on the rest (its score becomes inf: it can no longer be chosen)
+                # racing: a candidate outside the RACE_KEEP best on the first cases is not
+                # tried on the rest (its score becomes inf: it can no longer be chosen)
                 part = errs[:j].copy()
                 part[:n_own] *= grow[None, :]
                 mean = np.where(np.isfinite(part).all(axis=0), part.mean(axis=0), np.inf)

@@ -31,8 +31,8 @@ import numpy as np
 from ..gaps import GapSet
 from ..interp._single import FillerResult
 
-__all__ = ["MULTI_METHODS", "fill_lpca", "fill_pca", "fill_pattern", "fill_rigid", "kabsch",
-           "rigid_donors"]
+__all__ = ["MULTI_METHODS", "distance_spread", "fill_lpca", "fill_pca", "fill_pattern",
+           "fill_rigid", "kabsch", "rigid_donors"]
 
 
 # --------------------------------------------------------------------------------------
@@ -252,6 +252,30 @@ def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult
 # rigid
 
 
+def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean and standard deviation of marker ``m``'s distance to each marker in ``idx``.
+
+    Over the frames where ``both`` (frames x ``idx.size``) is True; also returns how many
+    frames that is per marker (mean and deviation are 0 where there are none).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = np.zeros((3, 2, 3)); w[:, 1, 0] = [1.0, 2.0, 3.0]
+    >>> mean, sd, cnt = distance_spread(w, 0, np.array([1]), np.ones((3, 1), bool))
+    >>> float(mean[0]), round(float(sd[0]), 4), int(cnt[0])
+    (2.0, 0.8165, 3)
+    """
+    dist = np.linalg.norm(w[:, idx] - w[:, m][:, None], axis=2)
+    dist = np.where(both, dist, 0.0)
+    cnt = both.sum(axis=0)
+    k = np.maximum(cnt, 1)
+    mean = dist.sum(axis=0) / k
+    sd = np.sqrt(np.maximum((dist**2).sum(axis=0) / k - mean**2, 0.0))
+    return mean, sd, cnt
+
+
 def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
                  n_donors: int = 4) -> np.ndarray:
     """The (up to ``n_donors``) donors whose distances to marker ``m`` vary least.
@@ -265,12 +289,7 @@ def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
         return np.zeros(0, np.int64)
     both = vis[:, m][:, None] & vis[:, donors]
     both[gs:ge] = False
-    dist = np.linalg.norm(w[:, donors] - w[:, m][:, None], axis=2)
-    dist = np.where(both, dist, 0.0)
-    cnt = both.sum(axis=0)
-    k = np.maximum(cnt, 1)
-    mean = dist.sum(axis=0) / k
-    spread = np.sqrt(np.maximum((dist**2).sum(axis=0) / k - mean**2, 0.0))
+    _mean, spread, cnt = distance_spread(w, m, donors, both)
     spread[cnt < 3] = np.inf
     order = np.argsort(spread, kind="stable")[:n_donors]
     best = donors[order][np.isfinite(spread[order])]
