@@ -361,17 +361,22 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
     steps = np.diff(t)
     tc = np.concatenate([[0], np.cumsum(np.minimum(steps, 21))])
     nc = int(tc[-1]) + 1
-    w = np.zeros(nc)
-    w[tc] = 1.0
-    yc = np.zeros((nc, y.shape[1]))
-    yc[tc] = y
+    # the hat matrix on the observed samples is (I + lam K)^-1, K the penalty with the
+    # unobserved frames eliminated (a Schur complement); one eigendecomposition of K
+    # gives the fit and its trace for every lambda
     d = np.diff(np.eye(nc), 2, axis=0)
-    a = np.diag(w)[None] + _GCV_LAMBDAS[:, None, None] * (d.T @ d)[None]
-    hat = np.linalg.inv(a)[:, tc][:, :, tc]  # G x m x m: maps observed y to fitted
-    z = hat @ y  # G x m x 3
-    rss = ((z - y[None]) ** 2).sum(axis=1)
+    pen = d.T @ d
+    un = np.setdiff1d(np.arange(nc), tc)
+    k = pen[np.ix_(tc, tc)]
+    if un.size:
+        k = k - pen[np.ix_(tc, un)] @ np.linalg.solve(pen[np.ix_(un, un)], pen[np.ix_(un, tc)])
+    kap, vec = np.linalg.eigh((k + k.T) / 2)
+    kap = np.maximum(kap, 0.0)
+    f = 1.0 / (1.0 + _GCV_LAMBDAS[:, None] * kap[None, :])  # G x m shrink factors
+    c = vec.T @ y  # m x 3
+    rss = (((1.0 - f) ** 2) @ (c**2))  # G x 3
     m = tc.size
-    tr = np.trace(hat, axis1=1, axis2=2)
+    tr = f.sum(axis=1)
     g = m * rss / np.maximum(m - tr, 1e-9)[:, None] ** 2
     best = np.argmin(g, axis=0)
     # the full problem, one banded solve per coordinate

@@ -87,13 +87,15 @@ def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return rot.reshape(*shape, 3, 3), ca, cb
 
 
-def _polar(x: np.ndarray, iters: int = 8) -> tuple[np.ndarray, np.ndarray]:
+def _polar(x: np.ndarray, iters: int = 10) -> tuple[np.ndarray, np.ndarray]:
     """Orthogonal polar factors of (t, 3, 3) matrices with positive determinant, by
-    Newton's iteration ``X <- (g X + X^-T / g) / 2`` with Frobenius scaling ``g``; and
-    whether each converged to a rotation."""
+    Newton's iteration ``X <- (g X + X^-T / g) / 2`` with Frobenius scaling ``g`` (at
+    most ``iters`` steps, fewer once no entry moves by more than 1e-13); and whether
+    each converged to a rotation."""
     c = np.moveaxis(x, 0, -1).reshape(9, -1)
     c = c / np.sqrt((c * c).sum(axis=0))
-    for _ in range(iters):
+    for it in range(iters):
+        prev = c
         a, b, k, d, e, f, g, h, i = c
         cof = np.stack([e * i - f * h, f * g - d * i, d * h - e * g,
                         k * h - b * i, a * i - k * g, b * g - a * h,
@@ -101,6 +103,8 @@ def _polar(x: np.ndarray, iters: int = 8) -> tuple[np.ndarray, np.ndarray]:
         inv_t = cof / (a * cof[0] + b * cof[1] + k * cof[2])
         gam = np.sqrt(np.sqrt((inv_t * inv_t).sum(axis=0) / (c * c).sum(axis=0)))
         c = 0.5 * (gam * c + inv_t / gam)
+        if it >= 3 and np.abs(c - prev).max(initial=0.0) < 1e-13:
+            break
     q = np.moveaxis(c.reshape(3, 3, -1), -1, 0)
     err = np.abs(np.einsum("tki,tkj->tij", q, q) - np.eye(3)).max(axis=(1, 2), initial=0.0)
     return q, err < 1e-10
