@@ -88,6 +88,20 @@ def test_lpca_recovers_a_rigid_cluster_exactly(start, stop):
     np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6)
 
 
+def test_lpca_with_little_training_keeps_the_local_position():
+    # the marker is seen for 0.1 s around a 1.5 s gap (under LPCA_MIN_TRAIN_S): no
+    # regression, the marker keeps its place in the cluster's frame; exact when rigid
+    truth = rigid_cluster(n_markers=7)
+    p = truth.copy()
+    p[:95, 0] = np.nan
+    p[100:250, 0] = np.nan
+    p[255:, 0] = np.nan
+    g = find_gaps(p)
+    res = fill_lpca(p, g.select((g.marker == 0) & (g.start == 100)), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[100:250, 0], atol=1e-6)
+
+
 def test_lpca_needs_three_donors():
     p = rigid_cluster(n_markers=3)
     p[100:150, 0] = np.nan

@@ -502,7 +502,14 @@ def fill_pca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 # lpca: pca in the local frame of the marker's most rigid donors
 
 
-def _lpca_cluster(w, vis, m, gs, ge, cluster):
+#: with fewer training frames than this many seconds' worth (the marker and its pca
+#: donors all seen), lpca does not regress: the marker keeps its mean position in the
+#: cluster's frame (a rigid fill from the cluster), as a regression on ~30 coordinates
+#: from a fraction of a second of motion extrapolates wildly over a long gap
+LPCA_MIN_TRAIN_S = 0.25
+
+
+def _lpca_cluster(w, vis, m, gs, ge, cluster, rate):
     """lpca with one cluster: the pinned reconstruction of the gap, or (None, reason)."""
     n = w.shape[0]
     cv = vis[:, cluster].all(axis=1)
@@ -513,8 +520,6 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster):
     # choice, are the same in the cluster's frame)
     lvis = vis & cv[:, None]
     donors, rows = nearest_donors(w, lvis, m, gs, ge, keep=0.6, max_donors=10)
-    if donors.size == 0:
-        return None, "lpca needs a donor marker visible throughout the gap"
     keep = np.concatenate([[m], donors])
     # the cluster's rigid motion from the reference frame to every frame it is seen in
     t = np.flatnonzero(cv)
@@ -524,10 +529,15 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster):
     loc[t] = np.einsum("tji,tmj->tmi", r_, w[t][:, keep] - c_[:, None]) + ca
     sub_vis = lvis[:, keep]
     loc[~sub_vis] = np.nan
-    pred, reason = pca_reconstruct(loc, sub_vis, 0, gs, ge, donors=np.arange(1, keep.size),
-                                   rows=rows)
-    if pred is None:
-        return None, reason.replace("pca", "lpca", 1)
+    if donors.size == 0 or rows.sum() < LPCA_MIN_TRAIN_S * rate:
+        own = lvis[:, m].copy()
+        own[gs:ge] = False
+        pred = np.broadcast_to(loc[own, 0].mean(axis=0), (n, 3))
+    else:
+        pred, reason = pca_reconstruct(loc, sub_vis, 0, gs, ge,
+                                       donors=np.arange(1, keep.size), rows=rows)
+        if pred is None:
+            return None, reason.replace("pca", "lpca", 1)
     if not np.isfinite(pred[gs:ge]).all():
         return None, "lpca: donors not visible throughout the gap"
     back = np.full((n, 3), np.nan)
@@ -553,7 +563,7 @@ def _lpca_one(w, vis, m, gs, ge, rate):
     sizes = range(3, ranked.size + 1) if ge - gs >= LPCA_NESTED_S * rate else [
         min(4, ranked.size)]
     for k in sizes:
-        out, why = _lpca_cluster(w, vis, m, gs, ge, ranked[:k])
+        out, why = _lpca_cluster(w, vis, m, gs, ge, ranked[:k], rate)
         if out is None:
             reason = reason or why
         else:
