@@ -171,3 +171,42 @@ def test_falls_back_to_the_next_validated_candidate_when_the_choice_cannot_fill(
     assert res.used[1] == "linear"
     frames, markers, _ = gaps.sample_index()
     np.testing.assert_allclose(res.values, truth[frames, markers], atol=1e-9)
+
+
+def test_a_long_fill_that_breaks_the_rigid_distances_is_not_chosen(monkeypatch):
+    """A candidate perfect on every validation case but 40 mm off on the real gap: the
+    real fill's distances to the marker's rigid donors give it away (long gaps only)."""
+    truth = cluster()
+    p = truth.copy()
+    p[150:230, 1] = np.nan  # 0.8 s
+    funcs = A._funcs()
+
+    def off_on_the_real_gap(points, gaps, **kw):
+        r = funcs["lpca"](points, gaps, **kw)
+        if points is p:
+            return FillerResult(np.asarray(r.values) + [40.0, 0.0, 0.0], r.reasons)
+        return r
+
+    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "lpca": off_on_the_real_gap})
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("lpca", "pca"), jobs=1)
+    assert "lpca" not in res.used[0]
+    err = np.sqrt(np.mean(np.sum((res.values - truth[150:230, 1]) ** 2, axis=1)))
+    assert err < 10.0
+    monkeypatch.setattr(A, "PLAUSIBLE", False)  # without the check it takes the bait
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("lpca", "pca"), jobs=1)
+    assert res.used == ["lpca"]
+    np.testing.assert_allclose(res.values - truth[150:230, 1], [[40.0, 0, 0]] * 80, atol=1e-5)
+
+
+@pytest.mark.parametrize(("shift", "low", "high"), [
+    (0.0, 0.0, 1e-6),     # the truth keeps every distance: no bound
+    (10.0, 1.0, 10.0),    # 10 mm off: a bound above zero and never above the error
+    (100.0, 20.0, 100.0),
+])
+def test_distance_bound_is_a_lower_bound(shift, low, high):
+    truth = cluster()
+    p = truth.copy()
+    p[150:230, 1] = np.nan
+    ref = A._distance_reference(p, ~np.isnan(p).any(axis=2), 1, 150, 230, 100.0)
+    b = A._distance_bound(ref, truth[150:230, 1] + [shift, 0.0, 0.0])
+    assert low <= b <= high

@@ -190,3 +190,41 @@ def test_kabsch_recovers_any_rotation(angle, axis, n):
     rot, ca, cb = kabsch(a, a @ r.T + [1.0, 2.0, 3.0])
     np.testing.assert_allclose(rot, r, atol=1e-9)
     np.testing.assert_allclose((a - ca) @ rot.T + cb, a @ r.T + [1.0, 2.0, 3.0], atol=1e-9)
+
+
+def _residual_case(residual: np.ndarray, gs: int, ge: int):
+    """A window where the reconstruction is zero and the marker is ``residual``."""
+    w = residual[:, None, :].copy()
+    w[gs:ge] = np.nan
+    return np.zeros_like(residual), w
+
+
+def test_bridge_pin_is_the_straight_pin_for_a_slow_residual():
+    from mocapinterp.multi._core import _bridge_pin, _pin
+
+    t = np.arange(600.0)
+    res = np.stack([np.sin(t / 900), np.cos(t / 700), t / 300], 1) * 5.0  # memory >> gap
+    pred, w = _residual_case(res, 250, 350)
+    np.testing.assert_allclose(_bridge_pin(pred, w, 0, 250, 350, 5),
+                               _pin(pred, w, 0, 250, 350), atol=0.05)
+
+
+def test_bridge_pin_fades_a_memoryless_residual_to_its_mean():
+    from mocapinterp.multi._core import _bridge_pin
+
+    rng = np.random.default_rng(0)
+    res = rng.normal(size=(600, 3)) + [3.0, -2.0, 1.0]
+    pred, w = _residual_case(res, 250, 350)
+    out = _bridge_pin(pred, w, 0, 250, 350, 5)
+    ok = np.ones(600, bool)
+    ok[250:350] = False
+    np.testing.assert_allclose(out[20:80], np.broadcast_to(res[ok].mean(axis=0), (60, 3)),
+                               atol=1e-9)
+
+
+def test_bridge_pin_keeps_a_constant_offset():
+    from mocapinterp.multi._core import _bridge_pin
+
+    res = np.broadcast_to([1.0, 2.0, 3.0], (300, 3)).copy()
+    pred, w = _residual_case(res, 100, 200)
+    np.testing.assert_allclose(_bridge_pin(pred, w, 0, 100, 200, 5), res[100:200])

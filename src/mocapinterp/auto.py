@@ -22,7 +22,14 @@ For each gap of length ``L`` of marker ``m``:
    the four best so far, and the incumbent, go on); the errors against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
-5. Selection guards against noise: the first candidate in order of preference
+5. For gaps of ``PLAUSIBLE_S`` (0.5 s) or more, every validated candidate also fills
+   the real gap, and the fill is checked against the marker's distances to its (up to
+   five) most rigid donors: the RMS by which it moves those distances beyond their
+   spread seen near the gap is a lower bound on its error (a distance cannot change by
+   more than the point moves), so each validation error of that candidate is raised to
+   at least this bound for the choice. A fill perfect on the validation cases but
+   wrong on the real gap is caught here. The estimate stays the validation's.
+6. Selection guards against noise: the first candidate in order of preference
    (``CANDIDATES``: lpca, pca, rigid, pattern, gcv, hermite, spline, linear; below
    ``SHORT_S``, 0.25 s, without pca, rigid and pattern) is kept unless another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
@@ -69,7 +76,7 @@ _MARGIN = 3
 WEAK_BELOW = 3
 WEAK_TOL = 0.3
 #: gaps of at least this many seconds are "long": on weak or unrepresentative
-#: validation evidence they keep the first candidate (pca)
+#: validation evidence they keep the first candidate (lpca)
 LONG_S = 0.5
 #: a long gap's validation is representative when every validation gap has at least
 #: this share of the real gap's training frames (the marker visible in the fill's window)
@@ -252,6 +259,53 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
         v[sv - a:sv - a + vlen] = False
         least = min(least, int(v.sum()))
     return least / max(real, 1)
+
+
+#: long gaps (PLAUSIBLE_S seconds or more) check every validated candidate's fill of
+#: the real gap against the marker's distances to its most rigid donors (measured on
+#: the seven gait trials: 2 s median 10.24 -> 9.05 mm, 90th percentile at 1 s 11.3 ->
+#: 10.0 mm; from 0.25 s or 0.1 s it costs 0.35 mm at 0.25 s and 0.27 mm at 0.1 s, as
+#: the spread near a short gap says little of the distances inside it).
+#: ``PLAUSIBLE_FACTOR`` scales the bound (1: the triangle inequality's; sqrt(3), the
+#: expected value for an error in a random direction, chose worse: 9.94 mm at 2 s)
+PLAUSIBLE = True
+PLAUSIBLE_S = 0.5
+PLAUSIBLE_FACTOR = 1.0
+
+
+def _real_fill(func, points, one, rate, labels):
+    r = func(points, one, rate=rate, labels=labels)
+    v = np.asarray(r.values)
+    if r.reasons[0] is None and np.isfinite(v).all():
+        return v, None
+    return None, r.reasons[0] or "not finite"
+
+
+def _distance_reference(points, valid_all, m, s, e, rate):
+    """The gap's frames of the marker's (up to five) most rigid donors, and the mean and
+    spread of the marker's distance to each where both are seen near the gap."""
+    from .multi._core import distance_spread, rigid_donors, window_bounds
+
+    n = points.shape[0]
+    a, b = window_bounds(n, s, e, rate)
+    w, vis = points[a:b], valid_all[a:b]
+    ranked = rigid_donors(w, vis, m, s - a, e - a, 5)
+    if ranked.size == 0:
+        return None
+    both = vis[:, m][:, None] & vis[:, ranked]
+    both[s - a:e - a] = False
+    mean, sd, _cnt = distance_spread(w, m, ranked, both)
+    return w[s - a:e - a][:, ranked], mean, sd
+
+
+def _distance_bound(ref, fill: np.ndarray) -> float:
+    """A lower bound on a fill's RMSE from how far it moves the marker's distances to its
+    rigid donors beyond their observed spread: an error of RMS size ``E`` in a random
+    direction changes a distance by ``E / sqrt(3)`` RMS."""
+    donors, mean, sd = ref
+    d = np.linalg.norm(fill[:, None, :] - donors, axis=2)
+    excess = float(np.mean((d - mean) ** 2) - np.mean(sd**2))
+    return float(np.sqrt(PLAUSIBLE_FACTOR**2 * max(excess, 0.0)))
 
 
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
@@ -456,6 +510,30 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             names.append(f"{cset[a_]}+{cset[b_]}")
             per_gap.append(e2)
             score = np.append(score, e2.mean())
+        real_fill: dict[str, np.ndarray | None] = {}
+        fail = None
+        bound = np.zeros(len(names))
+        raw = per_gap
+        if PLAUSIBLE and length >= round(PLAUSIBLE_S * rate):
+            # the real gap's own fills checked against the marker's distances to its
+            # most rigid donors: a fill that breaks them has at least that much error
+            one = gaps.select([i])
+            ref = _distance_reference(points, valid_all, m, s, e, rate)
+            for c_i, nm in enumerate(names):
+                if not np.isfinite(score[c_i]) or ref is None:
+                    continue
+                parts = nm.split("+")
+                for p_ in parts:
+                    if p_ not in real_fill:
+                        real_fill[p_], why = _real_fill(funcs[p_], points, one, rate, labels)
+                        if why is not None and fail is None:
+                            fail = f"{p_}: {why}"
+                if all(real_fill[p_] is not None for p_ in parts):
+                    bound[c_i] = _distance_bound(ref, np.mean([real_fill[p_] for p_ in parts],
+                                                             axis=0))
+            raw = per_gap
+            score = np.maximum(score, bound)
+            per_gap = [np.maximum(pg, b_) for pg, b_ in zip(per_gap, bound, strict=True)]
         # evidence with the real gap's length: own same-length gaps and the siblings
         n_rep = (n_own if vlen == length else 0) + len(sib)
         weak = n_rep < WEAK_BELOW
@@ -465,7 +543,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             # a long gap on weak or unrepresentative evidence (the validation gaps are
             # shorter, fewer than WEAK_BELOW, or have less of the marker around them to
             # learn from than the real gap): keep the prior, the first candidate in
-            # order of preference (pca, the strongest long-gap method); measured, the
+            # order of preference (lpca, the strongest long-gap method); measured, the
             # validation's challengers lose to it more often than not there
             best = _select(score, per_gap, np.inf, 1.0)
             prior = True
@@ -486,18 +564,14 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         one = gaps.select([i])
         order = [best] + [int(c) for c in np.argsort(score, kind="stable")
                           if c != best and np.isfinite(score[c])]
-        real_fill: dict[str, np.ndarray | None] = {}
-        fail = None
         vals = None
         for cand in order:
             parts = names[cand].split("+")
             for p_ in parts:
                 if p_ not in real_fill:
-                    r = funcs[p_](points, one, rate=rate, labels=labels)
-                    ok = r.reasons[0] is None and np.isfinite(np.asarray(r.values)).all()
-                    real_fill[p_] = np.asarray(r.values) if ok else None
-                    if not ok and fail is None:
-                        fail = f"{p_}: {r.reasons[0]}"
+                    real_fill[p_], why = _real_fill(funcs[p_], points, one, rate, labels)
+                    if why is not None and fail is None:
+                        fail = f"{p_}: {why}"
             if all(real_fill[p_] is not None for p_ in parts):
                 vals = [real_fill[p_] for p_ in parts]
                 best = cand
@@ -509,7 +583,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             used.append(None)
             continue
         out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
-        e_val = per_gap[best]
+        e_val = raw[best]  # the validation errors themselves (the bound is for choosing)
         est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
         note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
                                           "gap's length: uncertain)")

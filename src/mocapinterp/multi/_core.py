@@ -204,6 +204,53 @@ def _pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int) -> np.ndarra
     return None
 
 
+def _bridge_pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int,
+                lag: int) -> np.ndarray | None:
+    """Pin like :func:`_pin`, but bridge the end differences as an AR(1) process.
+
+    The difference between the marker and its reconstruction (the residual) is seen on
+    the window's frames outside the gap; its autocorrelation at ``lag`` frames gives a
+    per-frame coefficient ``phi``. Across the gap the residual takes the conditional
+    mean of an AR(1) process about its mean, tied to the two observed ends: near the
+    ends it is the end difference, in the middle of a gap much longer than the
+    residual's memory it decays to the mean difference. With ``phi`` near 1 this is
+    :func:`_pin`'s straight line; with one observed end, fewer than five residual pairs,
+    a constant residual, or one that does not decorrelate, it falls back to
+    :func:`_pin`.
+    """
+    n = w.shape[0]
+    if not (0 < gs and ge < n):
+        return _pin(pred, w, m, gs, ge)
+    ok = np.isfinite(w[:, m]).all(axis=1) & np.isfinite(pred).all(axis=1)
+    if not (ok[gs - 1] and ok[ge]):
+        return _pin(pred, w, m, gs, ge)
+    ok[gs:ge] = False
+    res = np.where(ok[:, None], w[:, m] - pred, 0.0)
+    pairs = ok[:-lag] & ok[lag:]
+    if pairs.sum() < 5:
+        return _pin(pred, w, m, gs, ge)
+    mu = res[ok].mean(axis=0)
+    x, y = (res[:-lag] - mu)[pairs], (res[lag:] - mu)[pairs]
+    sxx, syy = float((x * x).sum()), float((y * y).sum())
+    tiny = 1e-20 * max(float((res[ok] ** 2).sum()), 1e-300)
+    if sxx <= tiny or syy <= tiny:
+        return _pin(pred, w, m, gs, ge)  # a constant residual: a plain offset
+    rho = float((x * y).sum() / np.sqrt(sxx * syy))
+    if not rho < 1.0:
+        return _pin(pred, w, m, gs, ge)
+    phi = max(rho, 0.0) ** (1.0 / lag)  # no memory at all: the mean difference
+    a, b = gs - 1, ge
+    length = b - a
+    den = 1.0 - phi ** (2 * length)
+    if den < 1e-9:
+        return _pin(pred, w, m, gs, ge)
+    t = np.arange(gs, ge)
+    c0 = (phi ** (t - a) - phi ** (2 * b - t - a)) / den
+    c1 = (phi ** (b - t) - phi ** (b + t - 2 * a)) / den
+    r0, r1 = w[a, m] - pred[a] - mu, w[b, m] - pred[b] - mu
+    return pred[gs:ge] + mu + c0[:, None] * r0 + c1[:, None] * r1
+
+
 #: donors are looked for among this many markers, the nearest to the gap's ends
 MAX_CANDIDATES = 24
 
@@ -507,6 +554,11 @@ def fill_pca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 #: cluster's frame (a rigid fill from the cluster), as a regression on ~30 coordinates
 #: from a fraction of a second of motion extrapolates wildly over a long gap
 LPCA_MIN_TRAIN_S = 0.25
+#: for gaps of LPCA_NESTED_S or more, lpca pins with :func:`_bridge_pin`, the residual's
+#: memory measured at this lag (seconds); shorter gaps keep the straight-line pin
+#: (measured on the seven gait trials: the AR(1) bridge cuts the median at 0.5-2 s by
+#: 3-6 %, and adds 5-30 % below 0.5 s, where the end differences persist across the gap)
+LPCA_LAG_S = 0.05
 
 
 def _lpca_cluster(w, vis, m, gs, ge, cluster, rate):
@@ -542,7 +594,10 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate):
         return None, "lpca: donors not visible throughout the gap"
     back = np.full((n, 3), np.nan)
     back[t] = np.einsum("tij,tj->ti", r_, pred[t] - ca) + c_
-    out = _pin(back, w, m, gs, ge)
+    if ge - gs >= LPCA_NESTED_S * rate:  # a long gap: the end differences fade inside
+        out = _bridge_pin(back, w, m, gs, ge, max(1, int(round(LPCA_LAG_S * rate))))
+    else:
+        out = _pin(back, w, m, gs, ge)
     if out is None:
         return None, "lpca needs the marker visible next to the gap"
     return out, None
