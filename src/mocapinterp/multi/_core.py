@@ -255,23 +255,28 @@ def _bridge_pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int,
 MAX_CANDIDATES = 24
 
 
-def _nearest_subset(w, vis, m, gs, ge):
+def _nearest_subset(w, m, gs, ge):
     """Keep marker ``m`` and the ``MAX_CANDIDATES`` markers nearest to it at the gap's ends
-    among those visible throughout the gap (all of them when there are few)."""
+    among those visible throughout the gap (all of them when there are few); returns the
+    window of those markers, their visibility, and ``m``'s index there. Visibility is
+    first looked at over the gap and its boundary samples only, so a window of many
+    markers is scanned once for the few that can be donors."""
     n = w.shape[0]
     lo, hi = max(gs - 1, 0), min(ge + 1, n)
-    cand = vis[lo:hi].all(axis=0)
+    near = ~np.isnan(w[lo:hi]).any(axis=2)
+    cand = near.all(axis=0)
     cand[m] = False
     idx = np.flatnonzero(cand)
-    if idx.size <= MAX_CANDIDATES:
-        keep = np.concatenate([[m], idx])
-    else:
-        ends = [f for f in (gs - 1, ge) if 0 <= f < n and vis[f, m]]
-        if not ends:
-            return w, vis, m
-        d = np.mean([np.linalg.norm(w[f, idx] - w[f, m], axis=1) for f in ends], axis=0)
-        keep = np.concatenate([[m], idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]])
-    return w[:, keep], vis[:, keep], 0
+    if idx.size > MAX_CANDIDATES:
+        ends = [f for f in (gs - 1, ge) if 0 <= f < n and near[f - lo, m]]
+        if ends:
+            d = np.mean([np.linalg.norm(w[f, idx] - w[f, m], axis=1) for f in ends], axis=0)
+            idx = idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]
+        else:
+            idx = np.flatnonzero(np.arange(w.shape[1]) != m)
+    keep = np.concatenate([[m], idx])
+    sub = w[:, keep]
+    return sub, ~np.isnan(sub).any(axis=2), 0
 
 
 def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult:
@@ -289,9 +294,7 @@ def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult
             reasons.append("the marker is never visible")
             continue
         a, b = window_bounds(n_frames, s, e, rate)
-        w = points[a:b]
-        vis = ~np.isnan(w).any(axis=2)
-        w, vis, m_local = _nearest_subset(w, vis, m, s - a, e - a)
+        w, vis, m_local = _nearest_subset(points[a:b], m, s - a, e - a)
         vals, reason = one(w, vis, m_local, s - a, e - a, rate)
         if vals is not None:
             out[offsets[i]:offsets[i + 1]] = vals
