@@ -210,3 +210,18 @@ def test_distance_bound_is_a_lower_bound(shift, low, high):
     ref = A._distance_reference(p, ~np.isnan(p).any(axis=2), 1, 150, 230, 100.0)
     b = A._distance_bound(ref, truth[150:230, 1] + [shift, 0.0, 0.0])
     assert low <= b <= high
+
+
+def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch):
+    truth = cluster()
+    rng = np.random.default_rng(4)
+    p = truth + rng.normal(scale=0.5, size=truth.shape)
+    p[150:170, 1] = np.nan  # 0.2 s: chosen on the marker's own cases
+    with_sib = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    monkeypatch.setattr(A, "EST_SIBLINGS", 0)
+    without = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert with_sib.used == without.used
+    np.testing.assert_array_equal(with_sib.values, without.values)
+    assert "(estimate only)" in with_sib.estimate_how[0]
+    assert "nearest markers" not in without.estimate_how[0]
+    assert np.isfinite(with_sib.estimate[0]) and with_sib.estimate[0] > 0

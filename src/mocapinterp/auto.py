@@ -271,6 +271,15 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
 PLAUSIBLE = True
 PLAUSIBLE_S = 0.5
 PLAUSIBLE_FACTOR = 1.0
+#: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
+#: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
+#: filled with the chosen method alone: a sibling hidden over the real gap's frames
+#: shares its motion, which from 0.1 s drives a fill's error (shorter gaps' errors are
+#: mostly the hidden samples' own noise, which no other marker shares). Measured on the
+#: seven gait trials: estimates within x2 at 0.1 s 68 -> 74 %, 0.25 s 83 -> 85 %,
+#: 0.05 s unchanged; with siblings in the choice too, 0.1 s got worse (1.25 -> 1.37 mm)
+EST_SIBLINGS = 3
+EST_SIBLINGS_S = 0.1
 
 
 def _real_fill(func, points, one, rate, labels):
@@ -584,6 +593,24 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             continue
         out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
         e_val = raw[best]  # the validation errors themselves (the bound is for choosing)
+        n_est_sib = 0
+        if (EST_SIBLINGS and len(sib) == 0 and siblings
+                and length >= round(EST_SIBLINGS_S * rate)):
+            # the choice was made on the marker's own cases; the estimate also hears
+            # from siblings hidden over the real gap's frames (filled by the choice only)
+            extra = []
+            for k in sibling_markers(points, valid_all, m, s, e, EST_SIBLINGS):
+                w, g0 = _validation_window(points, np.zeros_like(miss_real), int(k), s, e, s,
+                                           kind, rate)
+                one_k = GapSet(np.array([int(k)]), np.array([g0]), np.array([g0 + length]),
+                               w.shape[0])
+                fk = [_real_fill(funcs[p_], w, one_k, rate, labels)[0]
+                      for p_ in names[best].split("+")]
+                if all(f_ is not None for f_ in fk):
+                    extra.append(_rmse(np.mean(fk, axis=0), points[s:e, int(k)]))
+            if extra:
+                e_val = np.concatenate([e_val, extra])
+                n_est_sib = len(extra)
         est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
         note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
                                           "gap's length: uncertain)")
@@ -596,6 +623,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                              f"{int(np.max(np.abs(starts - s)))} frames")
         if len(sib):
             parts_how.append(f"{len(sib)} nearest markers hidden over the same frames")
+        elif n_est_sib:
+            parts_how.append(f"{n_est_sib} nearest markers hidden over the same frames "
+                             "(estimate only)")
         how.append(f"validation: {' and '.join(parts_how)}, {ESTIMATOR} x {CALIBRATION}{note}")
         used.append(choice)
         reasons.append(None)
