@@ -43,7 +43,7 @@ For each gap of length ``L`` of marker ``m``:
 
 When there is no room for a same-length validation gap, shorter ones are tried, and
 their errors are scaled up to the real length by how each kind of method's error
-typically grows (single-marker ~ L^2, multi-marker ~ L^0.5); the estimate says so.
+typically grows (single-marker ~ L^2, multi-marker ~ L^0.25); the estimate says so.
 Own validation gaps under half the real length are dropped when siblings exist. With
 no room at all, and no sibling, the gap is left unfilled, with the reason. Leading
 and trailing gaps only ever get multi-marker candidates.
@@ -279,6 +279,11 @@ PLAUSIBLE_FACTOR = 1.0
 #: seven gait trials: estimates within x2 at 0.1 s 68 -> 74 %, 0.25 s 83 -> 85 %,
 #: 0.05 s unchanged; with siblings in the choice too, 0.1 s got worse (1.25 -> 1.37 mm)
 EST_SIBLINGS = 3
+#: a multi-marker method's error is taken to grow as L ** MULTI_GROWTH with the gap's
+#: length L when shorter validation gaps stand in for it (lpca's median on the seven
+#: gait trials grows as L ** 0.06-0.36 from 0.25 to 1 s; with 0.5, estimates at 1 s
+#: were too high, within x2 80 %; 0.25: 82 %, the choices unchanged)
+MULTI_GROWTH = 0.25
 EST_SIBLINGS_S = 0.1
 
 
@@ -467,8 +472,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         truths = []
         # shorter validation gaps than the real one: each candidate's errors are scaled
         # by how its error typically grows with gap length (single-marker ~ L^2,
-        # multi-marker ~ L^0.5), so short validations do not favour splines
-        grow = np.array([(length / vlen) ** (0.5 if c in multi else 2.0) if vlen < length
+        # multi-marker ~ L^MULTI_GROWTH), so short validations do not favour splines
+        grow = np.array([(length / vlen) ** (MULTI_GROWTH if c in multi else 2.0) if vlen < length
                          else 1.0 for c in cset])
         alive = np.ones(len(cset), bool)
         for j, (mk, sv, w, g0) in enumerate(cases):
