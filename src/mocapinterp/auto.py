@@ -23,8 +23,9 @@ For each gap of length ``L`` of marker ``m``:
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
 5. For gaps of ``PLAUSIBLE_S`` (0.5 s) or more, every validated candidate also fills
-   the real gap, and the fill is checked against the marker's distances to its (up to
-   five) most rigid donors: the RMS by which it moves those distances beyond their
+   the real gap, and the fill is checked against the marker's distances to those of
+   its (up to five) most rigid donors whose distance to it varies by at most 1 % near
+   the gap: the RMS by which it moves those distances beyond their
    spread seen near the gap is a lower bound on its error (a distance cannot change by
    more than the point moves), so each validation error of that candidate is raised to
    at least this bound for the choice. A fill perfect on the validation cases but
@@ -262,15 +263,19 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
 
 
 #: long gaps (PLAUSIBLE_S seconds or more) check every validated candidate's fill of
-#: the real gap against the marker's distances to its most rigid donors (measured on
-#: the seven gait trials: 2 s median 10.24 -> 9.05 mm, 90th percentile at 1 s 11.3 ->
-#: 10.0 mm; from 0.25 s or 0.1 s it costs 0.35 mm at 0.25 s and 0.27 mm at 0.1 s, as
-#: the spread near a short gap says little of the distances inside it).
-#: ``PLAUSIBLE_FACTOR`` scales the bound (1: the triangle inequality's; sqrt(3), the
-#: expected value for an error in a random direction, chose worse: 9.94 mm at 2 s)
+#: the real gap against the marker's distances to those of its (up to five) most rigid
+#: donors that are truly rigid with it: distances varying by at most PLAUSIBLE_REL (1 %)
+#: near the gap. ``PLAUSIBLE_FACTOR`` scales the bound (1: the triangle inequality's).
+#: Measured (geometric mean of the per-gap RMSE, with / without the check): seven gait
+#: trials 0.5 s 0.997, 2 s 0.924 (4 % of gaps better, none worse); ten other trials
+#: 0.5 s 1.006, 2 s 1.011. Looser forms won more on the seven trials (every rigid
+#: donor, any spread: 2 s median 10.24 -> 9.05 mm) but lost on the ten (0.5 s x1.13,
+#: 2 s x1.04): a partner that is not rigid makes the near-gap spread a poor guide to
+#: the distances inside the gap. From 0.1 or 0.25 s it cost 0.3 mm at those lengths.
 PLAUSIBLE = True
 PLAUSIBLE_S = 0.5
 PLAUSIBLE_FACTOR = 1.0
+PLAUSIBLE_REL = 0.01
 #: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
 #: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
 #: filled with the chosen method alone: a sibling hidden over the real gap's frames
@@ -309,7 +314,10 @@ def _distance_reference(points, valid_all, m, s, e, rate):
     both = vis[:, m][:, None] & vis[:, ranked]
     both[s - a:e - a] = False
     mean, sd, _cnt = distance_spread(w, m, ranked, both)
-    return w[s - a:e - a][:, ranked], mean, sd
+    rigid = sd <= PLAUSIBLE_REL * mean
+    if not rigid.any():
+        return None
+    return w[s - a:e - a][:, ranked[rigid]], mean[rigid], sd[rigid]
 
 
 def _distance_bound(ref, fill: np.ndarray) -> float:
