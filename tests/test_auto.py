@@ -225,3 +225,23 @@ def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch):
     assert "(estimate only)" in with_sib.estimate_how[0]
     assert "nearest markers" not in without.estimate_how[0]
     assert np.isfinite(with_sib.estimate[0]) and with_sib.estimate[0] > 0
+
+
+def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
+    """A sibling's validation case gets the gap's marker filled by the candidate's own
+    fill of the real gap (the real fill has the sibling as a donor)."""
+    truth = cluster()
+    p = truth.copy()
+    p[150:230, 1] = np.nan  # 0.8 s: siblings
+    funcs = A._funcs()
+    seen = []
+
+    def spy(points, gaps, **kw):
+        if points is not p and int(gaps.marker[0]) != 1:  # a sibling's case
+            g0, g1 = int(gaps.start[0]), int(gaps.stop[0])
+            seen.append(bool(np.isfinite(points[g0:g1, 1]).all()))
+        return funcs["rigid"](points, gaps, **kw)
+
+    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "rigid": spy})
+    A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("rigid",), jobs=1)
+    assert seen and all(seen)

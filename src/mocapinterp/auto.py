@@ -15,9 +15,11 @@ For each gap of length ``L`` of marker ``m``:
    markers, the nearest to ``m`` at the gap's ends and visible over the gap, are hidden
    over the real gap's own frames. These cases have exactly the real gap's window,
    training frames and missing markers, which same-marker gaps elsewhere in a short
-   trial do not. A measured marker is only validated on measured siblings: points that
-   are exactly rigid with two or more others (segment axes, joint centres stored as
-   points) are skipped.
+   trial do not. For gaps of 0.5 s or more each candidate's sibling cases have the
+   marker itself filled by that candidate's fill of the real gap, as the real fill has
+   the sibling (its nearest neighbour) as a donor. A measured marker is only validated
+   on measured siblings: points that are exactly rigid with two or more others
+   (segment axes, joint centres stored as points) are skipped.
 4. Every candidate method fills every validation case (*racing*: after two cases only
    the four best so far, and the incumbent, go on); the errors against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
@@ -276,6 +278,13 @@ PLAUSIBLE = True
 PLAUSIBLE_S = 0.5
 PLAUSIBLE_FACTOR = 1.0
 PLAUSIBLE_REL = 0.01
+#: from PLAUSIBLE_S, a candidate's sibling cases get the marker filled by that
+#: candidate's own fill of the real gap (else the sibling, the marker's nearest
+#: neighbour, is validated without the marker, which the real fill has as a donor:
+#: estimates were ~20 % high). Measured: seven gait trials 0.5 / 2 s median 3.33 ->
+#: 3.25, 10.05 -> 9.58 mm, estimates within x2 at 2 s 72 -> 75 %; ten other trials
+#: within x2 at 1 / 2 s 73 -> 80 %, 62 -> 78 %, 2 s median 16.35 -> 12.21 mm
+SIB_WITH_FILL = True
 #: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
 #: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
 #: filled with the chosen method alone: a sibling hidden over the real gap's frames
@@ -484,6 +493,18 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         grow = np.array([(length / vlen) ** (MULTI_GROWTH if c in multi else 2.0) if vlen < length
                          else 1.0 for c in cset])
         alive = np.ones(len(cset), bool)
+        real_fill: dict[str, np.ndarray | None] = {}
+        fail = None
+        with_fill = bool(SIB_WITH_FILL and len(sib) and length >= round(PLAUSIBLE_S * rate))
+        if with_fill:
+            # a sibling's case lacks the marker itself, which the real gap's fill has
+            # (the sibling is its nearest neighbour): each candidate's sibling cases get
+            # the marker filled by that candidate's own fill of the real gap
+            one_real = gaps.select([i])
+            for c in cset:
+                real_fill[c], why = _real_fill(funcs[c], points, one_real, rate, labels)
+                if why is not None and fail is None:
+                    fail = f"{c}: {why}"
         for j, (mk, sv, w, g0) in enumerate(cases):
             if j == RACE_AFTER and len(cases) > RACE_AFTER:
                 # racing: a candidate outside the RACE_KEEP best on the first cases is not
@@ -505,7 +526,11 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 if not alive[c_i]:
                     row.append(None)
                     continue
-                r = funcs[c](w, one, rate=rate, labels=labels)
+                w_c = w
+                if with_fill and j >= n_own and real_fill.get(c) is not None:
+                    w_c = w.copy()
+                    w_c[g0:g0 + n_v, m] = real_fill[c]
+                r = funcs[c](w_c, one, rate=rate, labels=labels)
                 v = np.asarray(r.values)
                 if r.reasons[0] is None and np.isfinite(v).all():
                     errs[j, c_i] = _rmse(v, truth)
@@ -532,8 +557,6 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             names.append(f"{cset[a_]}+{cset[b_]}")
             per_gap.append(e2)
             score = np.append(score, e2.mean())
-        real_fill: dict[str, np.ndarray | None] = {}
-        fail = None
         bound = np.zeros(len(names))
         raw = per_gap
         if PLAUSIBLE and length >= round(PLAUSIBLE_S * rate):
