@@ -309,6 +309,18 @@ def _real_fill(func, points, one, rate, labels):
     return None, r.reasons[0] or "not finite"
 
 
+def _real_fills(parts, cache, funcs, points, one, rate, labels, fails):
+    """The real gap filled by each method in ``parts`` (kept in ``cache``); None if any
+    of them cannot fill it (its reason appended to ``fails``)."""
+    for p_ in parts:
+        if p_ not in cache:
+            cache[p_], why = _real_fill(funcs[p_], points, one, rate, labels)
+            if why is not None:
+                fails.append(f"{p_}: {why}")
+    vals = [cache[p_] for p_ in parts]
+    return None if any(v is None for v in vals) else vals
+
+
 def _distance_reference(points, valid_all, m, s, e, rate):
     """The gap's frames of the marker's (up to five) most rigid donors, and the mean and
     spread of the marker's distance to each where both are seen near the gap."""
@@ -493,18 +505,17 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         grow = np.array([(length / vlen) ** (MULTI_GROWTH if c in multi else 2.0) if vlen < length
                          else 1.0 for c in cset])
         alive = np.ones(len(cset), bool)
+        # the real gap's fills, by method, made when first needed
         real_fill: dict[str, np.ndarray | None] = {}
-        fail = None
+        fails: list[str] = []
+        one = gaps.select([i])
         with_fill = bool(SIB_WITH_FILL and len(sib) and length >= round(PLAUSIBLE_S * rate))
         if with_fill:
             # a sibling's case lacks the marker itself, which the real gap's fill has
             # (the sibling is its nearest neighbour): each candidate's sibling cases get
             # the marker filled by that candidate's own fill of the real gap
-            one_real = gaps.select([i])
             for c in cset:
-                real_fill[c], why = _real_fill(funcs[c], points, one_real, rate, labels)
-                if why is not None and fail is None:
-                    fail = f"{c}: {why}"
+                _real_fills([c], real_fill, funcs, points, one, rate, labels, fails)
         for j, (mk, sv, w, g0) in enumerate(cases):
             if j == RACE_AFTER and len(cases) > RACE_AFTER:
                 # racing: a candidate outside the RACE_KEEP best on the first cases is not
@@ -520,7 +531,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             n_v = vl[j]
             truth = points[sv:sv + n_v, mk]
             truths.append(truth)
-            one = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]), w.shape[0])
+            case_gap = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]),
+                              w.shape[0])
             row = []
             for c_i, c in enumerate(cset):
                 if not alive[c_i]:
@@ -530,7 +542,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 if with_fill and j >= n_own and real_fill.get(c) is not None:
                     w_c = w.copy()
                     w_c[g0:g0 + n_v, m] = real_fill[c]
-                r = funcs[c](w_c, one, rate=rate, labels=labels)
+                r = funcs[c](w_c, case_gap, rate=rate, labels=labels)
                 v = np.asarray(r.values)
                 if r.reasons[0] is None and np.isfinite(v).all():
                     errs[j, c_i] = _rmse(v, truth)
@@ -562,21 +574,14 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         if PLAUSIBLE and length >= round(PLAUSIBLE_S * rate):
             # the real gap's own fills checked against the marker's distances to its
             # most rigid donors: a fill that breaks them has at least that much error
-            one = gaps.select([i])
             ref = _distance_reference(points, valid_all, m, s, e, rate)
             for c_i, nm in enumerate(names):
                 if not np.isfinite(score[c_i]) or ref is None:
                     continue
-                parts = nm.split("+")
-                for p_ in parts:
-                    if p_ not in real_fill:
-                        real_fill[p_], why = _real_fill(funcs[p_], points, one, rate, labels)
-                        if why is not None and fail is None:
-                            fail = f"{p_}: {why}"
-                if all(real_fill[p_] is not None for p_ in parts):
-                    bound[c_i] = _distance_bound(ref, np.mean([real_fill[p_] for p_ in parts],
-                                                             axis=0))
-            raw = per_gap
+                vals = _real_fills(nm.split("+"), real_fill, funcs, points, one, rate,
+                                   labels, fails)
+                if vals is not None:
+                    bound[c_i] = _distance_bound(ref, np.mean(vals, axis=0))
             score = np.maximum(score, bound)
             per_gap = [np.maximum(pg, b_) for pg, b_ in zip(per_gap, bound, strict=True)]
         # evidence with the real gap's length: own same-length gaps and the siblings
@@ -606,24 +611,19 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         # the real gap can have poorer surroundings than its validation gaps (one valid
         # sample between two gaps): if the choice cannot fill it, take the next validated
         # candidate by validation score
-        one = gaps.select([i])
         order = [best] + [int(c) for c in np.argsort(score, kind="stable")
                           if c != best and np.isfinite(score[c])]
         vals = None
         for cand in order:
-            parts = names[cand].split("+")
-            for p_ in parts:
-                if p_ not in real_fill:
-                    real_fill[p_], why = _real_fill(funcs[p_], points, one, rate, labels)
-                    if why is not None and fail is None:
-                        fail = f"{p_}: {why}"
-            if all(real_fill[p_] is not None for p_ in parts):
-                vals = [real_fill[p_] for p_ in parts]
+            vals = _real_fills(names[cand].split("+"), real_fill, funcs, points, one, rate,
+                               labels, fails)
+            if vals is not None:
                 best = cand
                 break
         choice = names[best]
         if vals is None:
-            reasons.append(f"auto: no validated candidate could fill this gap ({fail})")
+            reasons.append("auto: no validated candidate could fill this gap "
+                           f"({fails[0] if fails else 'no reason given'})")
             how.append(None)
             used.append(None)
             continue
