@@ -291,14 +291,18 @@ SIB_WITH_FILL = True
 #: shares its motion, which from 0.1 s drives a fill's error (shorter gaps' errors are
 #: mostly the hidden samples' own noise, which no other marker shares). Measured on the
 #: seven gait trials: estimates within x2 at 0.1 s 68 -> 74 %, 0.25 s 83 -> 85 %,
-#: 0.05 s unchanged; with siblings in the choice too, 0.1 s got worse (1.25 -> 1.37 mm)
+#: 0.05 s unchanged; with siblings in the choice too, 0.1 s got worse (1.25 -> 1.37 mm).
+#: With EST_WITH_FILL the sibling's window has the marker as the real fill made it
+#: (as SIB_WITH_FILL): 0.1 s 74 -> 79 %, 0.25 s 85 -> 86 % (ten other trials: 70 -> 74,
+#: 86 -> 90 %)
 EST_SIBLINGS = 3
+EST_WITH_FILL = True
+EST_SIBLINGS_S = 0.1
 #: a multi-marker method's error is taken to grow as L ** MULTI_GROWTH with the gap's
 #: length L when shorter validation gaps stand in for it (lpca's median on the seven
 #: gait trials grows as L ** 0.06-0.36 from 0.25 to 1 s; with 0.5, estimates at 1 s
 #: were too high, within x2 80 %; 0.25: 82 %, the choices unchanged)
 MULTI_GROWTH = 0.25
-EST_SIBLINGS_S = 0.1
 
 
 def _real_fill(func, points, one, rate, labels):
@@ -343,8 +347,9 @@ def _distance_reference(points, valid_all, m, s, e, rate):
 
 def _distance_bound(ref, fill: np.ndarray) -> float:
     """A lower bound on a fill's RMSE from how far it moves the marker's distances to its
-    rigid donors beyond their observed spread: an error of RMS size ``E`` in a random
-    direction changes a distance by ``E / sqrt(3)`` RMS."""
+    rigid donors beyond their observed spread: a distance cannot change by more than the
+    point moves, so the RMS change beyond the spread is at most the fill's RMSE (times
+    ``PLAUSIBLE_FACTOR``, 1)."""
     donors, mean, sd = ref
     d = np.linalg.norm(fill[:, None, :] - donors, axis=2)
     excess = float(np.mean((d - mean) ** 2) - np.mean(sd**2))
@@ -638,6 +643,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             for k in sibling_markers(points, valid_all, m, s, e, EST_SIBLINGS):
                 w, g0 = _validation_window(points, np.zeros_like(miss_real), int(k), s, e, s,
                                            kind, rate)
+                if EST_WITH_FILL:  # the marker as the real fill has it (see SIB_WITH_FILL)
+                    w[g0:g0 + length, m] = out[offsets[i]:offsets[i + 1]]
                 one_k = GapSet(np.array([int(k)]), np.array([g0]), np.array([g0 + length]),
                                w.shape[0])
                 fk = [_real_fill(funcs[p_], w, one_k, rate, labels)[0]

@@ -272,7 +272,7 @@ def _nearest_subset(w, m, gs, ge):
         if ends:
             d = np.mean([np.linalg.norm(w[f, idx] - w[f, m], axis=1) for f in ends], axis=0)
             idx = idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]
-        else:
+        else:  # the marker is not seen next to the gap: no nearest, keep them all
             idx = np.flatnonzero(np.arange(w.shape[1]) != m)
     keep = np.concatenate([[m], idx])
     sub = w[:, keep]
@@ -587,6 +587,8 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate):
     if donors.size == 0 or rows.sum() < LPCA_MIN_TRAIN_S * rate:
         own = lvis[:, m].copy()
         own[gs:ge] = False
+        if not own.any():
+            return None, "lpca needs the marker seen with its donors outside the gap"
         pred = np.broadcast_to(loc[own, 0].mean(axis=0), (n, 3))
     else:
         pred, reason = pca_reconstruct(loc, sub_vis, 0, gs, ge,
