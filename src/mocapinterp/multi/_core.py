@@ -1,13 +1,14 @@
 """Multi-marker gap fillers: the other markers tell where the hidden one went.
 
-All three methods work per gap on a time window around it and use, as *donors*, the
+All four methods work per gap on a time window around it and use, as *donors*, the
 other markers that are visible throughout the gap (and its two boundary samples) and
 over most of the window. They are therefore correct when other markers have gaps too:
 a marker missing during the gap is simply not a donor. Each reconstruction is
 *pinned* to the gap's ends: the difference between the observed boundary samples and
 the reconstruction there is interpolated linearly across the gap (one-sided gaps keep
 the difference at the one observed end constant), so the fill joins the data without
-a jump.
+a jump (``lpca``'s long gaps instead let the two end differences fade across the gap as
+an AR(1) process, :func:`_bridge_pin`).
 
 ``rigid``
     Donors chosen automatically by how constant their distances to the gap's marker
@@ -22,6 +23,10 @@ a jump.
     coordinates relative to the donors' centroid per frame, standardised, weighted
     towards markers near the gap's marker, reduced to their principal components over
     the window, and the gap's marker regressed (ridge) on the component scores.
+``lpca``
+    ``pca`` in the moving frame (Kabsch per frame) of the marker's 3-5 most rigid
+    donors; averaged over cluster sizes and donor counts for long gaps, and a rigid fill
+    from the cluster when there is too little to learn from.
 """
 
 from __future__ import annotations
@@ -590,7 +595,7 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
     loc[~sub_vis] = np.nan
     own = lvis[:, m].copy()
     own[gs:ge] = False
-    long_gap = ge - gs >= LPCA_NESTED_S * rate
+    lag = max(1, int(round(LPCA_LAG_S * rate))) if ge - gs >= LPCA_NESTED_S * rate else 0
     out = []
     for count in donor_counts:
         k = min(count, donors.size)
@@ -611,8 +616,8 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
             continue
         back = np.full((n, 3), np.nan)
         back[t] = np.einsum("tij,tj->ti", r_, pred[t] - ca) + c_
-        if long_gap:  # the end differences fade inside
-            fill = _bridge_pin(back, w, m, gs, ge, max(1, int(round(LPCA_LAG_S * rate))))
+        if lag:  # a long gap: the end differences fade inside
+            fill = _bridge_pin(back, w, m, gs, ge, lag)
         else:
             fill = _pin(back, w, m, gs, ge)
         out.append((fill, None) if fill is not None else
@@ -666,10 +671,11 @@ def fill_lpca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     nearly constant, so little training data is needed (``rigid``'s strength); what the
     cluster does not explain, the other markers' local motion does (``pca``'s). The
     result is the mean of the reconstructions with the 3, 4, ... ``LPCA_MAX`` (5) most
-    rigid donors as the frame, each with 6, 10 and 15 pca donors (``LPCA_DONORS``), for
-    gaps of ``LPCA_NESTED_S`` (0.5 s) or more; shorter gaps use the 4 most rigid and 10
-    donors. Measured on seven gait trials, the nested clusters have 5-10 % less error
-    at 1-2 s than one cluster (none at 0.25 s), and the donor counts another 7-9 %.
+    rigid donors as the frame, for gaps of ``LPCA_NESTED_S`` (0.5 s) or more, each with
+    6, 10 and 15 pca donors (``LPCA_DONORS``) from ``LPCA_DONORS_S`` (1 s), else 10;
+    shorter gaps use the 4 most rigid and 10 donors. Measured on seven gait trials, the
+    nested clusters have 5-10 % less error at 1-2 s than one cluster (none at 0.25 s),
+    and the donor counts another 7-9 %.
 
     Examples
     --------
