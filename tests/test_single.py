@@ -12,6 +12,7 @@ from mocapinterp.interp._single import (
     SINGLE_METHODS,
     fill_hermite,
     fill_linear,
+    fill_linpred,
     fill_spline,
     hermite_segments,
     side_run,
@@ -28,7 +29,7 @@ def line(n: int, p0=(1.0, -2.0, 3.0), v=(0.5, 0.25, -1.5)) -> np.ndarray:
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize(("start", "stop"), [(10, 11), (10, 14), (8, 30), (20, 21)])
 def test_straight_constant_speed_line_is_exact(method, start, stop):
-    truth = line(60)
+    truth = line(200)  # linpred learns from the marker's own trajectory: give it some
     p = truth.copy()
     p[start:stop] = np.nan
     res = SINGLE_METHODS[method][0](p, find_gaps(p), rate=100.0, labels=["A"])
@@ -38,7 +39,7 @@ def test_straight_constant_speed_line_is_exact(method, start, stop):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_input_is_not_modified_and_several_gaps_keep_order(method):
-    truth = np.concatenate([line(80), line(80, p0=(5, 5, 5), v=(-1, 0, 2))], axis=1)
+    truth = np.concatenate([line(160), line(160, p0=(5, 5, 5), v=(-1, 0, 2))], axis=1)
     p = truth.copy()
     p[10:13, 0] = np.nan
     p[40:45, 0] = np.nan
@@ -120,8 +121,56 @@ def test_bad_input_is_refused():
 @given(st.sampled_from(METHODS), st.integers(3, 40), st.integers(1, 25),
        st.lists(st.floats(-50, 50), min_size=6, max_size=6))
 def test_any_line_any_gap(method, start, length, coefs):
-    truth = line(90, p0=coefs[:3], v=np.asarray(coefs[3:]) / 10)
+    truth = line(240, p0=coefs[:3], v=np.asarray(coefs[3:]) / 10)
     p = truth.copy()
     p[start:start + length] = np.nan
     res = SINGLE_METHODS[method][0](p, find_gaps(p), rate=60.0, labels=["A"])
     np.testing.assert_allclose(res.values, truth[start:start + length, 0], atol=1e-6)
+
+
+def test_linpred_recovers_a_sum_of_sinusoids():
+    # a sampled sum of sinusoids obeys a linear recurrence: the learned predictor is
+    # exact (to the 1e-12 ridge: < 1e-3 on this 100-unit signal), where a cubic through
+    # the neighbours is off by more than 1
+    t = np.arange(500.0)
+    y = np.stack([np.sin(t / 11) + 0.3 * np.cos(t / 4), np.cos(t / 13), np.sin(t / 6)], 1)
+    p = 100 * y[:, None].copy()
+    truth = p[240:252, 0].copy()
+    p[240:252] = np.nan
+    res = fill_linpred(p, find_gaps(p), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth, atol=1e-3)
+    cubic = fill_spline(p, find_gaps(p)).values
+    assert np.abs(cubic - truth).max() > 1.0
+
+
+@pytest.mark.parametrize(
+    ("n", "holes", "words"),
+    [
+        (40, [(10, 30)], "too little of the marker's own trajectory"),  # no whole window
+        (400, [(200, 210), (198, 199)], "needs 2 valid samples on each side"),
+    ],
+)
+def test_linpred_says_why_it_cannot(n, holes, words):
+    p = line(n)
+    for a, b in holes:
+        p[a:b] = np.nan
+    gaps = GapSet(np.array([0]), np.array([200 if n == 400 else 10]),
+                  np.array([210 if n == 400 else 30]), n)
+    res = fill_linpred(p, gaps, rate=100.0)
+    assert words in res.reasons[0]
+    assert np.isnan(res.values).all()
+
+
+def test_linpred_uses_fewer_neighbours_next_to_another_gap():
+    # a hole 3 samples before the gap leaves 3 neighbours per side: still exact on a
+    # signal that 3 + 3 neighbours predict (a quadratic)
+    t = np.arange(300.0)
+    p = np.stack([t, 0.01 * t**2, -0.02 * t**2 + t], 1)[:, None].copy()
+    truth = p[150:156, 0].copy()
+    p[150:156] = np.nan
+    p[146] = np.nan
+    gaps = GapSet(np.array([0]), np.array([150]), np.array([156]), 300)
+    res = fill_linpred(p, gaps, rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth, atol=1e-6)

@@ -17,6 +17,10 @@ Methods (all registered with :mod:`mocapinterp.fill`):
     Time-aware cubic Hermite between the two boundary samples, whose tangents are the
     neighbours' velocities (a local quadratic fit over up to three samples per side)
     scaled to the gap's duration.
+``linpred``
+    A linear predictor of the hidden samples from up to eight samples on each side,
+    learned by least squares from every stretch of the same marker's own trajectory
+    (within ``max(2 s, 8 gap lengths)`` of the gap) that shows such a window whole.
 
 None of them extrapolates: leading and trailing gaps are left unfilled with a reason.
 Every method reproduces a straight constant-speed line exactly.
@@ -36,10 +40,12 @@ __all__ = [
     "fill_gcv",
     "fill_hermite",
     "fill_linear",
+    "fill_linpred",
     "fill_pchip",
     "fill_spline",
     "gcv_smooth",
     "hermite_segments",
+    "linpred_half",
 ]
 
 try:  # the one cubic-segment evaluator, when the interp engineer's module is there
@@ -420,6 +426,103 @@ def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     return _run_per_gap(points, gaps, window, 2, fit)
 
 
+#: samples on each side of the gap that ``linpred`` predicts from (fewer where the
+#: marker's valid run next to the gap is shorter; at least LINPRED_MIN_SIDE)
+LINPRED_SIDE = 8
+LINPRED_MIN_SIDE = 2
+#: ``linpred`` learns from the marker within max(LINPRED_HALF_S seconds, LINPRED_HALF_GAPS
+#: gap lengths) on each side of the gap
+LINPRED_HALF_S = 2.0
+LINPRED_HALF_GAPS = 8
+
+
+def linpred_half(length: int, rate: float) -> int:
+    """Frames on each side of a ``length``-frame gap that ``linpred`` learns from."""
+    return int(max(LINPRED_HALF_S * rate, LINPRED_HALF_GAPS * length))
+
+
+def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
+                 labels: list[str] | None = None) -> FillerResult:
+    """Fill each gap with a linear predictor learned from the marker's own trajectory.
+
+    For a gap of ``L`` frames with ``k`` (up to 8; fewer where the marker shows fewer
+    than ``8k`` examples) valid samples on each side, every
+    stretch of ``2k + L`` frames in which the marker is fully visible nearby (within
+    :func:`linpred_half` frames of the gap) is an example: its outer ``k + k`` samples
+    are the inputs, its middle ``L`` the targets, each axis a separate example, all
+    taken relative to the mean of the two samples next to the middle. Least squares
+    gives the weights, applied to the gap's own neighbours. The weights are the best
+    linear interpolator for this marker's motion and noise as seen near the gap: a
+    Wiener-style interpolator whose covariance is the data's own, not a model's.
+
+    A straight constant-speed line is reproduced exactly (every example is then the
+    same line, which the least-squares weights map onto its middle).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.arange(400.0)
+    >>> p = np.stack([np.sin(t / 9), np.cos(t / 7), t / 50], 1)[:, None].copy()
+    >>> truth = p[200:204, 0].copy(); p[200:204] = np.nan
+    >>> r = fill_linpred(p, find_gaps(p), rate=100)
+    >>> bool(np.abs(r.values - truth).max() < 1e-3)
+    True
+    """
+    points = _check(points, gaps)
+    n = points.shape[0]
+    lengths = gaps.length
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    reasons: list[str | None] = []
+    for i in range(len(gaps)):
+        reason = _edge_reason(gaps, i)
+        if reason is not None:
+            reasons.append(reason)
+            continue
+        m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+        length = e - s
+        lo, hi = max(0, s - LINPRED_SIDE), min(n, e + LINPRED_SIDE)
+        valid = np.zeros(n, bool)
+        valid[lo:hi] = ~np.isnan(points[lo:hi, m]).any(axis=1)
+        before, after = side_run(valid, s, e, LINPRED_SIDE)
+        k = min(before.size, after.size)
+        if k < LINPRED_MIN_SIDE:
+            reasons.append(f"linpred needs {LINPRED_MIN_SIDE} valid samples on each side, "
+                           f"has {before.size} before and {after.size} after")
+            continue
+        half = linpred_half(length, rate)
+        a, b = max(0, s - half), min(n, e + half)
+        y = points[a:b, m]
+        seen = np.concatenate([[0], np.cumsum(~np.isnan(y).any(axis=1))])
+        # fewer neighbours where the marker shows too few whole windows of 2k + L frames
+        # (at least 4 examples per weight)
+        while True:
+            span = 2 * k + length
+            pos = np.flatnonzero(seen[span:] - seen[:-span] == span) if y.shape[0] >= span \
+                else np.zeros(0, np.int64)
+            if 3 * pos.size >= 4 * 2 * k or k == LINPRED_MIN_SIDE:
+                break
+            k -= 1
+        if 3 * pos.size < 4 * 2 * k:
+            reasons.append("linpred: too little of the marker's own trajectory near the gap "
+                           f"to learn from ({pos.size} whole windows of {span} frames)")
+            continue
+        rows = np.swapaxes(y[pos[:, None] + np.arange(span)], 1, 2).reshape(-1, span)
+        ref = 0.5 * (rows[:, k - 1] + rows[:, k + length])[:, None]
+        x = np.concatenate([rows[:, :k], rows[:, k + length:]], axis=1) - ref
+        # normal equations, with a ridge of 1e-12 of the mean eigenvalue only to keep a
+        # rank-deficient design (a straight line) solvable
+        g = x.T @ x
+        g[np.diag_indices_from(g)] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
+        w = np.linalg.solve(g, x.T @ (rows[:, k:k + length] - ref))
+        nb = np.concatenate([points[s - k:s, m], points[e:e + k, m]])  # 2k x 3
+        r0 = 0.5 * (nb[k - 1] + nb[k])
+        out[offsets[i]:offsets[i + 1]] = ((nb - r0).T @ w).T + r0
+        reasons.append(None)
+    return FillerResult(out, reasons)
+
+
 SINGLE_METHODS = {
     "linear": (fill_linear, "straight line between the gap's boundary samples"),
     "spline": (fill_spline, "cubic spline through a local window of valid samples"),
@@ -427,6 +530,7 @@ SINGLE_METHODS = {
     "akima": (fill_akima, "modified Akima cubic, local window"),
     "gcv": (fill_gcv, "GCV smoothing spline (Woltring GCVSPL style), local window"),
     "hermite": (fill_hermite, "time-aware cubic Hermite with boundary velocities"),
+    "linpred": (fill_linpred, "linear predictor learned from the marker's own trajectory"),
 }
 
 
