@@ -245,3 +245,42 @@ def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
     monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "rigid": spy})
     A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("rigid",), jobs=1)
     assert seen and all(seen)
+
+
+@pytest.mark.parametrize(
+    ("holes", "gap", "expected"),
+    [
+        ([], (50, 55), 8),             # plenty of room: as many as linpred reads
+        ([(45, 46)], (50, 55), 4),     # four valid samples before the gap
+        ([(48, 49)], (50, 55), 3),     # one before: never fewer than 3
+        ([], (0, 10), 3),              # a leading gap
+    ],
+)
+def test_validation_gaps_get_the_real_gaps_neighbours(holes, gap, expected):
+    v = np.ones(200, bool)
+    v[gap[0]:gap[1]] = False
+    for a, b in holes:
+        v[a:b] = False
+    assert A.matched_margin(v, *gap) == expected
+
+
+def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypatch):
+    t = np.arange(600.0)[:, None]
+    p = np.concatenate([np.hstack([np.sin(t / 9 + k), np.cos(t / 7), t / 50])[:, None]
+                        for k in range(4)], axis=1) * 100
+    truth = p.copy()
+    p[300:306, 0] = np.nan   # 0.06 s at 100 Hz: linpred is a candidate
+    p[100:160, 1] = np.nan   # 0.6 s: it is not
+    funcs = A._funcs()
+    calls = []
+
+    def spy(points, gaps, **kw):
+        calls.append((int(gaps.stop[0] - gaps.start[0]), points.shape[1]))
+        return funcs["linpred"](points, gaps, **kw)
+
+    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "linpred": spy})
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert {n for n, _ in calls} == {6}
+    # validation cases are one-marker copies; the real gap sees the whole trial
+    assert sum(w == 1 for _, w in calls) >= 5 and sum(w == 4 for _, w in calls) <= 1
+    np.testing.assert_allclose(res.values[:6], truth[300:306, 0], atol=1e-3)

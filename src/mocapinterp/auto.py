@@ -4,7 +4,8 @@ For each gap of length ``L`` of marker ``m``:
 
 1. Up to ``K`` (default 5) *validation gaps* of the same length are placed in ``m``'s
    own valid data, as near the real gap as possible, not overlapping each other, each
-   with a margin of valid samples on both sides.
+   with as many valid samples on both sides as the real gap has (``matched_margin``:
+   3 to 8).
 2. Each validation gap is reproduced honestly: ``m`` is hidden there, and so is every
    other marker that is missing during the real gap (frame by frame, the same
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
@@ -33,8 +34,10 @@ For each gap of length ``L`` of marker ``m``:
    at least this bound for the choice. A fill perfect on the validation cases but
    wrong on the real gap is caught here. The estimate stays the validation's.
 6. Selection guards against noise: the first candidate in order of preference
-   (``CANDIDATES``: lpca, pca, rigid, pattern, gcv, hermite, spline, linear; below
-   ``SHORT_S``, 0.25 s, without pca, rigid and pattern) is kept unless another has a mean
+   (``CANDIDATES``: lpca, pca, rigid, pattern, linpred, gcv, hermite, spline, linear;
+   below ``SHORT_S``, 0.25 s, without pca, rigid and pattern; from ``LONG_S``, 0.5 s,
+   without linpred, which is validated on a copy of the marker alone as wide as it
+   learns from) is kept unless another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
    ``wins`` (60 %) of the cases; with weak evidence (fewer than three cases of the
    real length) it must be better by 30 % and on every one. A long gap (``LONG_S``,
@@ -65,17 +68,28 @@ from concurrent.futures.process import BrokenProcessPool
 import numpy as np
 
 from .gaps import GapSet
-from .interp._single import SINGLE_METHODS, FillerResult
+from .interp._single import SINGLE_METHODS, FillerResult, linpred_half
 from .multi import MULTI_METHODS
 
-__all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "sibling_markers", "validation_starts"]
+__all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
+           "validation_starts"]
 
 #: candidate methods, in order of preference on ties
-CANDIDATES = ("lpca", "pca", "rigid", "pattern", "gcv", "hermite", "spline", "linear")
+CANDIDATES = ("lpca", "pca", "rigid", "pattern", "linpred", "gcv", "hermite", "spline",
+              "linear")
 #: multiplies the validation RMSE (picking the best of several candidates on the same
 #: validation gaps could make it optimistic; measured, it is not: 1.0)
 CALIBRATION = 1.0
 _MARGIN = 3
+#: a validation gap gets as many valid samples on each side as the real gap has, up to
+#: MATCH_MARGIN (``linpred`` reads 8; see ``matched_margin``): with only _MARGIN, the
+#: nearest validation gaps gave ``linpred`` 3 neighbours where the real gap gave it 8,
+#: and its estimates ran high (median estimate / actual 1.34 at 0.05 s where it was
+#: chosen). Measured at 0.05 / 0.1 / 0.25 s, against _MARGIN only: seven gait trials
+#: over five seeds, fills x 1.03 / 1.01 / 0.97 (geometric mean of per-gap ratios),
+#: estimates within x2 -1 / 0 / +1 points; ten other trials over four seeds, fills
+#: x 0.95 / 0.92 / 1.01, estimates +6 / +5 / +2 points
+MATCH_MARGIN = 8
 WEAK_BELOW = 3
 WEAK_TOL = 0.3
 #: gaps of at least this many seconds are "long": on weak or unrepresentative
@@ -93,6 +107,14 @@ SIBLINGS_S = 0.5
 #: costs nothing at 0.05-0.1 s (median 0.65 / 1.25 mm without, 0.65 / 1.35 with all)
 SHORT_S = 0.25
 SHORT_SKIP = ("pca", "pattern", "rigid")
+#: gaps of LONG_S seconds or more do not try the LONG_SKIP candidates (unless the
+#: candidates are given): on the seven gait trials ``linpred`` was never chosen there
+#: (fills identical with and without it at 0.5, 1 and 2 s), and its validation windows
+#: (8 gap lengths on each side) cost the most there
+LONG_SKIP = ("linpred",)
+#: candidates validated on the marker's own trajectory alone, over the wider span they
+#: learn from (``_marker_case``)
+WIDE = ("linpred",)
 #: racing: after RACE_AFTER validation cases only the RACE_KEEP candidates with the lowest
 #: mean error so far (and the incumbent, the first in order of preference) go on
 RACE_AFTER = 2
@@ -147,6 +169,30 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
             if len(picked) == k:
                 break
     return np.array(picked, np.int64)
+
+
+def matched_margin(valid: np.ndarray, start: int, stop: int) -> int:
+    """Valid samples a validation gap needs on each side: as many as the real gap
+    ``[start, stop)`` has on its poorer side, from ``_MARGIN`` (3) up to ``MATCH_MARGIN``
+    (8), so that a method reading k samples on each side is not judged on validation
+    gaps that give it fewer than the real gap will (edge gaps: ``_MARGIN``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.ones(100, bool); v[50:55] = False
+    >>> matched_margin(v, 50, 55), matched_margin(v, 0, 10)
+    (8, 3)
+    >>> v[45] = False  # four valid samples before the gap
+    >>> matched_margin(v, 50, 55)
+    4
+    """
+    from .interp._single import side_run
+
+    if start == 0 or stop == valid.size:
+        return _MARGIN
+    before, after = side_run(valid, start, stop, MATCH_MARGIN)
+    return int(min(max(min(before.size, after.size), _MARGIN), max(MATCH_MARGIN, _MARGIN)))
 
 
 def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, stop: int,
@@ -225,6 +271,19 @@ def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     w[g0:g0 + length][miss_real] = np.nan
     w[g0:g0 + length, m] = np.nan
     return w, g0
+
+
+def _marker_case(points, m, sv, length, rate):
+    """One marker's trajectory around validation gap ``[sv, sv + length)``, that gap hidden,
+    as wide as ``linpred`` learns from (a one-marker array, and the gap's start in it);
+    single-marker candidates need no other marker, and a window of all of them this wide
+    would cost a copy of every marker per case."""
+    n = points.shape[0]
+    half = linpred_half(length, rate)
+    a, b = max(0, sv - half), min(n, sv + length + half)
+    y = points[a:b, m:m + 1].copy()
+    y[sv - a:sv - a + length] = np.nan
+    return y, GapSet(np.array([0]), np.array([sv - a]), np.array([sv - a + length]), b - a)
 
 
 def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins: float) -> int:
@@ -456,7 +515,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             used.append(None)
             continue
         cset = [c for c in cands if (kind == "interior" or c in multi) and not (
-            candidates is None and c in SHORT_SKIP and length < SHORT_S * rate)]
+            candidates is None and c in SHORT_SKIP and length < SHORT_S * rate) and not (
+            candidates is None and c in LONG_SKIP and length >= LONG_S * rate)]
         if not cset:
             reasons.append(f"{kind} gap: no candidate that uses other markers")
             how.append(None)
@@ -464,7 +524,10 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             continue
         miss_real = ~valid_all[s:e]
         vlen = length
-        starts = validation_starts(valid_all[:, m], s, e, n_validation)
+        margin = matched_margin(valid_all[:, m], s, e)
+        starts = validation_starts(valid_all[:, m], s, e, n_validation, margin=margin)
+        if starts.size < n_validation and margin > _MARGIN:  # no room: the usual 3
+            starts = validation_starts(valid_all[:, m], s, e, n_validation)
         while starts.size == 0 and vlen > 1:
             vlen = max(1, vlen // 2)
             starts = validation_starts(valid_all[:, m], s, e, n_validation, length=vlen)
@@ -543,11 +606,13 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 if not alive[c_i]:
                     row.append(None)
                     continue
-                w_c = w
-                if with_fill and j >= n_own and real_fill.get(c) is not None:
+                w_c, gap_c = w, case_gap
+                if c in WIDE:
+                    w_c, gap_c = _marker_case(points, mk, sv, n_v, rate)
+                elif with_fill and j >= n_own and real_fill.get(c) is not None:
                     w_c = w.copy()
                     w_c[g0:g0 + n_v, m] = real_fill[c]
-                r = funcs[c](w_c, case_gap, rate=rate, labels=labels)
+                r = funcs[c](w_c, gap_c, rate=rate, labels=labels)
                 v = np.asarray(r.values)
                 if r.reasons[0] is None and np.isfinite(v).all():
                     errs[j, c_i] = _rmse(v, truth)
@@ -647,7 +712,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                     w[g0:g0 + length, m] = out[offsets[i]:offsets[i + 1]]
                 one_k = GapSet(np.array([int(k)]), np.array([g0]), np.array([g0 + length]),
                                w.shape[0])
-                fk = [_real_fill(funcs[p_], w, one_k, rate, labels)[0]
+                fk = [_real_fill(funcs[p_], *((w, one_k) if p_ not in WIDE else
+                                              _marker_case(points, int(k), s, length, rate)),
+                                 rate, labels)[0]
                       for p_ in names[best].split("+")]
                 if all(f_ is not None for f_ in fk):
                     extra.append(_rmse(np.mean(fk, axis=0), points[s:e, int(k)]))
