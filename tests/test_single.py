@@ -148,7 +148,7 @@ def test_linpred_recovers_a_sum_of_sinusoids():
     ("n", "holes", "words"),
     [
         (40, [(10, 30)], "too little of the marker's own trajectory"),  # no whole window
-        (400, [(200, 210), (198, 199)], "needs 2 valid samples on each side"),
+        (400, [(200, 210), (198, 199)], "needs 2 valid samples before the gap, has 1"),
     ],
 )
 def test_linpred_says_why_it_cannot(n, holes, words):

@@ -159,7 +159,8 @@ def _edge_reason(gaps: GapSet, i: int) -> str | None:
 
 
 def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -> FillerResult:
-    """Call ``fit(t_known, y_known, t_gap) -> values`` on each gap's local window."""
+    """Call ``fit(t_known, y_known, t_gap, column) -> values`` on each gap's local window
+    (``fit`` may return a string instead: why it cannot fill the gap)."""
     points = np.asarray(points, dtype=float)
     lengths = gaps.length
     out = np.full((int(lengths.sum()), 3), np.nan)
@@ -180,7 +181,11 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
                 reason = f"needs {need} valid samples after the gap, has {after.size}"
             else:
                 t = np.concatenate([before, after])
-                out[offsets[i]:offsets[i + 1]] = fit(t, points[t, m], np.arange(s, e), points[:, m])
+                vals = fit(t, points[t, m], np.arange(s, e), points[:, m])
+                if isinstance(vals, str):
+                    reason = vals
+                else:
+                    out[offsets[i]:offsets[i + 1]] = vals
         reasons.append(reason)
     return FillerResult(out, reasons)
 
@@ -471,44 +476,28 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     """
     points = _check(points, gaps)
     n = points.shape[0]
-    lengths = gaps.length
-    offsets = np.concatenate([[0], np.cumsum(lengths)])
-    out = np.full((int(lengths.sum()), 3), np.nan)
-    reasons: list[str | None] = []
-    for i in range(len(gaps)):
-        reason = _edge_reason(gaps, i)
-        if reason is not None:
-            reasons.append(reason)
-            continue
-        m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+
+    def fit(t, y, tg, col):
+        s, e = int(tg[0]), int(tg[-1]) + 1
         length = e - s
-        lo, hi = max(0, s - LINPRED_SIDE), min(n, e + LINPRED_SIDE)
-        valid = np.zeros(n, bool)
-        valid[lo:hi] = ~np.isnan(points[lo:hi, m]).any(axis=1)
-        before, after = side_run(valid, s, e, LINPRED_SIDE)
-        k = min(before.size, after.size)
-        if k < LINPRED_MIN_SIDE:
-            reasons.append(f"linpred needs {LINPRED_MIN_SIDE} valid samples on each side, "
-                           f"has {before.size} before and {after.size} after")
-            continue
+        k = min(int((t < s).sum()), int((t >= e).sum()))
         half = linpred_half(length, rate)
         a, b = max(0, s - half), min(n, e + half)
-        y = points[a:b, m]
-        seen = np.concatenate([[0], np.cumsum(~np.isnan(y).any(axis=1))])
+        z = col[a:b]
+        seen = np.concatenate([[0], np.cumsum(~np.isnan(z).any(axis=1))])
         # fewer neighbours where the marker shows too few whole windows of 2k + L frames
         # (at least 4 examples per weight)
         while True:
             span = 2 * k + length
-            pos = np.flatnonzero(seen[span:] - seen[:-span] == span) if y.shape[0] >= span \
+            pos = np.flatnonzero(seen[span:] - seen[:-span] == span) if z.shape[0] >= span \
                 else np.zeros(0, np.int64)
             if 3 * pos.size >= 4 * 2 * k or k == LINPRED_MIN_SIDE:
                 break
             k -= 1
         if 3 * pos.size < 4 * 2 * k:
-            reasons.append("linpred: too little of the marker's own trajectory near the gap "
-                           f"to learn from ({pos.size} whole windows of {span} frames)")
-            continue
-        rows = np.swapaxes(y[pos[:, None] + np.arange(span)], 1, 2).reshape(-1, span)
+            return ("linpred: too little of the marker's own trajectory near the gap to "
+                    f"learn from ({pos.size} whole windows of {span} frames)")
+        rows = np.swapaxes(z[pos[:, None] + np.arange(span)], 1, 2).reshape(-1, span)
         ref = 0.5 * (rows[:, k - 1] + rows[:, k + length])[:, None]
         x = np.concatenate([rows[:, :k], rows[:, k + length:]], axis=1) - ref
         # normal equations, with a ridge of 1e-12 of the mean eigenvalue only to keep a
@@ -516,11 +505,11 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         g = x.T @ x
         g[np.diag_indices_from(g)] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
         w = np.linalg.solve(g, x.T @ (rows[:, k:k + length] - ref))
-        nb = np.concatenate([points[s - k:s, m], points[e:e + k, m]])  # 2k x 3
+        nb = np.concatenate([col[s - k:s], col[e:e + k]])  # 2k x 3
         r0 = 0.5 * (nb[k - 1] + nb[k])
-        out[offsets[i]:offsets[i + 1]] = ((nb - r0).T @ w).T + r0
-        reasons.append(None)
-    return FillerResult(out, reasons)
+        return ((nb - r0).T @ w).T + r0
+
+    return _run_per_gap(points, gaps, LINPRED_SIDE, LINPRED_MIN_SIDE, fit)
 
 
 SINGLE_METHODS = {
