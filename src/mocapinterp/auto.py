@@ -68,7 +68,7 @@ from concurrent.futures.process import BrokenProcessPool
 import numpy as np
 
 from .gaps import GapSet
-from .interp._single import SINGLE_METHODS, FillerResult, linpred_half
+from .interp._single import SINGLE_METHODS, FillerResult, linpred_half, side_run
 from .multi import MULTI_METHODS
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
@@ -187,8 +187,6 @@ def matched_margin(valid: np.ndarray, start: int, stop: int) -> int:
     >>> matched_margin(v, 50, 55)
     4
     """
-    from .interp._single import side_run
-
     if start == 0 or stop == valid.size:
         return _MARGIN
     before, after = side_run(valid, start, stop, MATCH_MARGIN)
