@@ -265,6 +265,7 @@ def test_validation_gaps_get_the_real_gaps_neighbours(holes, gap, expected):
 
 
 def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypatch):
+    # (and lpred, with its possible donors, as wide as it learns from)
     t = np.arange(600.0)[:, None]
     p = np.concatenate([np.hstack([np.sin(t / 9 + k), np.cos(t / 7), t / 50])[:, None]
                         for k in range(4)], axis=1) * 100
@@ -272,15 +273,21 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
     p[300:306, 0] = np.nan   # 0.06 s at 100 Hz: linpred is a candidate
     p[100:160, 1] = np.nan   # 0.6 s: it is not
     funcs = A._funcs()
-    calls = []
+    calls, lpred_frames = [], []
 
     def spy(points, gaps, **kw):
         calls.append((int(gaps.stop[0] - gaps.start[0]), points.shape[1]))
         return funcs["linpred"](points, gaps, **kw)
 
-    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "linpred": spy})
+    def spy_lpred(points, gaps, **kw):
+        lpred_frames.append(points.shape[0])
+        return funcs["lpred"](points, gaps, **kw)
+
+    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "linpred": spy, "lpred": spy_lpred})
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     assert {n for n, _ in calls} == {6}
     # validation cases are one-marker copies; the real gap sees the whole trial
     assert sum(w == 1 for _, w in calls) >= 5 and sum(w == 4 for _, w in calls) <= 1
+    # lpred's cases are as wide as it learns from (2 s on each side at 100 Hz)
+    assert lpred_frames and min(lpred_frames) >= 400
     np.testing.assert_allclose(res.values[:6], truth[300:306, 0], atol=1e-3)

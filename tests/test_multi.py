@@ -11,6 +11,7 @@ from mocapinterp.gaps import GapSet, find_gaps
 from mocapinterp.multi import (
     MULTI_METHODS,
     fill_lpca,
+    fill_lpred,
     fill_pattern,
     fill_pca,
     fill_rigid,
@@ -100,6 +101,35 @@ def test_lpca_with_little_training_keeps_the_local_position():
     res = fill_lpca(p, g.select((g.marker == 0) & (g.start == 100)), rate=100.0)
     assert res.reasons == [None]
     np.testing.assert_allclose(res.values, truth[100:250, 0], atol=1e-6)
+
+
+@pytest.mark.parametrize(("start", "stop"), [(100, 101), (100, 112), (140, 170)])
+def test_lpred_recovers_a_rigid_cluster_exactly(start, stop):
+    truth = rigid_cluster(n_markers=7)
+    p = truth.copy()
+    p[start:stop, 0] = np.nan
+    p[120:125, 6] = np.nan  # a marker missing during (some of) the gap is no donor
+    g = find_gaps(p)
+    res = fill_lpred(p, g.select(g.marker == 0), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6)
+
+
+def test_lpred_follows_a_slow_drift_on_the_cluster():
+    # the marker slides slowly across its segment (soft tissue): in the cluster's frame
+    # that is a smooth path, which linpred learns; a rigid fill cannot follow it
+    truth = rigid_cluster(n_markers=6)
+    t = np.linspace(0, 3, truth.shape[0])
+    drift = np.stack([8 * np.sin(1.7 * t), 5 * np.cos(1.1 * t), 3 * t], 1)
+    rot = rotations(1.3 * np.sin(2 * t) + 0.4 * t, np.array([0.3, 1.0, 0.2]))
+    truth[:, 0] += np.einsum("tij,tj->ti", rot, drift)
+    p = truth.copy()
+    p[150:165, 0] = np.nan
+    g = find_gaps(p)
+    lp = fill_lpred(p, g, rate=100.0).values
+    rg = fill_rigid(p, g, rate=100.0).values
+    err = np.abs(lp - truth[150:165, 0]).max()
+    assert err < 0.05 and err < 0.2 * np.abs(rg - truth[150:165, 0]).max()
 
 
 def test_lpca_needs_three_donors():

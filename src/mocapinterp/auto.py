@@ -75,8 +75,8 @@ __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_
            "validation_starts"]
 
 #: candidate methods, in order of preference on ties
-CANDIDATES = ("lpca", "pca", "rigid", "pattern", "linpred", "gcv", "hermite", "spline",
-              "linear")
+CANDIDATES = ("lpca", "pca", "rigid", "pattern", "lpred", "linpred", "gcv", "hermite",
+              "spline", "linear")
 #: multiplies the validation RMSE (picking the best of several candidates on the same
 #: validation gaps could make it optimistic; measured, it is not: 1.0)
 CALIBRATION = 1.0
@@ -110,11 +110,12 @@ SHORT_SKIP = ("pca", "pattern", "rigid")
 #: gaps of LONG_S seconds or more do not try the LONG_SKIP candidates (unless the
 #: candidates are given): on the seven gait trials ``linpred`` was never chosen there
 #: (fills identical with and without it at 0.5, 1 and 2 s), and its validation windows
-#: (8 gap lengths on each side) cost the most there
-LONG_SKIP = ("linpred",)
-#: candidates validated on the marker's own trajectory alone, over the wider span they
-#: learn from (``_marker_case``)
-WIDE = ("linpred",)
+#: (8 gap lengths on each side) cost the most there; ``lpred`` was measured below 0.5 s
+LONG_SKIP = ("linpred", "lpred")
+#: candidates validated over the wider span they learn from (``_wide_case``): on the
+#: marker's own trajectory alone, or (``lpred``) with its nearest possible donors
+WIDE = ("linpred", "lpred")
+_WIDE_DONORS = ("lpred",)
 #: racing: after RACE_AFTER validation cases only the RACE_KEEP candidates with the lowest
 #: mean error so far (and the incumbent, the first in order of preference) go on
 RACE_AFTER = 2
@@ -271,17 +272,25 @@ def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     return w, g0
 
 
-def _marker_case(points, m, sv, length, rate):
-    """One marker's trajectory around validation gap ``[sv, sv + length)``, that gap hidden,
-    as wide as ``linpred`` learns from (a one-marker array, and the gap's start in it);
-    single-marker candidates need no other marker, and a window of all of them this wide
-    would cost a copy of every marker per case."""
+def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
+    """Marker ``m`` around validation gap ``[sv, sv + length)``, that gap hidden, as wide
+    as ``linpred`` learns from; with ``donors``, also the markers ``lpred`` could take as
+    donors (``nearest_candidates``, leaving out those missing during the real gap,
+    ``miss_real``). Returns the copy (``m`` first) and the gap in it: a copy of every
+    marker this wide per case would cost more than the fills."""
+    from .multi._core import nearest_candidates
+
     n = points.shape[0]
     half = linpred_half(length, rate)
     a, b = max(0, sv - half), min(n, sv + length + half)
-    y = points[a:b, m:m + 1].copy()
-    y[sv - a:sv - a + length] = np.nan
-    return y, GapSet(np.array([0]), np.array([sv - a]), np.array([sv - a + length]), b - a)
+    g0 = sv - a
+    keep = [m]
+    if donors:
+        keep = nearest_candidates(points[a:b], m, g0, g0 + length,
+                                  exclude=miss_real.any(axis=0))
+    y = points[a:b, keep].copy()
+    y[g0:g0 + length, 0] = np.nan
+    return y, GapSet(np.array([0]), np.array([g0]), np.array([g0 + length]), b - a)
 
 
 def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins: float) -> int:
@@ -606,7 +615,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                     continue
                 w_c, gap_c = w, case_gap
                 if c in WIDE:
-                    w_c, gap_c = _marker_case(points, mk, sv, n_v, rate)
+                    w_c, gap_c = _wide_case(points, miss_real if j < n_own else
+                                            np.zeros_like(miss_real), mk, sv, n_v, rate,
+                                            c in _WIDE_DONORS)
                 elif with_fill and j >= n_own and real_fill.get(c) is not None:
                     w_c = w.copy()
                     w_c[g0:g0 + n_v, m] = real_fill[c]
@@ -710,9 +721,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                     w[g0:g0 + length, m] = out[offsets[i]:offsets[i + 1]]
                 one_k = GapSet(np.array([int(k)]), np.array([g0]), np.array([g0 + length]),
                                w.shape[0])
-                fk = [_real_fill(funcs[p_], *((w, one_k) if p_ not in WIDE else
-                                              _marker_case(points, int(k), s, length, rate)),
-                                 rate, labels)[0]
+                fk = [_real_fill(funcs[p_], *((w, one_k) if p_ not in WIDE else _wide_case(
+                                     points, np.zeros_like(miss_real), int(k), s, length,
+                                     rate, p_ in _WIDE_DONORS)), rate, labels)[0]
                       for p_ in names[best].split("+")]
                 if all(f_ is not None for f_ in fk):
                     extra.append(_rmse(np.mean(fk, axis=0), points[s:e, int(k)]))

@@ -1,8 +1,18 @@
-"""Multi-marker gap fillers (``rigid``, ``pattern``, ``pca``, ``lpca``): see :mod:`._core`."""
+"""Multi-marker gap fillers (``rigid``, ``pattern``, ``pca``, ``lpca``, ``lpred``): see
+:mod:`._core`."""
 
-from ._core import MULTI_METHODS, fill_lpca, fill_pattern, fill_pca, fill_rigid, kabsch
+from ._core import (
+    MULTI_METHODS,
+    fill_lpca,
+    fill_lpred,
+    fill_pattern,
+    fill_pca,
+    fill_rigid,
+    kabsch,
+)
 
-__all__ = ["MULTI_METHODS", "fill_lpca", "fill_pattern", "fill_pca", "fill_rigid", "kabsch"]
+__all__ = ["MULTI_METHODS", "fill_lpca", "fill_lpred", "fill_pattern", "fill_pca", "fill_rigid",
+           "kabsch"]
 
 
 def _register() -> None:

@@ -1,6 +1,6 @@
 """Multi-marker gap fillers: the other markers tell where the hidden one went.
 
-All four methods work per gap on a time window around it and use, as *donors*, the
+All five methods work per gap on a time window around it and use, as *donors*, the
 other markers that are visible throughout the gap (and its two boundary samples) and
 over most of the window. They are therefore correct when other markers have gaps too:
 a marker missing during the gap is simply not a donor. Each reconstruction is
@@ -27,6 +27,11 @@ an AR(1) process, :func:`_bridge_pin`).
     ``pca`` in the moving frame (Kabsch per frame) of the marker's 3-5 most rigid
     donors; averaged over cluster sizes and donor counts for long gaps, and a rigid fill
     from the cluster when there is too little to learn from.
+``lpred``
+    ``linpred`` (the linear predictor learned from the marker's own trajectory) on the
+    marker's coordinates in the moving frame of its 4 most rigid donors, carried back:
+    the cluster gives the motion the gap's own neighbours cannot, the learned predictor
+    the slow local drift. Not pinned: ``linpred`` joins the ends itself.
 """
 
 from __future__ import annotations
@@ -34,10 +39,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..gaps import GapSet
-from ..interp._single import FillerResult
+from ..interp._single import FillerResult, fill_linpred, linpred_half
 
-__all__ = ["MULTI_METHODS", "distance_spread", "fill_lpca", "fill_pca", "fill_pattern",
-           "fill_rigid", "kabsch", "rigid_donors"]
+__all__ = ["MULTI_METHODS", "distance_spread", "fill_lpca", "fill_lpred", "fill_pca",
+           "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds", "rigid_donors"]
 
 
 # --------------------------------------------------------------------------------------
@@ -260,17 +265,19 @@ def _bridge_pin(pred: np.ndarray, w: np.ndarray, m: int, gs: int, ge: int,
 MAX_CANDIDATES = 24
 
 
-def _nearest_subset(w, m, gs, ge):
-    """Keep marker ``m`` and the ``MAX_CANDIDATES`` markers nearest to it at the gap's ends
-    among those visible throughout the gap (all of them when there are few); returns the
-    window of those markers, their visibility, and ``m``'s index there. Visibility is
-    first looked at over the gap and its boundary samples only, so a window of many
-    markers is scanned once for the few that can be donors."""
+def nearest_candidates(w: np.ndarray, m: int, gs: int, ge: int,
+                       exclude: np.ndarray | None = None) -> np.ndarray:
+    """Marker ``m`` and the ``MAX_CANDIDATES`` markers nearest to it at the gap's ends
+    among those visible throughout the gap ``[gs, ge)`` and its boundary samples (all of
+    them when there are few), as indices into ``w``'s markers, ``m`` first; markers
+    where ``exclude`` is True are left out."""
     n = w.shape[0]
     lo, hi = max(gs - 1, 0), min(ge + 1, n)
     near = ~np.isnan(w[lo:hi]).any(axis=2)
     cand = near.all(axis=0)
     cand[m] = False
+    if exclude is not None:
+        cand &= ~exclude
     idx = np.flatnonzero(cand)
     if idx.size > MAX_CANDIDATES:
         ends = [f for f in (gs - 1, ge) if 0 <= f < n and near[f - lo, m]]
@@ -279,12 +286,19 @@ def _nearest_subset(w, m, gs, ge):
             idx = idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]
         else:  # the marker is not seen next to the gap: no nearest, keep them all
             idx = np.flatnonzero(np.arange(w.shape[1]) != m)
-    keep = np.concatenate([[m], idx])
-    sub = w[:, keep]
+    return np.concatenate([[m], idx])
+
+
+def _nearest_subset(w, m, gs, ge):
+    """The window of :func:`nearest_candidates`, their visibility, and ``m``'s index
+    there. Visibility is first looked at over the gap and its boundary samples only, so
+    a window of many markers is scanned once for the few that can be donors."""
+    sub = w[:, nearest_candidates(w, m, gs, ge)]
     return sub, ~np.isnan(sub).any(axis=2), 0
 
 
-def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult:
+def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one,
+             bounds=window_bounds) -> FillerResult:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
@@ -298,7 +312,7 @@ def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one) -> FillerResult
         if s == 0 and e == n_frames:
             reasons.append("the marker is never visible")
             continue
-        a, b = window_bounds(n_frames, s, e, rate)
+        a, b = bounds(n_frames, s, e, rate)
         w, vis, m_local = _nearest_subset(points[a:b], m, s - a, e - a)
         vals, reason = one(w, vis, m_local, s - a, e - a, rate)
         if vals is not None:
@@ -694,9 +708,73 @@ def fill_lpca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     return _per_gap(points, gaps, rate, _lpca_one)
 
 
+# --------------------------------------------------------------------------------------
+# lpred
+
+
+def lpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int, int]:
+    """The frames ``[a, b)`` around a gap that ``lpred`` learns from (as ``linpred``)."""
+    half = linpred_half(stop - start, rate)
+    return max(0, start - half), min(n_frames, stop + half)
+
+
+def _lpred_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
+    best = rigid_donors(w, vis, m, gs, ge, n_donors)
+    if best.size < 3:
+        return None, ("lpred needs 3 donor markers visible throughout the gap and "
+                      "with the marker elsewhere")
+    n = w.shape[0]
+    seen = vis[:, best].all(axis=1)
+    ref = next((r for r in (gs - 1, ge) if 0 <= r < n and seen[r] and vis[r, m]), None)
+    if ref is None:
+        return None, "lpred needs the marker and its donors visible next to the gap"
+    t = np.flatnonzero(seen)
+    rot, ca, cb = kabsch(w[ref, best], w[t][:, best])
+    loc = np.full((n, 1, 3), np.nan)
+    loc[t, 0] = np.einsum("tji,tj->ti", rot, w[t, m] - cb) + ca
+    loc[~vis[:, m]] = np.nan
+    res = fill_linpred(loc, GapSet(np.array([0]), np.array([gs]), np.array([ge]), n),
+                       rate=rate)
+    if res.reasons[0] is not None:
+        return None, res.reasons[0].replace("linpred", "lpred", 1)
+    at = np.searchsorted(t, np.arange(gs, ge))  # the donors are seen over the whole gap
+    return np.einsum("tij,tj->ti", rot[at], np.asarray(res.values) - ca) + cb[at], None
+
+
+def fill_lpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+               labels: list[str] | None = None) -> FillerResult:
+    """``linpred`` in the moving frame of the marker's most rigid donors.
+
+    The 4 donors whose distances to the marker vary least (as ``rigid`` picks them)
+    give a Kabsch frame per frame over :func:`lpred_bounds` (max(2 s, 8 gap lengths) on
+    each side); the marker's coordinates in that frame are filled by
+    :func:`~mocapinterp.interp._single.fill_linpred`, learned from the marker's own
+    local trajectory there, and carried back with the donors' motion inside the gap.
+    The cluster explains the segment's motion, which the gap's own neighbours cannot,
+    and the learned predictor the slow drift of the marker on it (soft tissue), which
+    a rigid fill cannot. Exact for a rigid cluster. Interior gaps only.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.linspace(0, 4, 400)[:, None]
+    >>> base = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]])
+    >>> c, s = np.cos(3 * t), np.sin(3 * t); z = 0 * t
+    >>> rot = np.stack([np.hstack([c, -s, z]), np.hstack([s, c, z]),
+    ...                 np.hstack([z, z, 1 + z])], 1)
+    >>> p = np.einsum("tij,mj->tmi", rot, base) + 3 * t[:, None]
+    >>> truth = p[200:215, 4].copy(); p[200:215, 4] = np.nan
+    >>> bool(np.allclose(fill_lpred(p, find_gaps(p), rate=100).values, truth))
+    True
+    """
+    return _per_gap(points, gaps, rate, _lpred_one, bounds=lpred_bounds)
+
+
 MULTI_METHODS = {
     "rigid": (fill_rigid, "rigid-body fill from the donors with the most constant distances"),
     "pattern": (fill_pattern, "shape of the most similar donor marker, pinned to the ends"),
     "pca": (fill_pca, "low-rank (PCA) reconstruction from nearby markers, pinned to the ends"),
     "lpca": (fill_lpca, "pca in the moving frame of the marker's most rigid donors, pinned"),
+    "lpred": (fill_lpred, "linpred in the moving frame of the marker's most rigid donors"),
 }
