@@ -242,7 +242,7 @@ def test_a_gap_of_one_sample(tmp_path, capsys, enc):
     for method in mocapinterp.available_methods():
         out, report = mocapinterp.fill(back, method)
         assert_same_valid(back, out)
-        if method in ("rigid", "lpca"):  # need three donors; there is one
+        if method in ("rigid", "lpca", "lpred"):  # need three donors; there is one
             assert not report[0].filled and "donor" in report[0].reason
             continue
         assert report[0].filled, (method, report[0].reason)
