@@ -270,8 +270,9 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
     p = np.concatenate([np.hstack([np.sin(t / 9 + k), np.cos(t / 7), t / 50])[:, None]
                         for k in range(4)], axis=1) * 100
     truth = p.copy()
-    p[300:306, 0] = np.nan   # 0.06 s at 100 Hz: linpred is a candidate
-    p[100:160, 1] = np.nan   # 0.6 s: it is not
+    p[300:306, 0] = np.nan   # 0.06 s at 100 Hz: linpred is a candidate, lpred is not
+    p[100:160, 1] = np.nan   # 0.6 s: neither is
+    p[400:415, 2] = np.nan   # 0.15 s: both are
     funcs = A._funcs()
     calls, lpred_frames = [], []
 
@@ -280,14 +281,14 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
         return funcs["linpred"](points, gaps, **kw)
 
     def spy_lpred(points, gaps, **kw):
-        lpred_frames.append(points.shape[0])
+        lpred_frames.append((int(gaps.stop[0] - gaps.start[0]), points.shape[0]))
         return funcs["lpred"](points, gaps, **kw)
 
     monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "linpred": spy, "lpred": spy_lpred})
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
-    assert {n for n, _ in calls} == {6}
+    assert {n for n, _ in calls} == {6, 15}
     # validation cases are one-marker copies; the real gap sees the whole trial
-    assert sum(w == 1 for _, w in calls) >= 5 and sum(w == 4 for _, w in calls) <= 1
-    # lpred's cases are as wide as it learns from (2 s on each side at 100 Hz)
-    assert lpred_frames and min(lpred_frames) >= 400
+    assert sum(w == 1 for _, w in calls) >= 10 and sum(w == 4 for _, w in calls) <= 2
+    # lpred's cases are as wide as it learns from (1 s on each side at 100 Hz)
+    assert {n for n, _ in lpred_frames} == {15} and min(f for _, f in lpred_frames) >= 215
     np.testing.assert_allclose(res.values[:6], truth[300:306, 0], atol=1e-3)

@@ -112,8 +112,13 @@ SHORT_SKIP = ("pca", "pattern", "rigid")
 #: (fills identical with and without it at 0.5, 1 and 2 s), and its validation windows
 #: (8 gap lengths on each side) cost the most there; ``lpred`` was measured below 0.5 s
 LONG_SKIP = ("linpred", "lpred")
+#: gaps shorter than LPRED_FROM_S seconds do not try lpred (unless the candidates are
+#: given): below 0.1 s it gained 3 % per gap on the seven gait trials (8 % on ten
+#: others) and cost the most on the 100 x 20,000 benchmark (49.0 -> 29.8 s without it)
+LPRED_FROM_S = 0.1
 #: candidates validated over the wider span they learn from (``_wide_case``): on the
 #: marker's own trajectory alone, or (``lpred``) with its nearest possible donors
+#: (over ``lpred_bounds``)
 WIDE = ("linpred", "lpred")
 _WIDE_DONORS = ("lpred",)
 #: racing: after RACE_AFTER validation cases only the RACE_KEEP candidates with the lowest
@@ -278,11 +283,14 @@ def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
     donors (``nearest_candidates``, leaving out those missing during the real gap,
     ``miss_real``). Returns the copy (``m`` first) and the gap in it: a copy of every
     marker this wide per case would cost more than the fills."""
-    from .multi._core import nearest_candidates
+    from .multi._core import lpred_bounds, nearest_candidates
 
     n = points.shape[0]
-    half = linpred_half(length, rate)
-    a, b = max(0, sv - half), min(n, sv + length + half)
+    if donors:
+        a, b = lpred_bounds(n, sv, sv + length, rate)
+    else:
+        half = linpred_half(length, rate)
+        a, b = max(0, sv - half), min(n, sv + length + half)
     g0 = sv - a
     keep = [m]
     if donors:
@@ -523,7 +531,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             continue
         cset = [c for c in cands if (kind == "interior" or c in multi) and not (
             candidates is None and c in SHORT_SKIP and length < SHORT_S * rate) and not (
-            candidates is None and c in LONG_SKIP and length >= LONG_S * rate)]
+            candidates is None and c in LONG_SKIP and length >= LONG_S * rate) and not (
+            candidates is None and c == "lpred" and length < LPRED_FROM_S * rate)]
         if not cset:
             reasons.append(f"{kind} gap: no candidate that uses other markers")
             how.append(None)

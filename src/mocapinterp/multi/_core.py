@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..gaps import GapSet
-from ..interp._single import FillerResult, fill_linpred, linpred_half
+from ..interp._single import FillerResult, fill_linpred
 
 __all__ = ["MULTI_METHODS", "distance_spread", "fill_lpca", "fill_lpred", "fill_pca",
            "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds", "rigid_donors"]
@@ -712,9 +712,17 @@ def fill_lpca(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 # lpred
 
 
+#: lpred learns from max(LPRED_HALF_S seconds, 8 gap lengths) on each side of the gap.
+#: Measured in auto against 2 s (linpred's): per-gap error x 1.01 / 1.00 / 1.00 at
+#: 0.05 / 0.1 / 0.25 s on the seven gait trials, x 1.01 / 0.95 / 1.02 on ten others;
+#: the 100 x 20,000 benchmark 59.7 -> 49.0 s. (Within max(4 gaps, 0.5 s), as the other
+#: multi-marker methods: x 1.08 / 1.07 / 1.36 on the seven.)
+LPRED_HALF_S = 1.0
+
+
 def lpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int, int]:
-    """The frames ``[a, b)`` around a gap that ``lpred`` learns from (as ``linpred``)."""
-    half = linpred_half(stop - start, rate)
+    """The frames ``[a, b)`` around a gap that ``lpred`` learns from."""
+    half = int(max(LPRED_HALF_S * rate, 8 * (stop - start)))
     return max(0, start - half), min(n_frames, stop + half)
 
 
@@ -746,7 +754,7 @@ def fill_lpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     """``linpred`` in the moving frame of the marker's most rigid donors.
 
     The 4 donors whose distances to the marker vary least (as ``rigid`` picks them)
-    give a Kabsch frame per frame over :func:`lpred_bounds` (max(2 s, 8 gap lengths) on
+    give a Kabsch frame per frame over :func:`lpred_bounds` (max(1 s, 8 gap lengths) on
     each side); the marker's coordinates in that frame are filled by
     :func:`~mocapinterp.interp._single.fill_linpred`, learned from the marker's own
     local trajectory there, and carried back with the donors' motion inside the gap.
