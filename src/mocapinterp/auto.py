@@ -34,10 +34,11 @@ For each gap of length ``L`` of marker ``m``:
    at least this bound for the choice. A fill perfect on the validation cases but
    wrong on the real gap is caught here. The estimate stays the validation's.
 6. Selection guards against noise: the first candidate in order of preference
-   (``CANDIDATES``: lpca, pca, rigid, pattern, linpred, gcv, hermite, spline, linear;
-   below ``SHORT_S``, 0.25 s, without pca, rigid and pattern; from ``LONG_S``, 0.5 s,
-   without linpred, which is validated on a copy of the marker alone as wide as it
-   learns from) is kept unless another has a mean
+   (``CANDIDATES``: lpca, pca, rigid, pattern, lpred, linpred, gcv, hermite, spline,
+   linear; below ``SHORT_S``, 0.25 s, without pca, rigid and pattern; below
+   ``LPRED_FROM_S``, 0.1 s, without lpred; from ``LONG_S``, 0.5 s, without linpred and
+   lpred, which are validated on cases as wide as they learn from) is kept unless
+   another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
    ``wins`` (60 %) of the cases; with weak evidence (fewer than three cases of the
    real length) it must be better by 30 % and on every one. A long gap (``LONG_S``,
@@ -279,8 +280,9 @@ def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
 
 def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
     """Marker ``m`` around validation gap ``[sv, sv + length)``, that gap hidden, as wide
-    as ``linpred`` learns from; with ``donors``, also the markers ``lpred`` could take as
-    donors (``nearest_candidates``, leaving out those missing during the real gap,
+    as ``linpred`` learns from; with ``donors``, as wide as ``lpred`` does
+    (``lpred_bounds``) and with the markers it could take as donors
+    (``nearest_candidates``, leaving out those missing during the real gap,
     ``miss_real``). Returns the copy (``m`` first) and the gap in it: a copy of every
     marker this wide per case would cost more than the fills."""
     from .multi._core import lpred_bounds, nearest_candidates
