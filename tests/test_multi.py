@@ -75,16 +75,20 @@ def test_rigid_needs_three_donors():
     assert "3 donor" in res.reasons[0] and np.isnan(res.values).all()
 
 
-# one frame (a single cluster) and 0.4 s / 1.7 s at 100 Hz (nested clusters from 0.5 s)
-@pytest.mark.parametrize(("start", "stop"), [(100, 101), (100, 140), (50, 220)])
-def test_lpca_recovers_a_rigid_cluster_exactly(start, stop):
+# lpca: one frame (a single cluster) and 0.4 s / 1.7 s at 100 Hz (nested clusters from
+# 0.5 s); lpred: one frame, 0.12 and 0.3 s
+@pytest.mark.parametrize(("fill", "start", "stop"), [
+    (fill_lpca, 100, 101), (fill_lpca, 100, 140), (fill_lpca, 50, 220),
+    (fill_lpred, 100, 101), (fill_lpred, 100, 112), (fill_lpred, 140, 170),
+])
+def test_cluster_frame_methods_recover_a_rigid_cluster_exactly(fill, start, stop):
     truth = rigid_cluster(n_markers=7)
     p = truth.copy()
     p[start:stop, 0] = np.nan
     p[10:30, 3] = np.nan
     p[120:125, 6] = np.nan  # a marker missing during (some of) the gap is no donor
     g = find_gaps(p)
-    res = fill_lpca(p, g.select(g.marker == 0), rate=100.0)
+    res = fill(p, g.select(g.marker == 0), rate=100.0)
     assert res.reasons == [None]
     np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6)
 
@@ -101,18 +105,6 @@ def test_lpca_with_little_training_keeps_the_local_position():
     res = fill_lpca(p, g.select((g.marker == 0) & (g.start == 100)), rate=100.0)
     assert res.reasons == [None]
     np.testing.assert_allclose(res.values, truth[100:250, 0], atol=1e-6)
-
-
-@pytest.mark.parametrize(("start", "stop"), [(100, 101), (100, 112), (140, 170)])
-def test_lpred_recovers_a_rigid_cluster_exactly(start, stop):
-    truth = rigid_cluster(n_markers=7)
-    p = truth.copy()
-    p[start:stop, 0] = np.nan
-    p[120:125, 6] = np.nan  # a marker missing during (some of) the gap is no donor
-    g = find_gaps(p)
-    res = fill_lpred(p, g.select(g.marker == 0), rate=100.0)
-    assert res.reasons == [None]
-    np.testing.assert_allclose(res.values, truth[start:stop, 0], atol=1e-6)
 
 
 def test_lpred_follows_a_slow_drift_on_the_cluster():

@@ -35,9 +35,9 @@ For each gap of length ``L`` of marker ``m``:
    wrong on the real gap is caught here. The estimate stays the validation's.
 6. Selection guards against noise: the first candidate in order of preference
    (``CANDIDATES``: lpca, pca, rigid, pattern, lpred, linpred, gcv, hermite, spline,
-   linear; below ``SHORT_S``, 0.25 s, without pca, rigid and pattern; below
-   ``LPRED_FROM_S``, 0.1 s, without lpred; from ``LONG_S``, 0.5 s, without linpred and
-   lpred, which are validated on cases as wide as they learn from) is kept unless
+   linear; each over the gap lengths in ``LENGTHS``: below 0.25 s without pca, rigid
+   and pattern, below 0.1 s without lpred, from 0.5 s without linpred and lpred, which
+   are validated on cases as wide as they learn from) is kept unless
    another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
    ``wins`` (60 %) of the cases; with weak evidence (fewer than three cases of the
@@ -71,6 +71,7 @@ import numpy as np
 from .gaps import GapSet
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_half, side_run
 from .multi import MULTI_METHODS
+from .multi._core import lpred_bounds, nearest_candidates
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
            "validation_starts"]
@@ -102,21 +103,17 @@ REPRESENTATIVE = 0.8
 #: gaps of at least this many seconds are also validated on sibling markers (and any
 #: gap whose own validation is weak)
 SIBLINGS_S = 0.5
-#: gaps shorter than SHORT_S seconds do not try the SHORT_SKIP candidates (unless the
-#: candidates are given): there ``lpca`` does what ``pca`` and ``rigid`` do, and
-#: ``pattern`` is rarely chosen; measured on the seven gait trials, leaving them out
-#: costs nothing at 0.05-0.1 s (median 0.65 / 1.25 mm without, 0.65 / 1.35 with all)
-SHORT_S = 0.25
-SHORT_SKIP = ("pca", "pattern", "rigid")
-#: gaps of LONG_S seconds or more do not try the LONG_SKIP candidates (unless the
-#: candidates are given): on the seven gait trials ``linpred`` was never chosen there
-#: (fills identical with and without it at 0.5, 1 and 2 s), and its validation windows
-#: (8 gap lengths on each side) cost the most there; ``lpred`` was measured below 0.5 s
-LONG_SKIP = ("linpred", "lpred")
-#: gaps shorter than LPRED_FROM_S seconds do not try lpred (unless the candidates are
-#: given): below 0.1 s it gained 3 % per gap on the seven gait trials (8 % on ten
-#: others) and cost the most on the 100 x 20,000 benchmark (49.0 -> 29.8 s without it)
-LPRED_FROM_S = 0.1
+#: the gap lengths (seconds, [from, until); None: no bound) for which a candidate is
+#: tried, unless the candidates are given. Below 0.25 s ``lpca`` does what ``pca`` and
+#: ``rigid`` do and ``pattern`` is rarely chosen: leaving them out costs nothing at
+#: 0.05-0.1 s on the seven gait trials (median 0.65 / 1.25 mm without, 0.65 / 1.35 with
+#: all). From 0.5 s ``linpred`` was never chosen (fills identical with and without it
+#: at 0.5, 1 and 2 s) and its validation windows (8 gap lengths on each side) cost the
+#: most there; ``lpred`` was measured below 0.5 s only. Below 0.1 s ``lpred`` gained
+#: 3 % per gap on the seven gait trials (8 % on ten others) and cost the most on the
+#: 100 x 20,000 benchmark (49.0 -> 29.8 s without it).
+LENGTHS = {"pca": (0.25, None), "rigid": (0.25, None), "pattern": (0.25, None),
+           "lpred": (0.1, LONG_S), "linpred": (None, LONG_S)}
 #: candidates validated over the wider span they learn from (``_wide_case``): on the
 #: marker's own trajectory alone, or (``lpred``) with its nearest possible donors
 #: (over ``lpred_bounds``)
@@ -285,8 +282,6 @@ def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
     (``nearest_candidates``, leaving out those missing during the real gap,
     ``miss_real``). Returns the copy (``m`` first) and the gap in it: a copy of every
     marker this wide per case would cost more than the fills."""
-    from .multi._core import lpred_bounds, nearest_candidates
-
     n = points.shape[0]
     if donors:
         a, b = lpred_bounds(n, sv, sv + length, rate)
@@ -301,6 +296,12 @@ def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
     y = points[a:b, keep].copy()
     y[g0:g0 + length, 0] = np.nan
     return y, GapSet(np.array([0]), np.array([g0]), np.array([g0 + length]), b - a)
+
+
+def _tried(name: str, length: int, rate: float) -> bool:
+    """Whether the candidate ``name`` is tried on a gap of ``length`` frames (``LENGTHS``)."""
+    lo, hi = LENGTHS.get(name, (None, None))
+    return (lo is None or length >= lo * rate) and (hi is None or length < hi * rate)
 
 
 def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins: float) -> int:
@@ -531,10 +532,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
-        cset = [c for c in cands if (kind == "interior" or c in multi) and not (
-            candidates is None and c in SHORT_SKIP and length < SHORT_S * rate) and not (
-            candidates is None and c in LONG_SKIP and length >= LONG_S * rate) and not (
-            candidates is None and c == "lpred" and length < LPRED_FROM_S * rate)]
+        cset = [c for c in cands if (kind == "interior" or c in multi)
+                and (candidates is not None or _tried(c, length, rate))]
         if not cset:
             reasons.append(f"{kind} gap: no candidate that uses other markers")
             how.append(None)
