@@ -81,6 +81,31 @@ def test_never_visible_marker():
         ("M1", "never", "marker is never visible")]
 
 
+def _with_model_output(t: Trial, label: str, points: np.ndarray) -> Trial:
+    """``t`` plus a point ``label`` that POINT:MODELED_MARKERS lists as computed."""
+    tree = mocapinterp.ParameterTree()
+    tree.set("POINT", mocapinterp.Parameter.from_strings("MODELED_MARKERS", [label]))
+    pts = np.concatenate([t.points, points[:, None]], axis=1)
+    return Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0), [*t.labels, label],
+                 rate=t.rate, parameters=tree)
+
+
+def test_model_outputs_are_neither_filled_nor_donors():
+    t = line_trial()  # M0 has a gap at 10..14
+    # a "joint centre" computed from the true M0 (a perfect donor), with a gap of its own
+    k = np.arange(40.0)
+    jc = np.stack([2 * k + 5, -k, 0.5 * k + 10], axis=1)
+    jc[30:33] = np.nan
+    t = _with_model_output(t, "JC", jc)
+    assert t.computed.tolist() == [False, True]
+    _, report = fill(t, "linear")
+    assert [(r.marker, r.filled) for r in report] == [("M0", True), ("JC", False)]
+    assert report[1].reason.startswith("computed point")
+    # with JC as the only other point, a multi-marker method has no donor left
+    _, report = fill(t, "pattern")
+    assert not report[0].filled and "donor" in report[0].reason
+
+
 def test_every_method_is_listed_with_a_description():
     methods = mocapinterp.available_methods()
     for name in ("cr", "bp", "cmp", "linear", "spline", "pchip", "akima", "gcv", "hermite",

@@ -71,7 +71,7 @@ import numpy as np
 from .gaps import GapSet
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_half, side_run
 from .multi import MULTI_METHODS
-from .multi._core import lpred_bounds, nearest_candidates
+from .multi._core import computed_points, lpred_bounds, nearest_candidates
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
            "validation_starts"]
@@ -229,29 +229,9 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
     # (segment axes, joint centres stored as points) are exactly rigid with two or more
     # other points, and their near-perfect fills say nothing of a measured marker's
     a, b = max(start - 2 * (stop - start) - margin, 0), min(stop + 2 * (stop - start) + margin, n)
-    computed = _computed(points[a:b], valid[a:b], np.concatenate([[m], idx]))
+    computed = computed_points(points[a:b], valid[a:b], np.concatenate([[m], idx]))
     idx = idx[computed[1:] == computed[0]]
     return idx[:k].astype(np.int64)
-
-
-#: a point whose distances to two or more other points vary by less than this share of
-#: the distance (standard deviation over a window) is taken as computed, not measured
-COMPUTED_REL = 1e-4
-
-
-def _computed(w: np.ndarray, vis: np.ndarray, which: np.ndarray) -> np.ndarray:
-    """Per marker in ``which``: is it exactly rigid with two other points over window ``w``?"""
-    from .multi._core import distance_spread
-
-    out = np.zeros(which.size, bool)
-    for i, j in enumerate(which):
-        both = vis[:, j][:, None] & vis
-        both[:, j] = False
-        use = np.flatnonzero(both.sum(axis=0) >= 3)
-        if use.size:
-            mean, sd, _cnt = distance_spread(w, j, use, both[:, use])
-            out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= 2
-    return out
 
 
 def _validation_window(points, miss_real, m, s, e, sv, kind, rate):

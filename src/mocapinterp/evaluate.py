@@ -9,9 +9,11 @@ Statistics are pooled over files and also given per file; for methods that estim
 their own error (``auto``), the fraction of gaps whose estimate is within a factor 2
 of the actual RMSE is reported too.
 
-Measured markers only: points that C3D files list as angles, forces, moments, powers,
-scalars, reactions or modelled markers are never used as targets (they remain in the
-data, as in a real fill).
+Measured markers only: computed points (those a file lists as angles, forces, moments,
+powers, scalars, reactions or modelled markers, and those exactly rigid with two or more
+other points, such as segment axes) are left out of the data, as targets and as donors.
+They are functions of the markers, so they would still hold a hidden marker's true
+position. ``fill`` never uses the listed ones as donors either.
 """
 
 from __future__ import annotations
@@ -44,8 +46,6 @@ __all__ = [
 ]
 
 DEFAULT_LENGTHS = (0.05, 0.1, 0.25, 0.5, 1.0, 2.0)
-_NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS",
-                      "MODELED_MARKERS")
 
 
 @dataclass
@@ -61,66 +61,39 @@ class EvalTrial:
     extra: dict = field(default_factory=dict)
 
 
-def _non_marker_labels(parameters) -> set[str]:
-    out: set[str] = set()
-    try:
-        point = parameters["POINT"]
-    except (KeyError, TypeError):
-        return out
-    for group in _NON_MARKER_GROUPS:
-        try:
-            val = point[group]
-        except (KeyError, TypeError):
-            continue
-        val = getattr(val, "value", val)
-        if isinstance(val, dict):
-            val = val.get("value", [])
-        try:
-            out.update(str(v).strip() for v in np.ravel(val))
-        except TypeError:
-            pass
-    return out
-
-
 def load_trial(path: str | os.PathLike) -> EvalTrial:
-    """Read a C3D trial for evaluation (``mocapinterp.read`` when available, else ezc3d).
+    """Read a C3D trial for evaluation: its measured markers only.
+
+    Computed points are left out, as targets and as donors: those the file lists as
+    model outputs (:attr:`Trial.computed <mocapinterp.Trial.computed>`: angles, forces,
+    joint centres ...) and those exactly rigid with two or more other points
+    (:func:`~mocapinterp.multi._core.computed_points`: segment axes stored as points).
+    They are computed from the markers, so while a marker is hidden they would still
+    carry its true position. ``extra["computed"]`` lists their labels.
 
     Examples
     --------
     >>> from importlib.resources import files
     >>> t = load_trial(files("mocapinterp") / "data" / "Eb015pi.c3d")
-    >>> t.points.shape, t.rate
-    ((450, 26, 3), 50.0)
+    >>> t.points.shape, t.rate, t.extra["computed"]
+    ((450, 26, 3), 50.0, [])
     """
-    path = Path(path)
-    try:
-        from . import read  # type: ignore[attr-defined]
-    except ImportError:
-        read = None
-    if read is not None:
-        trial = read(path)
-        points = np.asarray(trial.points, dtype=float)
-        labels = [str(s).strip() for s in trial.labels]
-        rate = float(trial.rate)
-        units = str(getattr(trial, "units", "mm") or "mm")
-        drop = _non_marker_labels(getattr(trial, "parameters", None))
-    else:  # pragma: no cover - fallback before the reader existed
-        import ezc3d
+    from . import read
+    from .multi._core import computed_points
 
-        c = ezc3d.c3d(str(path))
-        points = np.asarray(c["data"]["points"][:3].transpose(2, 1, 0), dtype=float)
-        zero = (points == 0).all(axis=2)
-        points[zero] = np.nan  # some files code missing as x = y = z = 0
-        n = points.shape[1]
-        labels = [str(s).strip() for s in c["parameters"]["POINT"]["LABELS"]["value"][:n]]
-        rate = float(c["header"]["points"]["frame_rate"])
-        try:
-            units = str(c["parameters"]["POINT"]["UNITS"]["value"][0]).strip() or "mm"
-        except (KeyError, IndexError):
-            units = "mm"
-        drop = _non_marker_labels(c["parameters"])
-    targets = np.array([lab not in drop for lab in labels], dtype=bool)
-    return EvalTrial(path.name, points, rate, labels, targets, units)
+    path = Path(path)
+    trial = read(path)
+    points = np.asarray(trial.points, dtype=float)
+    keep = ~trial.computed
+    idx = np.flatnonzero(keep)
+    keep[idx[computed_points(points[:, idx], ~np.isnan(points[:, idx]).any(axis=2),
+                             np.arange(idx.size))]] = False
+    labels = [str(s).strip() for s in trial.labels]
+    return EvalTrial(path.name, points[:, keep], float(trial.rate),
+                     [lab for lab, k in zip(labels, keep, strict=True) if k],
+                     np.ones(int(keep.sum()), bool), str(trial.units or "mm"),
+                     extra={"computed": [lab for lab, k in zip(labels, keep, strict=True)
+                                         if not k]})
 
 
 def _scale_to_mm(units: str) -> float:

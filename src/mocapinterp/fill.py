@@ -171,6 +171,12 @@ def fill(
         Also fill leading and trailing gaps. Only multi-marker methods can do
         this; the filled samples are flagged like any other.
 
+    Notes
+    -----
+    Computed points (:attr:`Trial.computed`: model outputs a file lists under
+    ``POINT:ANGLES``, ``POINT:MODELED_MARKERS`` ...) are neither filled nor used as
+    donors: they are functions of the markers, to be recomputed once these are filled.
+
     Returns
     -------
     filled : Trial
@@ -213,18 +219,24 @@ def fill(
     edge = (kinds == "leading") | (kinds == "trailing")
     never = kinds == "never"
     too_long = lengths > max_gap if max_gap is not None else np.zeros(n, dtype=bool)
-    eligible = ~never & ~(edge & (not extrapolate)) & ~too_long
+    measured = ~trial.computed
+    model = ~measured[gaps.marker]
+    eligible = ~never & ~(edge & (not extrapolate)) & ~too_long & ~model
     reasons = np.full(n, None, dtype=object)
     # the first reason that applies, in this order of precedence
-    for mask, text in ((too_long & ~never & ~(edge & (not extrapolate)), None),
-                       (edge & (not extrapolate) & ~never, "edge"),
-                       (never, "marker is never visible")):
+    for mask, text in ((model, "model"),
+                       (too_long & ~never & ~(edge & (not extrapolate)) & ~model, None),
+                       (edge & (not extrapolate) & ~never & ~model, "edge"),
+                       (never & ~model, "marker is never visible")):
         for i in np.flatnonzero(mask):
             if text is None:
                 reasons[i] = f"longer than max_gap ({int(lengths[i])} > {max_gap} frames)"
             elif text == "edge":
                 reasons[i] = (f"{kinds[i]} gap: not extrapolated "
                               "(use --extrapolate with a multi-marker method)")
+            elif text == "model":
+                reasons[i] = ("computed point (a model output the file lists under "
+                              "POINT): recompute it from the filled markers")
             else:
                 reasons[i] = text
 
@@ -237,7 +249,12 @@ def fill(
     idx = np.flatnonzero(eligible)
     if idx.size:
         batch = gaps.select(idx)
-        res = spec.func(trial.points, batch, rate=trial.rate, labels=list(trial.labels))
+        # the filler sees the measured markers only: computed points are no donors
+        cols = np.flatnonzero(measured)
+        renum = np.cumsum(measured) - 1
+        res = spec.func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
+                                                      batch.stop, batch.n_frames),
+                        rate=trial.rate, labels=[trial.labels[c] for c in cols])
         values = np.asarray(res.values, dtype=np.float64)
         if values.shape != (int(batch.length.sum()), 3):
             raise RuntimeError(f"method {method!r} returned {values.shape} values")

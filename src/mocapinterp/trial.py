@@ -14,7 +14,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Trial", "C3DFormat"]
+__all__ = ["Trial", "C3DFormat", "COMPUTED_GROUPS"]
+
+#: ``POINT`` parameters that list computed points (model outputs stored as points):
+#: their labels name angles, forces, moments, powers, scalars, reactions and modelled
+#: markers (joint centres, segment axes), not measured markers
+COMPUTED_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS",
+                   "MODELED_MARKERS")
 
 
 @dataclass(frozen=True)
@@ -152,6 +158,34 @@ class Trial:
     def times(self) -> np.ndarray:
         """Time of each frame in seconds, 0 at the first frame."""
         return np.arange(self.n_frames) / self.rate
+
+    @property
+    def computed(self) -> np.ndarray:
+        """Boolean mask, one per point: True for a computed point, not a measured marker.
+
+        A point is computed when its label is listed by one of the ``POINT``
+        parameters in :data:`COMPUTED_GROUPS` (``POINT:ANGLES``, ``POINT:MODELED_MARKERS``
+        ...), as Vicon Nexus and pyCGM2 write them. Fills never use computed points as
+        donors and never fill them (they are recomputed from the filled markers).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from mocapinterp import Parameter, ParameterTree
+        >>> tree = ParameterTree()
+        >>> tree.set("POINT", Parameter.from_strings("ANGLES", ["LKneeAngles"]))
+        >>> t = Trial(np.zeros((2, 2, 3)), np.ones((2, 2)), ["LKNE", "LKneeAngles"], 100.0,
+        ...           parameters=tree)
+        >>> t.computed.tolist()
+        [False, True]
+        """
+        names: set[str] = set()
+        get = getattr(self.parameters, "get", None)
+        for group in COMPUTED_GROUPS if get is not None else ():
+            param = get("POINT", group)
+            if param is not None and param.type == -1:  # a list of labels
+                names.update(v.strip() for v in param.strings)
+        return np.array([lab.strip() in names for lab in self.labels], dtype=bool)
 
     def marker_index(self, label: str) -> int:
         """Index of the marker called ``label``.

@@ -41,8 +41,9 @@ import numpy as np
 from ..gaps import GapSet
 from ..interp._single import FillerResult, fill_linpred
 
-__all__ = ["MULTI_METHODS", "distance_spread", "fill_lpca", "fill_lpred", "fill_pca",
-           "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds", "rigid_donors"]
+__all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
+           "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds",
+           "rigid_donors"]
 
 
 # --------------------------------------------------------------------------------------
@@ -347,6 +348,37 @@ def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
     mean = dist.sum(axis=0) / k
     sd = np.sqrt(np.maximum((dist**2).sum(axis=0) / k - mean**2, 0.0))
     return mean, sd, cnt
+
+
+#: a point whose distances to two or more other points vary by less than this share of
+#: the distance (standard deviation over the frames both are visible) is computed
+COMPUTED_REL = 1e-4
+
+
+def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray) -> np.ndarray:
+    """Per point in ``which``: is it exactly rigid with two or more other points in ``w``?
+
+    Such points are computed from others (segment axes, joint centres stored as points):
+    measured markers are never rigid to ``COMPUTED_REL`` (1e-4) of their distances.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> w = rng.normal(size=(50, 4, 3)) * 10
+    >>> w[:, 1] = w[:, 0] + 1.0; w[:, 2] = w[:, 0] - 2.0  # 0, 1, 2 move as one body
+    >>> computed_points(w, np.ones((50, 4), bool), np.arange(4)).tolist()
+    [True, True, True, False]
+    """
+    out = np.zeros(len(which), bool)
+    for i, j in enumerate(which):
+        both = vis[:, j][:, None] & vis
+        both[:, j] = False
+        use = np.flatnonzero(both.sum(axis=0) >= 3)
+        if use.size:
+            mean, sd, _cnt = distance_spread(w, j, use, both[:, use])
+            out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= 2
+    return out
 
 
 def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
