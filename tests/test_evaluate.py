@@ -43,6 +43,31 @@ def test_targets_restrict_the_markers():
     assert set(g.marker.tolist()) == {1}
 
 
+def test_computed_points_are_left_out(tmp_path):
+    """Model outputs and points exactly rigid with two others are no targets and no
+    donors: they would still carry a hidden marker's true position."""
+    import mocapinterp
+
+    rng = np.random.default_rng(0)
+    n = 200
+    walk = np.cumsum(rng.normal(size=(n, 4, 3)), axis=0) + 500.0  # measured: M0..M3
+    # a segment's origin and axis points, computed from M0..M2: rigid with each other only
+    origin = walk[:, :3].mean(axis=1, keepdims=True)
+    axes = origin + np.array([[[0.0, 0, 0], [100.0, 0, 0], [0, 100.0, 0]]])
+    angle = rng.normal(size=(n, 1, 3))
+    pts = np.concatenate([walk, axes, angle], axis=1)
+    labels = ["M0", "M1", "M2", "M3", "SEGO", "SEGA", "SEGL", "LKneeAngles"]
+    tree = mocapinterp.ParameterTree()
+    tree.set("POINT", mocapinterp.Parameter.from_strings("ANGLES", ["LKneeAngles"]))
+    trial = mocapinterp.Trial(pts, np.ones(pts.shape[:2]), labels, 100.0, parameters=tree)
+    path = tmp_path / "model.c3d"
+    mocapinterp.write(trial, path)
+    t = E.load_trial(path)
+    assert t.labels == ["M0", "M1", "M2", "M3"]
+    assert sorted(t.extra["computed"]) == ["LKneeAngles", "SEGA", "SEGL", "SEGO"]
+    assert t.points.shape == (n, 4, 3) and t.targets.all()
+
+
 def test_too_long_gives_no_positions():
     assert len(E.hide_positions(np.ones((10, 2), bool), 9, 5, 2, np.random.default_rng(0))) == 0
 
