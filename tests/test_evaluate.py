@@ -55,17 +55,18 @@ def test_computed_points_are_left_out(tmp_path):
     origin = walk[:, :3].mean(axis=1, keepdims=True)
     axes = origin + np.array([[[0.0, 0, 0], [100.0, 0, 0], [0, 100.0, 0]]])
     angle = rng.normal(size=(n, 1, 3))
-    pts = np.concatenate([walk, axes, angle], axis=1)
-    labels = ["M0", "M1", "M2", "M3", "SEGO", "SEGA", "SEGL", "LKneeAngles"]
+    virtual = walk[:, 3:] + 20.0  # a virtual copy of M3: which of the two was measured?
+    pts = np.concatenate([walk, axes, angle, virtual], axis=1)
+    labels = ["M0", "M1", "M2", "M3", "SEGO", "SEGA", "SEGL", "LKneeAngles", "VM3"]
     tree = mocapinterp.ParameterTree()
     tree.set("POINT", mocapinterp.Parameter.from_strings("ANGLES", ["LKneeAngles"]))
     trial = mocapinterp.Trial(pts, np.ones(pts.shape[:2]), labels, 100.0, parameters=tree)
     path = tmp_path / "model.c3d"
     mocapinterp.write(trial, path)
     t = E.load_trial(path)
-    assert t.labels == ["M0", "M1", "M2", "M3"]
-    assert sorted(t.extra["computed"]) == ["LKneeAngles", "SEGA", "SEGL", "SEGO"]
-    assert t.points.shape == (n, 4, 3) and t.targets.all()
+    assert t.labels == ["M0", "M1", "M2"]
+    assert sorted(t.extra["computed"]) == ["LKneeAngles", "M3", "SEGA", "SEGL", "SEGO", "VM3"]
+    assert t.points.shape == (n, 3, 3) and t.targets.all()
 
 
 def test_too_long_gives_no_positions():

@@ -10,8 +10,9 @@ their own error (``auto``), the fraction of gaps whose estimate is within a fact
 of the actual RMSE is reported too.
 
 Measured markers only: computed points (those a file lists as angles, forces, moments,
-powers, scalars, reactions or modelled markers, and those exactly rigid with two or more
-other points, such as segment axes) are left out of the data, as targets and as donors.
+powers, scalars, reactions or modelled markers, and those exactly rigid with another
+point, such as segment axes or virtual copies of a marker) are left out of the data, as
+targets and as donors.
 They are functions of the markers, so they would still hold a hidden marker's true
 position. ``fill`` never uses the listed ones as donors either.
 """
@@ -66,10 +67,11 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
 
     Computed points are left out, as targets and as donors: those the file lists as
     model outputs (:attr:`Trial.computed <mocapinterp.Trial.computed>`: angles, forces,
-    joint centres ...) and those exactly rigid with two or more other points
-    (:func:`~mocapinterp.multi._core.computed_points`: segment axes stored as points).
-    They are computed from the markers, so while a marker is hidden they would still
-    carry its true position. ``extra["computed"]`` lists their labels.
+    joint centres ...) and those exactly rigid with another point
+    (:func:`~mocapinterp.multi._core.computed_points`: segment axes, or a marker and its
+    virtual copy, of which the harness cannot tell the measured one). They are computed
+    from the markers, so while a marker is hidden they would still carry its true
+    position. ``extra["computed"]`` lists their labels.
 
     Examples
     --------
@@ -87,7 +89,7 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     keep = ~trial.computed
     idx = np.flatnonzero(keep)
     keep[idx[computed_points(points[:, idx], ~np.isnan(points[:, idx]).any(axis=2),
-                             np.arange(idx.size))]] = False
+                             np.arange(idx.size), partners=1)]] = False
     labels = [str(s).strip() for s in trial.labels]
     return EvalTrial(path.name, points[:, keep], float(trial.rate),
                      [lab for lab, k in zip(labels, keep, strict=True) if k],

@@ -355,11 +355,14 @@ def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
 COMPUTED_REL = 1e-4
 
 
-def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray) -> np.ndarray:
-    """Per point in ``which``: is it exactly rigid with two or more other points in ``w``?
+def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners: int = 2
+                    ) -> np.ndarray:
+    """Per point in ``which``: is it exactly rigid with ``partners`` or more other points?
 
-    Such points are computed from others (segment axes, joint centres stored as points):
-    measured markers are never rigid to ``COMPUTED_REL`` (1e-4) of their distances.
+    Such points are computed from others (segment axes, joint centres and virtual copies
+    of markers stored as points): measured markers are never rigid to ``COMPUTED_REL``
+    (1e-4) of their distances. With ``partners=1`` a marker with a virtual copy is
+    flagged too (the pair cannot tell which of the two was measured).
 
     Examples
     --------
@@ -377,7 +380,7 @@ def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray) -> np.nda
         use = np.flatnonzero(both.sum(axis=0) >= 3)
         if use.size:
             mean, sd, _cnt = distance_spread(w, j, use, both[:, use])
-            out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= 2
+            out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= partners
     return out
 
 
