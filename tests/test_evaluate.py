@@ -60,13 +60,26 @@ def test_computed_points_are_left_out(tmp_path):
     labels = ["M0", "M1", "M2", "M3", "SEGO", "SEGA", "SEGL", "LKneeAngles", "VM3"]
     tree = mocapinterp.ParameterTree()
     tree.set("POINT", mocapinterp.Parameter.from_strings("ANGLES", ["LKneeAngles"]))
-    trial = mocapinterp.Trial(pts, np.ones(pts.shape[:2]), labels, 100.0, parameters=tree)
+    pts = np.concatenate([pts, walk[:, :1] + [[[30.0, -40.0, 5.0]]] + rng.normal(
+        size=(n, 1, 3))], axis=1)  # VIRT: residual 0 wherever seen
+    labels.append("VIRT")
+    res = np.ones(pts.shape[:2])
+    res[:, -1] = 0.0
+    res[50:60, 1] = 0.0  # M1 interpolated by the capture software there
+    trial = mocapinterp.Trial(pts, res, labels, 100.0, parameters=tree)
     path = tmp_path / "model.c3d"
     mocapinterp.write(trial, path)
     t = E.load_trial(path)
     assert t.labels == ["M0", "M1", "M2"]
-    assert sorted(t.extra["computed"]) == ["LKneeAngles", "M3", "SEGA", "SEGL", "SEGO", "VM3"]
+    assert sorted(t.extra["computed"]) == ["LKneeAngles", "M3", "SEGA", "SEGL", "SEGO",
+                                           "VIRT", "VM3"]
     assert t.points.shape == (n, 3, 3) and t.targets.all()
+    # no artificial gap or its margin on M1's interpolated samples
+    assert t.extra["interpolated"] == 10 and not t.measured[50:60, 1].any()
+    recs = E.evaluate_trial(t, [5], {"linear": E.available_methods()["linear"]},
+                            per_length=150, margin=3)
+    on_m1 = [r["start"] for r in recs if r["marker"] == "M1"]
+    assert on_m1 and all(s_ + 5 + 3 <= 50 or s_ - 3 >= 60 for s_ in on_m1)
 
 
 def test_too_long_gives_no_positions():

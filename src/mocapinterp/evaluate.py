@@ -10,9 +10,11 @@ their own error (``auto``), the fraction of gaps whose estimate is within a fact
 of the actual RMSE is reported too.
 
 Measured markers only: computed points (those a file lists as angles, forces, moments,
-powers, scalars, reactions or modelled markers, and those exactly rigid with another
-point, such as segment axes or virtual copies of a marker) are left out of the data, as
-targets and as donors.
+powers, scalars, reactions or modelled markers, those exactly rigid with another point,
+such as segment axes or virtual copies of a marker, and markers interpolated wherever
+seen) are left out of the data, as targets and as donors. Artificial gaps and their
+margins lie on measured samples (residual above 0) only: what the capture software
+already interpolated is no truth to score against.
 They are functions of the markers, so they would still hold a hidden marker's true
 position. ``fill`` never uses the listed ones as donors either.
 """
@@ -60,6 +62,10 @@ class EvalTrial:
     targets: np.ndarray  # bool per marker: may be used as an artificial-gap target
     units: str = "mm"
     extra: dict = field(default_factory=dict)
+    #: frames x markers: where the sample was measured (not interpolated by the capture
+    #: software); artificial gaps and their margins lie in measured data only. None: all
+    #: valid samples
+    measured: np.ndarray | None = None
 
 
 def load_trial(path: str | os.PathLike) -> EvalTrial:
@@ -69,9 +75,17 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     model outputs (:attr:`Trial.computed <mocapinterp.Trial.computed>`: angles, forces,
     joint centres ...) and those exactly rigid with another point
     (:func:`~mocapinterp.multi._core.computed_points`: segment axes, or a marker and its
-    virtual copy, of which the harness cannot tell the measured one). They are computed
-    from the markers, so while a marker is hidden they would still carry its true
-    position. ``extra["computed"]`` lists their labels.
+    virtual copy, of which the harness cannot tell the measured one), and markers with
+    residual 0 (interpolated) wherever they are seen, in a file whose other samples
+    carry residuals (virtual markers). They are computed from the markers, so while a
+    marker is hidden they would still carry its true position. ``extra["computed"]``
+    lists their labels.
+
+    ``measured`` marks the samples with a residual above 0: samples the capture
+    software interpolated (residual 0) stay in the data, as in a real fill, but no
+    artificial gap or its margin lies on them (they are not a measured truth). A file
+    with no residual above 0 (processed output) counts every sample as measured;
+    ``extra["interpolated"]`` is the number of samples left out that way.
 
     Examples
     --------
@@ -86,16 +100,22 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     path = Path(path)
     trial = read(path)
     points = np.asarray(trial.points, dtype=float)
-    keep = ~trial.computed
+    valid = ~np.isnan(points).any(axis=2)
+    measured = valid & (trial.residuals > 0)
+    if not measured.any():  # residuals not kept (processed files): every sample counts
+        measured = valid
+    keep = ~trial.computed & (measured.any(axis=0) | ~valid.any(axis=0))
     idx = np.flatnonzero(keep)
-    keep[idx[computed_points(points[:, idx], ~np.isnan(points[:, idx]).any(axis=2),
-                             np.arange(idx.size), partners=1)]] = False
+    keep[idx[computed_points(points[:, idx], valid[:, idx], np.arange(idx.size),
+                             partners=1)]] = False
     labels = [str(s).strip() for s in trial.labels]
     return EvalTrial(path.name, points[:, keep], float(trial.rate),
                      [lab for lab, k in zip(labels, keep, strict=True) if k],
                      np.ones(int(keep.sum()), bool), str(trial.units or "mm"),
                      extra={"computed": [lab for lab, k in zip(labels, keep, strict=True)
-                                         if not k]})
+                                         if not k],
+                            "interpolated": int((valid & ~measured)[:, keep].sum())},
+                     measured=measured[:, keep])
 
 
 def _scale_to_mm(units: str) -> float:
@@ -195,6 +215,8 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     """
     points = np.array(trial.points, dtype=float)  # our own copy: we hide in place
     valid = ~np.isnan(points).any(axis=2)
+    if trial.measured is not None:
+        valid &= np.asarray(trial.measured, bool)
     scale = _scale_to_mm(trial.units)
     records: list[dict] = []
     for length in lengths_frames:
