@@ -12,11 +12,11 @@ of the actual RMSE is reported too.
 Measured markers only: computed points (those a file lists as angles, forces, moments,
 powers, scalars, reactions or modelled markers, those exactly rigid with another point,
 such as segment axes or virtual copies of a marker, and markers interpolated wherever
-seen) are left out of the data, as targets and as donors. Artificial gaps and their
-margins lie on measured samples (residual above 0) only: what the capture software
-already interpolated is no truth to score against.
-They are functions of the markers, so they would still hold a hidden marker's true
-position. ``fill`` never uses the listed ones as donors either.
+seen) are left out of the data, as targets and as donors. They are functions of the
+markers, so they would still hold a hidden marker's true position; ``fill`` never uses
+the listed ones as donors either. Artificial gaps and their margins lie on measured
+samples (residual above 0) only: what the capture software already interpolated is no
+truth to score against.
 """
 
 from __future__ import annotations

@@ -171,18 +171,18 @@ def fill(
         Also fill leading and trailing gaps. Only multi-marker methods can do
         this; the filled samples are flagged like any other.
 
-    Notes
-    -----
-    Computed points (:attr:`Trial.computed`: model outputs a file lists under
-    ``POINT:ANGLES``, ``POINT:MODELED_MARKERS`` ...) are neither filled nor used as
-    donors: they are functions of the markers, to be recomputed once these are filled.
-
     Returns
     -------
     filled : Trial
         A new trial; every filled sample has ``filled`` True and residual 0.
     report : list of FillRecord
         One record per gap of the selected markers, filled or not, with why.
+
+    Notes
+    -----
+    Computed points (:attr:`Trial.computed`: model outputs a file lists under
+    ``POINT:ANGLES``, ``POINT:MODELED_MARKERS`` ...) are neither filled nor used as
+    donors: they are functions of the markers, to be recomputed once these are filled.
 
     Examples
     --------
@@ -219,8 +219,8 @@ def fill(
     edge = (kinds == "leading") | (kinds == "trailing")
     never = kinds == "never"
     too_long = lengths > max_gap if max_gap is not None else np.zeros(n, dtype=bool)
-    measured = ~trial.computed
-    model = ~measured[gaps.marker]
+    is_marker = ~trial.computed  # measured markers, not model outputs
+    model = ~is_marker[gaps.marker]
     eligible = ~never & ~(edge & (not extrapolate)) & ~too_long & ~model
     reasons = np.full(n, None, dtype=object)
     # the first reason that applies, in this order of precedence
@@ -250,8 +250,8 @@ def fill(
     if idx.size:
         batch = gaps.select(idx)
         # the filler sees the measured markers only: computed points are no donors
-        cols = np.flatnonzero(measured)
-        renum = np.cumsum(measured) - 1
+        cols = np.flatnonzero(is_marker)
+        renum = np.cumsum(is_marker) - 1
         res = spec.func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
                                                       batch.stop, batch.n_frames),
                         rate=trial.rate, labels=[trial.labels[c] for c in cols])

@@ -350,8 +350,8 @@ def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
     return mean, sd, cnt
 
 
-#: a point whose distances to two or more other points vary by less than this share of
-#: the distance (standard deviation over the frames both are visible) is computed
+#: a point whose distances to other points vary by less than this share of the distance
+#: (standard deviation over the frames both are visible) is rigid with them
 COMPUTED_REL = 1e-4
 
 
