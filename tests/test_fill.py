@@ -7,6 +7,7 @@ import pytest
 
 import mocapinterp
 from mocapinterp import Trial, fill
+from mocapinterp.fill import measured_samples
 
 
 def line_trial(n=40, gaps=((10, 14),), markers=1):
@@ -104,6 +105,21 @@ def test_model_outputs_are_neither_filled_nor_donors():
     # with JC as the only other point, a multi-marker method has no donor left
     _, report = fill(t, "pattern")
     assert not report[0].filled and "donor" in report[0].reason
+
+
+def test_auto_validates_on_measured_samples_only():
+    """fill hands auto the residuals' word on what was measured (residual > 0)."""
+    rng = np.random.default_rng(3)
+    k = np.arange(600.0)[:, None]
+    p = np.stack([np.hstack([k, np.sin(k / 30) * 50, 0 * k + j]) for j in range(4)], 1)
+    p += rng.normal(scale=0.3, size=p.shape)
+    p[300:306, 0] = np.nan
+    res = np.where(np.isnan(p[..., 0]), -1.0, 1.0)
+    res[200:300, 0] = res[306:400, 0] = 0.0  # interpolated by another tool
+    _, report = fill(Trial(p, res, ["A", "B", "C", "D"], rate=100.0), "auto")
+    within = int(report[0].estimate_how.split(" frames")[0].rsplit("within ", 1)[1])
+    assert report[0].filled and within > 100
+    assert not measured_samples(Trial(p, res, list("ABCD"), 100.0))[250, 0]
 
 
 def test_every_method_is_listed_with_a_description():

@@ -5,7 +5,8 @@ For each gap of length ``L`` of marker ``m``:
 1. Up to ``K`` (default 5) *validation gaps* of the same length are placed in ``m``'s
    own valid data, as near the real gap as possible, not overlapping each other, each
    with as many valid samples on both sides as the real gap has (``matched_margin``:
-   3 to 8).
+   3 to 8), and only on samples that were measured (``measured``: residual above 0
+   when the data come through ``fill``), not interpolated by another tool.
 2. Each validation gap is reproduced honestly: ``m`` is hidden there, and so is every
    other marker that is missing during the real gap (frame by frame, the same
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
@@ -197,11 +198,19 @@ def matched_margin(valid: np.ndarray, start: int, stop: int) -> int:
     return int(min(max(min(before.size, after.size), _MARGIN), max(MATCH_MARGIN, _MARGIN)))
 
 
+#: a sibling's truth (its samples over the real gap) must be this share measured, not
+#: interpolated by another tool: all of it would throw away the best evidence of long
+#: gaps for a few interpolated samples (Walking_Hybrid_1_1 at 2 s: x 1.24 per gap)
+SIBLING_MEASURED = 0.9
+
+
 def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, stop: int,
-                    k: int, *, margin: int = _MARGIN) -> np.ndarray:
+                    k: int, *, margin: int = _MARGIN, truth: np.ndarray | None = None
+                    ) -> np.ndarray:
     """Up to ``k`` other markers nearest to marker ``m`` that are visible over its gap.
 
-    A sibling is valid over ``[start - margin, stop + margin)`` (cut to the trial) and is
+    A sibling is valid over ``[start - margin, stop + margin)`` (cut to the trial) and,
+    if ``truth`` is given, measured on ``SIBLING_MEASURED`` (90 %) of it, and is
     ranked by its mean distance to ``m`` at the gap's observed boundary frames. Hiding a
     sibling over the same frames gives a validation case with exactly the real gap's
     surroundings: the same window, the same training frames, the same other markers.
@@ -218,6 +227,9 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
     n = valid.shape[0]
     lo, hi = max(start - margin, 0), min(stop + margin, n)
     ok = valid[lo:hi].all(axis=0)
+    if truth is not None:  # mostly measured there: a few interpolated samples still leave
+        ok &= (valid & truth)[lo:hi].mean(axis=0) >= SIBLING_MEASURED  # a measured truth
+
     ok[m] = False
     idx = np.flatnonzero(ok)
     ends = [f for f in (start - 1, stop) if 0 <= f < n and valid[f, m]]
@@ -433,12 +445,18 @@ def _chunk(args):
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
               labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
               n_validation: int = 5, tolerance: float = 0.1, wins: float = 0.6,
-              siblings: int = 3, jobs: int | None = None) -> FillerResult:
+              siblings: int = 3, jobs: int | None = None,
+              measured: np.ndarray | None = None) -> FillerResult:
     """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
 
     Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
     chosen per gap (``"a+b"`` for the average of two), ``estimate`` its estimated RMSE
     and ``estimate_how`` how that was measured.
+
+    ``measured`` (frames x markers, optional) marks the samples that were measured, not
+    interpolated by another tool (residual above 0 in a C3D file): validation gaps and
+    sibling cases are hidden only where the truth was measured, since refilling an
+    earlier interpolation is easier than filling a real gap. Default: every valid sample.
 
     Examples
     --------
@@ -452,7 +470,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     (True, True)
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
-              tolerance=tolerance, wins=wins, siblings=siblings)
+              tolerance=tolerance, wins=wins, siblings=siblings, measured=measured)
     if jobs is None:  # two processes pay off only for many gaps
         jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 else 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
@@ -484,7 +502,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                       candidates, n_validation: int, tolerance: float, wins: float,
-                      siblings: int = 0) -> FillerResult:
+                      siblings: int = 0, measured: np.ndarray | None = None
+                      ) -> FillerResult:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
@@ -502,6 +521,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
     how: list[str | None] = []
     used: list[str | None] = []
     valid_all = ~np.isnan(points).any(axis=2)
+    # where a hidden truth may lie (validation gaps, siblings): measured samples only
+    truth_ok = valid_all if measured is None else valid_all & np.asarray(measured, bool)
     kinds = gaps.kind
     for i in range(len(gaps)):
         m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
@@ -522,18 +543,19 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         miss_real = ~valid_all[s:e]
         vlen = length
         margin = matched_margin(valid_all[:, m], s, e)
-        starts = validation_starts(valid_all[:, m], s, e, n_validation, margin=margin)
+        starts = validation_starts(truth_ok[:, m], s, e, n_validation, margin=margin)
         if starts.size < n_validation and margin > _MARGIN:  # no room: the usual 3
-            starts = validation_starts(valid_all[:, m], s, e, n_validation)
+            starts = validation_starts(truth_ok[:, m], s, e, n_validation)
         while starts.size == 0 and vlen > 1:
             vlen = max(1, vlen // 2)
-            starts = validation_starts(valid_all[:, m], s, e, n_validation, length=vlen)
+            starts = validation_starts(truth_ok[:, m], s, e, n_validation, length=vlen)
         if starts.size == 0:
-            starts = validation_starts(valid_all[:, m], s, e, n_validation, length=1, margin=1)
+            starts = validation_starts(truth_ok[:, m], s, e, n_validation, length=1,
+                                       margin=1)
         # siblings: the nearest other markers, hidden over the real gap's own frames
         # (for long gaps, and where the marker's own validation gaps are few or short)
         own_weak = vlen < length or starts.size < WEAK_BELOW
-        sib = (sibling_markers(points, valid_all, m, s, e, siblings)
+        sib = (sibling_markers(points, valid_all, m, s, e, siblings, truth=truth_ok)
                if siblings and (own_weak or length >= round(SIBLINGS_S * rate)) else [])
         if len(sib) and 2 * vlen < length:
             # own validation gaps under half the real length say little once siblings
@@ -704,7 +726,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             # the choice was made on the marker's own cases; the estimate also hears
             # from siblings hidden over the real gap's frames (filled by the choice only)
             extra = []
-            for k in sibling_markers(points, valid_all, m, s, e, EST_SIBLINGS):
+            for k in sibling_markers(points, valid_all, m, s, e, EST_SIBLINGS,
+                                     truth=truth_ok):
                 w, g0 = _validation_window(points, np.zeros_like(miss_real), int(k), s, e, s,
                                            kind, rate)
                 if EST_WITH_FILL:  # the marker as the real fill has it (see SIB_WITH_FILL)

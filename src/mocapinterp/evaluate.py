@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ._validate import check_int, check_positive_float
+from .fill import accepts_measured, measured_samples
 from .gaps import GapSet
 
 __all__ = [
@@ -101,9 +102,7 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     trial = read(path)
     points = np.asarray(trial.points, dtype=float)
     valid = ~np.isnan(points).any(axis=2)
-    measured = valid & (trial.residuals > 0)
-    if not measured.any():  # residuals not kept (processed files): every sample counts
-        measured = valid
+    measured = measured_samples(trial)
     keep = ~trial.computed & (measured.any(axis=0) | ~valid.any(axis=0))
     idx = np.flatnonzero(keep)
     keep[idx[computed_points(points[:, idx], valid[:, idx], np.arange(idx.size),
@@ -230,7 +229,10 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
             for name, func in methods.items():
                 t0 = time.perf_counter()
                 try:
-                    res = func(points, one, rate=trial.rate, labels=trial.labels)
+                    res = func(points, one, rate=trial.rate, labels=trial.labels,
+                               **({"measured": trial.measured}
+                                  if trial.measured is not None and accepts_measured(func)
+                                  else {}))
                     vals = np.asarray(res.values, dtype=float)
                     est = None if res.estimate is None else float(np.asarray(res.estimate)[0])
                     used = None if not res.used else res.used[0]

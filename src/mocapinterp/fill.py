@@ -10,6 +10,7 @@ with residual 0 in a C3D file), and the per-gap report.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 
@@ -252,9 +253,12 @@ def fill(
         # the filler sees the measured markers only: computed points are no donors
         cols = np.flatnonzero(is_marker)
         renum = np.cumsum(is_marker) - 1
+        extra = {}
+        if accepts_measured(spec.func):  # where the data is a measured truth (auto)
+            extra["measured"] = measured_samples(trial)[:, cols]
         res = spec.func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
                                                       batch.stop, batch.n_frames),
-                        rate=trial.rate, labels=[trial.labels[c] for c in cols])
+                        rate=trial.rate, labels=[trial.labels[c] for c in cols], **extra)
         values = np.asarray(res.values, dtype=np.float64)
         if values.shape != (int(batch.length.sum()), 3):
             raise RuntimeError(f"method {method!r} returned {values.shape} values")
@@ -299,6 +303,32 @@ def fill(
     ]
     out = trial.replace(points=points, filled=filled_mask, residuals=residuals)
     return out, report
+
+
+def measured_samples(trial: Trial) -> np.ndarray:
+    """``frames x markers``: samples measured, not interpolated by a tool (residual > 0).
+
+    A trial with no residual above 0 (processed output, or built in memory with residual
+    0) cannot tell: every valid sample counts as measured.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.zeros((3, 1, 3)); p[1] = np.nan
+    >>> measured_samples(Trial(p, np.array([[1.0], [-1.0], [0.0]]), ["M"], 100.0)).ravel().tolist()
+    [True, False, False]
+    """
+    valid = ~np.isnan(trial.points).any(axis=2)
+    measured = valid & (trial.residuals > 0)
+    return measured if measured.any() else valid
+
+
+def accepts_measured(func: Callable) -> bool:
+    """Whether a filler takes ``measured=`` (where a hidden truth may be drawn)."""
+    try:
+        return "measured" in inspect.signature(func).parameters
+    except (TypeError, ValueError):  # pragma: no cover - builtins
+        return False
 
 
 def _gapset(marker: Sequence[int], start: Sequence[int], stop: Sequence[int], n_frames: int
