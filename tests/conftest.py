@@ -42,6 +42,21 @@ def read_with_python_c3d(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array([f[0] for f in frames]), np.array([f[1] for f in frames])
 
 
+def noisy_sines_with_gap() -> np.ndarray:
+    """Four markers, 600 frames of a noisy sine, marker 0 missing on frames 300..305."""
+    rng = np.random.default_rng(3)
+    t = np.arange(600.0)[:, None]
+    p = np.stack([np.hstack([t, np.sin(t / 30) * 50, 0 * t + k]) for k in range(4)], 1)
+    p += rng.normal(scale=0.3, size=p.shape)
+    p[300:306, 0] = np.nan
+    return p
+
+
+def validation_reach(how: str) -> int:
+    """The "within N frames" of an ``auto`` estimate_how text."""
+    return int(how.split(" frames")[0].rsplit("within ", 1)[1])
+
+
 @pytest.fixture(scope="session")
 def sample_path() -> Path:
     return mocapinterp.sample_path()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import noisy_sines_with_gap, validation_reach
 from mocapinterp import auto as A
 from mocapinterp.gaps import GapSet, find_gaps
 from mocapinterp.interp._single import FillerResult
@@ -55,25 +56,16 @@ def test_line_is_filled_exactly_with_a_zero_estimate():
     assert all("validation: 5 hidden" in h for h in res.estimate_how)
 
 
-def _within(how: str) -> int:
-    """The "within N frames" of an estimate_how text."""
-    return int(how.split(" frames")[0].rsplit("within ", 1)[1])
-
-
 def test_validation_gaps_lie_on_measured_samples_only():
     """Samples an earlier tool interpolated (residual 0) are no truth to validate on."""
-    rng = np.random.default_rng(3)
-    t = np.arange(600.0)[:, None]
-    p = np.stack([np.hstack([t, np.sin(t / 30) * 50, 0 * t + k]) for k in range(4)], 1)
-    p += rng.normal(scale=0.3, size=p.shape)
-    p[300:306, 0] = np.nan
+    p = noisy_sines_with_gap()
     gaps = find_gaps(p)
     measured = np.ones(p.shape[:2], bool)
     measured[200:400, 0] = False  # around the gap: interpolated by another tool
     near = A.fill_auto(p, gaps, rate=100.0, jobs=1)
     far = A.fill_auto(p, gaps, rate=100.0, jobs=1, measured=measured)
-    assert _within(near.estimate_how[0]) < 60
-    assert _within(far.estimate_how[0]) > 100  # beyond the interpolated stretch
+    assert validation_reach(near.estimate_how[0]) < 60
+    assert validation_reach(far.estimate_how[0]) > 100  # beyond the interpolated stretch
     assert far.reasons == [None] and np.isfinite(far.estimate[0])
 
 

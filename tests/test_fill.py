@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import mocapinterp
+from conftest import noisy_sines_with_gap, validation_reach
 from mocapinterp import Trial, fill
 from mocapinterp.fill import measured_samples
 
@@ -109,16 +110,11 @@ def test_model_outputs_are_neither_filled_nor_donors():
 
 def test_auto_validates_on_measured_samples_only():
     """fill hands auto the residuals' word on what was measured (residual > 0)."""
-    rng = np.random.default_rng(3)
-    k = np.arange(600.0)[:, None]
-    p = np.stack([np.hstack([k, np.sin(k / 30) * 50, 0 * k + j]) for j in range(4)], 1)
-    p += rng.normal(scale=0.3, size=p.shape)
-    p[300:306, 0] = np.nan
+    p = noisy_sines_with_gap()
     res = np.where(np.isnan(p[..., 0]), -1.0, 1.0)
     res[200:300, 0] = res[306:400, 0] = 0.0  # interpolated by another tool
     _, report = fill(Trial(p, res, ["A", "B", "C", "D"], rate=100.0), "auto")
-    within = int(report[0].estimate_how.split(" frames")[0].rsplit("within ", 1)[1])
-    assert report[0].filled and within > 100
+    assert report[0].filled and validation_reach(report[0].estimate_how) > 100
     assert not measured_samples(Trial(p, res, list("ABCD"), 100.0))[250, 0]
 
 
