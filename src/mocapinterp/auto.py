@@ -228,8 +228,7 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
     lo, hi = max(start - margin, 0), min(stop + margin, n)
     ok = valid[lo:hi].all(axis=0)
     if truth is not None:  # mostly measured there: a few interpolated samples still leave
-        ok &= (valid & truth)[lo:hi].mean(axis=0) >= SIBLING_MEASURED  # a measured truth
-
+        ok &= (valid[lo:hi] & truth[lo:hi]).mean(axis=0) >= SIBLING_MEASURED  # a truth
     ok[m] = False
     idx = np.flatnonzero(ok)
     ends = [f for f in (start - 1, stop) if 0 <= f < n and valid[f, m]]

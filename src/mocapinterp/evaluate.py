@@ -217,6 +217,10 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     if trial.measured is not None:
         valid &= np.asarray(trial.measured, bool)
     scale = _scale_to_mm(trial.units)
+    # the measured samples, for the methods that validate on them (auto)
+    extra = {name: ({"measured": trial.measured}
+                    if trial.measured is not None and accepts_measured(func) else {})
+             for name, func in methods.items()}
     records: list[dict] = []
     for length in lengths_frames:
         rng = _rng_for(seed, labels_for_seed or trial.name, int(length))
@@ -230,9 +234,7 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
                 t0 = time.perf_counter()
                 try:
                     res = func(points, one, rate=trial.rate, labels=trial.labels,
-                               **({"measured": trial.measured}
-                                  if trial.measured is not None and accepts_measured(func)
-                                  else {}))
+                               **extra[name])
                     vals = np.asarray(res.values, dtype=float)
                     est = None if res.estimate is None else float(np.asarray(res.estimate)[0])
                     used = None if not res.used else res.used[0]
