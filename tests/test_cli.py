@@ -54,6 +54,31 @@ def test_fill_writes_report_and_refuses_to_overwrite(capsys, sample_path, tmp_pa
     assert code == 2 and err.strip() == f"error: {out}: exists (use --force to replace it)"
 
 
+def test_fill_sums_up_the_model_outputs_it_leaves(capsys, tmp_path):
+    import numpy as np
+
+    import mocapinterp
+
+    k = np.arange(200.0)[:, None]
+    pts = np.stack([np.hstack([k, 2 * k, 0 * k + j]) for j in range(5)], 1) + 100.0
+    pts[50:55, 0] = np.nan  # a marker's gap: filled
+    pts[60:70, 3:] = np.nan  # two angles' gaps: left, in one line
+    pts[90:95, 4] = np.nan
+    tree = mocapinterp.ParameterTree()
+    tree.set("POINT", mocapinterp.Parameter.from_strings("ANGLES", ["LKneeAngles",
+                                                                    "RKneeAngles"]))
+    labels = ["A", "B", "C", "LKneeAngles", "RKneeAngles"]
+    src = tmp_path / "model.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0),
+                                        labels, 100.0, parameters=tree), src)
+    code, text, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"),
+                        "--method", "linear")
+    assert code == 0 and "filled 1 of 4 gaps (5 samples" in text
+    assert text.splitlines()[1:] == [
+        "  left 3 gaps of 2 computed points (model outputs the file lists under POINT): "
+        "recompute them from the filled markers; --report lists them"]
+
+
 @pytest.mark.parametrize("argv,needle", [
     (["info", "/nonexistent/x.c3d"], "no such file"),
     (["fill", "{s}", "-o", "{o}", "--method", "nope"], "unknown method 'nope'"),

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import __version__
 from .c3d import C3DError, atomic_write_bytes, read, read_info, write
-from .fill import available_methods, default_method, fill
+from .fill import COMPUTED_REASON, available_methods, default_method, fill
 from .gaps import find_gaps
 
 __all__ = ["main", "build_parser"]
@@ -144,9 +144,14 @@ def cmd_fill(args: argparse.Namespace) -> int:
     samples = int(out.filled.sum() - t.filled.sum())
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
           f"flagged with residual 0); method {args.method or default_method()}")
+    model = [r for r in report if r.reason == COMPUTED_REASON]
     for r in report:
-        if not r.filled:
+        if not r.filled and r.reason != COMPUTED_REASON:
             print(f"  left {r.marker} {r.start}..{r.stop} ({r.length} frames): {r.reason}")
+    if model:  # one line for all of them: a model's outputs can be many
+        print(f"  left {len(model)} gaps of {len({r.marker for r in model})} computed points "
+              "(model outputs the file lists under POINT): recompute them from the filled "
+              "markers" + ("; --report lists them" if args.report is None else ""))
     if args.report is not None:
         text = json.dumps([r.as_dict() for r in report], indent=2) + "\n"
         atomic_write_bytes(text.encode(), args.report, overwrite=args.force)

@@ -67,6 +67,10 @@ class _Method:
 
 _REGISTRY: dict[str, _Method] = {}
 
+#: why a computed point's gap is left (``Trial.computed``)
+COMPUTED_REASON = ("computed point (a model output the file lists under POINT): "
+                   "recompute it from the filled markers")
+
 
 def register_filler(name: str, func: Filler, *, multi_marker: bool, description: str) -> None:
     """Make ``func`` available as ``fill(..., method=name)`` and ``fill --method name``.
@@ -236,8 +240,7 @@ def fill(
                 reasons[i] = (f"{kinds[i]} gap: not extrapolated "
                               "(use --extrapolate with a multi-marker method)")
             elif text == "model":
-                reasons[i] = ("computed point (a model output the file lists under "
-                              "POINT): recompute it from the filled markers")
+                reasons[i] = COMPUTED_REASON
             else:
                 reasons[i] = text
 
