@@ -404,11 +404,16 @@ def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
     return best if best.size >= 3 else np.zeros(0, np.int64)
 
 
+def _no_cluster(method: str) -> tuple[None, str]:
+    """Why ``method`` (rigid, lpca, lpred) cannot fill: fewer than 3 rigid donors."""
+    return None, (f"{method} needs 3 donor markers visible throughout the gap and with "
+                  "the marker elsewhere")
+
+
 def _rigid_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
     best = rigid_donors(w, vis, m, gs, ge, n_donors)
     if best.size < 3:
-        return None, ("rigid needs 3 donor markers visible throughout the gap and "
-                      "with the marker elsewhere")
+        return _no_cluster("rigid")
     n = w.shape[0]
     tg = np.arange(gs, ge)
     refs = [r for r in (gs - 1, ge) if 0 <= r < n and vis[r, m] and vis[r, best].all()]
@@ -691,8 +696,7 @@ LPCA_DONORS_S = 1.0
 def _lpca_one(w, vis, m, gs, ge, rate):
     ranked = rigid_donors(w, vis, m, gs, ge, LPCA_MAX)
     if ranked.size < 3:
-        return None, ("lpca needs 3 donor markers visible throughout the gap and "
-                      "with the marker elsewhere")
+        return _no_cluster("lpca")
     fills, reason = [], None
     if ge - gs >= LPCA_NESTED_S * rate:
         sizes = range(3, ranked.size + 1)
@@ -764,8 +768,7 @@ def lpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int
 def _lpred_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
     best = rigid_donors(w, vis, m, gs, ge, n_donors)
     if best.size < 3:
-        return None, ("lpred needs 3 donor markers visible throughout the gap and "
-                      "with the marker elsewhere")
+        return _no_cluster("lpred")
     n = w.shape[0]
     seen = vis[:, best].all(axis=1)
     ref = next((r for r in (gs - 1, ge) if 0 <= r < n and seen[r] and vis[r, m]), None)
