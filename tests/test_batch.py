@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import shutil
+import subprocess
+import sys
 
 import mocapinterp
 from mocapinterp.cli import main
@@ -43,3 +45,14 @@ def test_batch_resample_and_info(tmp_path, sample_path, capsys):
     rows = list(csv.DictReader((tmp_path / "i" / "summary.csv").open()))
     assert rows[0]["gaps"] == "12" and rows[0]["frames"] == "450"
     capsys.readouterr()
+
+
+def test_a_batch_worker_takes_one_core():
+    # in a fresh process, as a pool worker starts: one BLAS thread, and auto stays serial
+    code = ("import numpy, threadpoolctl; from mocapinterp import auto, batch; "
+            "batch._worker_init(); "
+            "print(auto.IN_WORKER, sorted({i['num_threads'] for i in "
+            "threadpoolctl.threadpool_info()}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.split() == ["True", "[1]"]

@@ -429,6 +429,9 @@ def _rmse(x: np.ndarray, y: np.ndarray) -> float:
 
 
 _SHARED: dict = {}
+#: set in a batch worker process (``batch._worker_init``): ``fill_auto`` then stays in
+#: it by default
+IN_WORKER = False
 
 
 def _chunk(args):
@@ -470,8 +473,9 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
               tolerance=tolerance, wins=wins, siblings=siblings, measured=measured)
-    if jobs is None:  # two processes pay off only for many gaps
-        jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 else 1
+    if jobs is None:  # two processes pay off only for many gaps (and not inside a batch
+        # worker, whose core is already taken)
+        jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
         return _fill_auto_serial(points, gaps, **kw)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)

@@ -133,8 +133,27 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     workers = jobs or os.cpu_count() or 1
     if workers == 1 or len(tasks) == 1:
         return [_one(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                             initializer=_worker_init) as pool:
         return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
+
+
+_LIMITS: list = []
+
+
+def _worker_init() -> None:
+    """A batch worker takes one core: one BLAS thread, and ``auto`` in this process.
+
+    Measured on six synthetic 40 x 3,000 trials, ``batch fill --method auto --jobs 2``
+    took 33.0 s with OpenBLAS's default threads (small eigen-problems in ``gcv``,
+    thread pools fighting for the cores) and 16.1 s with one thread per worker.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from . import auto
+
+    _LIMITS.append(threadpool_limits(1))  # held for the worker's life
+    auto.IN_WORKER = True
 
 
 def _options(args: argparse.Namespace) -> dict:
