@@ -98,6 +98,12 @@ def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return rot.reshape(*shape, 3, 3), ca, cb
 
 
+#: the cofactors of a 3 x 3 matrix stored row-major as 9 rows:
+#: ``cof[r] = c[_CO[0, r]] * c[_CO[1, r]] - c[_CO[2, r]] * c[_CO[3, r]]``
+_CO = np.array([[4, 5, 3, 2, 0, 1, 1, 2, 0], [8, 6, 7, 7, 8, 6, 5, 3, 4],
+                [5, 3, 4, 1, 2, 0, 2, 0, 1], [7, 8, 6, 8, 6, 7, 4, 5, 3]])
+
+
 def _polar(x: np.ndarray, iters: int = 10) -> tuple[np.ndarray, np.ndarray]:
     """Orthogonal polar factors of (t, 3, 3) matrices with positive determinant, by
     Newton's iteration ``X <- (g X + X^-T / g) / 2`` with Frobenius scaling ``g`` (at
@@ -107,11 +113,8 @@ def _polar(x: np.ndarray, iters: int = 10) -> tuple[np.ndarray, np.ndarray]:
     c = c / np.sqrt((c * c).sum(axis=0))
     for it in range(iters):
         prev = c
-        a, b, k, d, e, f, g, h, i = c
-        cof = np.stack([e * i - f * h, f * g - d * i, d * h - e * g,
-                        k * h - b * i, a * i - k * g, b * g - a * h,
-                        b * f - k * e, k * d - a * f, a * e - b * d])
-        inv_t = cof / (a * cof[0] + b * cof[1] + k * cof[2])
+        cof = c[_CO[0]] * c[_CO[1]] - c[_CO[2]] * c[_CO[3]]
+        inv_t = cof / (c[:3] * cof[:3]).sum(axis=0)  # X^-T = cofactors / determinant
         gam = np.sqrt(np.sqrt((inv_t * inv_t).sum(axis=0) / (c * c).sum(axis=0)))
         c = 0.5 * (gam * c + inv_t / gam)
         if it >= 3 and np.abs(c - prev).max(initial=0.0) < 1e-13:
@@ -520,7 +523,9 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     tr = rows[use]
     # weights favouring donors near the marker (median distance over training frames)
     step = max(1, n_train // 64)  # the median distance from at most ~64 training frames
-    dist = np.median(np.linalg.norm(xr[tr][::step] - yr[tr][::step][:, None], axis=2), axis=0)
+    gap_d = xr[tr][::step] - yr[tr][::step][:, None]
+    dist = np.sort(np.sqrt(np.einsum("tdi,tdi->td", gap_d, gap_d)), axis=0)
+    dist = 0.5 * (dist[(dist.shape[0] - 1) // 2] + dist[dist.shape[0] // 2])  # the median
     scale = max(float(np.median(dist)), 1e-9)
     wt = (scale / np.maximum(dist, 1e-3 * scale)) ** power
     flat = xr.reshape(xr.shape[0], -1)
@@ -528,51 +533,20 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     sd = flat[tr].std(axis=0)
     sd = np.where(sd > 1e-9 * max(float(sd.max()), 1e-12), sd, np.inf)
     z = (flat - mu) / sd * np.repeat(wt, 3)[None, :]
-    u_, s_, vt = np.linalg.svd(z[tr], full_matrices=False)
+    _u, s_, vt = np.linalg.svd(z[tr], full_matrices=False)
     energy = np.cumsum(s_**2) / max(float((s_**2).sum()), 1e-300)
     k = int(np.searchsorted(energy, var_keep) + 1)
     k = max(1, min(k, s_.size, max(1, n_train // per_comp)))
-    if ridge == "cv":
-        pred_use = _ridge_cv(z, tr, yr, s_, vt) + cen
-    else:
-        scores = z @ vt[:k].T  # all used frames
-        sc_tr = scores[tr]
-        a = np.hstack([np.ones((sc_tr.shape[0], 1)), sc_tr])
-        reg = ridge * np.eye(k + 1) * max(float(np.mean(sc_tr**2)), 1e-12)
-        reg[0, 0] = 0.0
-        coef = np.linalg.solve(a.T @ a + reg * sc_tr.shape[0], a.T @ yr[tr])
-        pred_use = np.hstack([np.ones((scores.shape[0], 1)), scores]) @ coef + cen
+    scores = z @ vt[:k].T  # all used frames
+    sc_tr = scores[tr]
+    a = np.hstack([np.ones((sc_tr.shape[0], 1)), sc_tr])
+    reg = ridge * np.eye(k + 1) * max(float(np.mean(sc_tr**2)), 1e-12)
+    reg[0, 0] = 0.0
+    coef = np.linalg.solve(a.T @ a + reg * sc_tr.shape[0], a.T @ yr[tr])
+    pred_use = np.hstack([np.ones((scores.shape[0], 1)), scores]) @ coef + cen
     pred = np.full((n, 3), np.nan)
     pred[use] = pred_use
     return pred, None
-
-
-def _ridge_cv(z, tr, yr, s_, vt, block: int = 10):
-    """Ridge regression of ``yr`` on the principal components of ``z``, with the ridge
-    chosen by blocked cross-validation (contiguous blocks of frames left out)."""
-    r = int(np.sum(s_ > 1e-10 * s_[0])) if s_.size and s_[0] > 0 else 0
-    if r == 0:  # nothing varies: the marker keeps its mean offset
-        return np.broadcast_to(yr[tr].mean(axis=0), yr.shape).copy()
-    scores = z @ vt[:r].T
-    sc = scores[tr]
-    y = yr[tr]
-    n = sc.shape[0]
-    mu_s, mu_y = sc.mean(axis=0), y.mean(axis=0)
-    sc_c, y_c = sc - mu_s, y - mu_y
-    u, sv, wt = np.linalg.svd(sc_c, full_matrices=False)
-    lam = (sv[0] ** 2) * np.logspace(-9, 0, 10)
-    f = sv[None, :] ** 2 / (sv[None, :] ** 2 + lam[:, None])  # G x r shrink factors
-    uty = u.T @ y_c  # r x 3
-    fitted = np.einsum("nr,gr,rc->gnc", u, f, uty)
-    h = np.einsum("nr,gr->gn", u**2, f) + 1.0 / n
-    loo = (y_c[None] - fitted) / np.maximum(1 - h, 1e-6)[..., None]
-    # penalise autocorrelation: a block-average of the LOO residuals
-    nb = max(1, n // block)
-    cut = nb * block
-    blk = loo[:, :cut].reshape(lam.size, nb, block, 3).mean(axis=2)
-    g = int(np.argmin((blk**2).sum(axis=(1, 2))))
-    coef = wt.T @ ((sv / (sv**2 + lam[g]))[:, None] * uty)
-    return (scores - mu_s) @ coef + mu_y
 
 
 def _pca_one(w, vis, m, gs, ge, rate):
