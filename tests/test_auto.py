@@ -306,3 +306,28 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
     # lpred's cases are as wide as it learns from (1 s on each side at 100 Hz)
     assert {n for n, _ in lpred_frames} == {15} and min(f for _, f in lpred_frames) >= 215
     np.testing.assert_allclose(res.values[:6], truth[300:306, 0], atol=1e-3)
+
+
+@pytest.mark.parametrize("drop, linear_cases", [(2.0, A.RACE_AFTER), (0.0, 5)])
+def test_a_hopeless_incumbent_leaves_the_race_on_a_short_gap(monkeypatch, drop, linear_cases):
+    # on a sine, the straight line (the incumbent here) is far worse than the spline on
+    # every validation gap: outside the RACE_KEEP best (here 1), it is not tried after
+    # the first RACE_AFTER cases with RACE_DROP, and on every case without
+    calls: list[str] = []
+    funcs = A._funcs()
+
+    def wrap(name, func):
+        def inner(points, gaps, **kw):
+            calls.append(name)
+            return func(points, gaps, **kw)
+        return inner
+
+    monkeypatch.setattr(A, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
+    monkeypatch.setattr(A, "RACE_DROP", drop)
+    monkeypatch.setattr(A, "RACE_KEEP", 1)
+    t = np.arange(400.0)[:, None] / 100
+    p = np.hstack([np.sin(3 * t), np.cos(2 * t), t])[:, None, :].copy()
+    p[200:206] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("linear", "spline"), jobs=1)
+    assert res.used == ["spline"]
+    assert calls.count("linear") == linear_cases

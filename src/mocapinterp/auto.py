@@ -23,7 +23,8 @@ For each gap of length ``L`` of marker ``m``:
    on measured siblings: points that are exactly rigid with two or more others
    (segment axes, joint centres stored as points) are skipped.
 4. Every candidate method fills every validation case (*racing*: after two cases only
-   the four best so far, and the incumbent, go on); the errors against the hidden
+   the four best so far, and the incumbent unless it is hopeless on a short gap, go on); the errors
+   against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
 5. For gaps of ``PLAUSIBLE_S`` (0.5 s) or more, every validated candidate also fills
@@ -124,6 +125,12 @@ _WIDE_DONORS = ("lpred",)
 #: mean error so far (and the incumbent, the first in order of preference) go on
 RACE_AFTER = 2
 RACE_KEEP = 4
+#: The incumbent goes on even outside the RACE_KEEP best, except below LONG_S when its
+#: mean error is RACE_DROP times the leader's and it is worse on every case so far.
+#: Measured on the seven gait trials (seeds 0, 1, 2) at 0.05 / 0.1 / 0.25 s: per-gap
+#: error x 0.986-0.993 / 1.000-1.005 / 1.004-1.005, ten other trials x 1.006 / 1.024 /
+#: 0.985 (noise); 7 % less time on the benchmark's gaps
+RACE_DROP = 2.0
 _ESTIMATORS = {
     "rms": lambda e: float(np.sqrt(np.mean(e**2))),
     "mean": lambda e: float(np.mean(e)),
@@ -616,7 +623,14 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 if np.isfinite(mean).any():
                     rank = np.argsort(np.argsort(mean, kind="stable"), kind="stable")
                     keep = (rank < RACE_KEEP) & np.isfinite(mean)
-                    keep[np.flatnonzero(np.isfinite(mean))[0]] = True  # the incumbent stays
+                    inc = np.flatnonzero(np.isfinite(mean))[0]
+                    lead = int(np.argmin(mean))
+                    # the incumbent stays, unless it is hopeless on a short gap: RACE_DROP
+                    # times the leader's mean error and worse than it on every case
+                    if not (RACE_DROP and length < round(LONG_S * rate)
+                            and mean[inc] > RACE_DROP * mean[lead]
+                            and (part[:, inc] > part[:, lead]).all()):
+                        keep[inc] = True
                     alive &= keep
             n_v = vl[j]
             truth = points[sv:sv + n_v, mk]
