@@ -425,7 +425,8 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
     un = np.setdiff1d(np.arange(nc), tc)
     k = pen[np.ix_(tc, tc)]
     if un.size:
-        k = k - pen[np.ix_(tc, un)] @ np.linalg.solve(pen[np.ix_(un, un)], pen[np.ix_(un, tc)])
+        elim = np.linalg.solve(pen[np.ix_(un, un)], pen[np.ix_(un, tc)])
+        k = k - pen[np.ix_(tc, un)] @ elim
     kap, vec = np.linalg.eigh((k + k.T) / 2)
     kap = np.maximum(kap, 0.0)
     f = 1.0 / (1.0 + _GCV_LAMBDAS[:, None] * kap[None, :])  # G x m shrink factors
@@ -435,6 +436,12 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
     tr = f.sum(axis=1)
     g = m * rss / np.maximum(m - tr, 1e-9)[:, None] ** 2
     best = np.argmin(g, axis=0)
+    if un.size and steps.max(initial=0) <= 21 and np.isin(tg - t0, un).all():
+        # nothing was shortened: the compact problem is the full one. Its fit on the
+        # observed frames is vec f vec' y, and the unobserved frames follow from it
+        # (they minimise the penalty alone: z_u = -P_uu^-1 P_ut z_t)
+        fit_t = vec @ (f[best].T * c)
+        return -elim[np.searchsorted(un, tg - t0)] @ fit_t
     # the full problem, one banded solve per coordinate
     n = int(t.max()) - t0 + 1
     wf = np.zeros(n)
