@@ -331,3 +331,14 @@ def test_a_hopeless_incumbent_leaves_the_race_on_a_short_gap(monkeypatch, drop, 
     res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("linear", "spline"), jobs=1)
     assert res.used == ["spline"]
     assert calls.count("linear") == linear_cases
+
+
+def test_a_gap_longer_than_what_is_seen_of_the_marker_says_so():
+    truth = cluster(400)
+    p = truth.copy()
+    p[100:350, 1] = np.nan  # 250 frames hidden, 150 seen
+    res = A.fill_auto(p, find_gaps(p), rate=100.0)
+    assert "seen in only 150 frames outside this 250-frame gap" in res.estimate_how[0]
+    p = truth.copy()
+    p[100:150, 1] = np.nan
+    assert "seen in only" not in A.fill_auto(p, find_gaps(p), rate=100.0).estimate_how[0]

@@ -766,6 +766,13 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         if prior and best == int(np.flatnonzero(np.isfinite(score))[0]):
             note += ("; long gap on weak or unrepresentative validation: the first "
                      "candidate kept, estimate likely pessimistic")
+        seen_out = int(valid_all[:, m].sum())
+        if seen_out < length:
+            # (measured: Walking_Hybrid_1_1's 2 s gaps, the marker seen 36-184 frames of
+            # 672 outside a 480-frame gap, had estimates mostly 3-8 x too low)
+            note += (f"; the marker is seen in only {seen_out} frames outside this "
+                     f"{length}-frame gap: what was learnt from them, and the estimate, "
+                     "may be far off")
         parts_how = []
         if n_own:
             parts_how.append(f"{n_own} hidden {vlen}-frame gaps of this marker within "

@@ -523,8 +523,8 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     tr = rows[use]
     # weights favouring donors near the marker (median distance over training frames)
     step = max(1, n_train // 64)  # the median distance from at most ~64 training frames
-    gap_d = xr[tr][::step] - yr[tr][::step][:, None]
-    dist = np.sort(np.sqrt(np.einsum("tdi,tdi->td", gap_d, gap_d)), axis=0)
+    to_m = xr[tr][::step] - yr[tr][::step][:, None]  # donor minus marker, per frame
+    dist = np.sort(np.sqrt(np.einsum("tdi,tdi->td", to_m, to_m)), axis=0)
     dist = 0.5 * (dist[(dist.shape[0] - 1) // 2] + dist[dist.shape[0] // 2])  # the median
     scale = max(float(np.median(dist)), 1e-9)
     wt = (scale / np.maximum(dist, 1e-3 * scale)) ** power
