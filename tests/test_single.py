@@ -174,3 +174,22 @@ def test_linpred_uses_fewer_neighbours_next_to_another_gap():
     res = fill_linpred(p, gaps, rate=100.0)
     assert res.reasons == [None]
     np.testing.assert_allclose(res.values, truth, atol=1e-6)
+
+
+@pytest.mark.parametrize("gap, length", [(430, 4), (430, 8), (380, 4), (380, 8)])
+def test_linpred_weighs_examples_that_move_as_the_gap_does(monkeypatch, gap, length):
+    # a trajectory whose pace changes at frame 400: the examples from the gap's own
+    # regime weigh more, and the fill is better than with equal weights
+    import mocapinterp.interp._single as S
+
+    t = np.arange(800.0)
+    phase = np.where(t < 400, t / 40, 10 + (t - 400) / 6)
+    p = np.stack([50 * np.sin(phase), 30 * np.cos(phase), 0.1 * t], 1)[:, None].copy()
+    truth = p[gap:gap + length, 0].copy()
+    p[gap:gap + length] = np.nan
+    err = {}
+    for sim in (0.0, S.LINPRED_SIMILARITY):
+        monkeypatch.setattr(S, "LINPRED_SIMILARITY", sim)
+        v = S.fill_linpred(p, find_gaps(p), rate=100).values
+        err[sim] = np.sqrt(np.mean(np.sum((v - truth) ** 2, axis=1)))
+    assert err[S.LINPRED_SIMILARITY] < 0.4 * err[0.0]

@@ -20,7 +20,8 @@ Methods (all registered with :mod:`mocapinterp.fill`):
 ``linpred``
     A linear predictor of the hidden samples from up to eight samples on each side,
     learned by least squares from every stretch of the same marker's own trajectory
-    (within ``max(2 s, 8 gap lengths)`` of the gap) that shows such a window whole.
+    (within ``max(2 s, 8 gap lengths)`` of the gap) that shows such a window whole,
+    the stretches whose neighbours move as the gap's do weighing more.
 
 None of them extrapolates: leading and trailing gaps are left unfilled with a reason.
 Every method reproduces a straight constant-speed line exactly.
@@ -491,6 +492,13 @@ LINPRED_MIN_SIDE = 2
 #: gap lengths) on each side of the gap
 LINPRED_HALF_S = 2.0
 LINPRED_HALF_GAPS = 8
+#: ``linpred`` weighs each example by ``exp(-d^2 / (LINPRED_SIMILARITY * median d^2))``,
+#: ``d`` the distance between its inputs' differences and the gap's own (0: equal
+#: weights). Measured alone against equal weights (geometric mean of the per-gap RMSE
+#: ratio at 0.05 / 0.1 / 0.25 s): seven gait trials, seeds 0 and 1, x 0.990 / 0.972 /
+#: 0.912 (with 4: 0.987 / 0.975 / 0.923; 8: 0.988 / 0.980 / 0.939; weights per axis, 4:
+#: 0.994 / 0.986 / 0.960); ten other trials x 0.902 / 0.979 / 0.958
+LINPRED_SIMILARITY = 2.0
 
 
 def linpred_half(length: int, rate: float) -> int:
@@ -508,9 +516,13 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     :func:`linpred_half` frames of the gap) is an example: its outer ``k + k`` samples
     are the inputs, its middle ``L`` the targets, each axis a separate example, all
     taken relative to the mean of the two samples next to the middle. Least squares
-    gives the weights, applied to the gap's own neighbours. The weights are the best
-    linear interpolator for this marker's motion and noise as seen near the gap: a
-    Wiener-style interpolator whose covariance is the data's own, not a model's.
+    gives the weights, applied to the gap's own neighbours; each example counts with
+    ``exp(-d^2 / (LINPRED_SIMILARITY * median d^2))``, ``d`` the distance between the
+    differences of its inputs and those of the gap's neighbours (the nearest of the
+    gap's three axes), so that the motion most like the gap's own teaches most. The
+    weights are the best linear interpolator for this marker's motion and noise as
+    seen near the gap: a Wiener-style interpolator whose covariance is the data's
+    own, not a model's.
 
     A straight constant-speed line is reproduced exactly (every example is then the
     same line, which the least-squares weights map onto its middle).
@@ -552,13 +564,27 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         rows = np.swapaxes(z[pos[:, None] + np.arange(span)], 1, 2).reshape(-1, span)
         ref = 0.5 * (rows[:, k - 1] + rows[:, k + length])[:, None]
         x = np.concatenate([rows[:, :k], rows[:, k + length:]], axis=1) - ref
+        nb = np.concatenate([col[s - k:s], col[e:e + k]])  # 2k x 3
+        r0 = 0.5 * (nb[k - 1] + nb[k])
+        y = rows[:, k:k + length] - ref
+        if LINPRED_SIMILARITY:
+            # examples whose neighbours move as the gap's do (the differences of the
+            # inputs, against the nearest of the gap's three axes) weigh more
+            dq = np.diff((nb - r0).T, axis=1)
+            dx = np.diff(x, axis=1)
+            d2 = np.maximum((np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
+                             + np.einsum("ij,ij->i", dq, dq)[None]).min(axis=1), 0.0)
+            half_n = d2.size // 2  # the median, by one partition
+            part = np.partition(d2, [half_n - 1, half_n] if d2.size > 1 else [0])
+            med = part[half_n] if d2.size % 2 else 0.5 * (part[half_n - 1] + part[half_n])
+            h2 = LINPRED_SIMILARITY * float(med)
+            sw = np.sqrt(np.exp(-d2 / h2))[:, None] if h2 > 0 else np.ones((x.shape[0], 1))
+            x, y = x * sw, y * sw
         # normal equations, with a ridge of 1e-12 of the mean eigenvalue only to keep a
         # rank-deficient design (a straight line) solvable
         g = x.T @ x
         g[np.diag_indices_from(g)] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
-        w = np.linalg.solve(g, x.T @ (rows[:, k:k + length] - ref))
-        nb = np.concatenate([col[s - k:s], col[e:e + k]])  # 2k x 3
-        r0 = 0.5 * (nb[k - 1] + nb[k])
+        w = np.linalg.solve(g, x.T @ y)
         return ((nb - r0).T @ w).T + r0
 
     return _run_per_gap(points, gaps, LINPRED_SIDE, LINPRED_MIN_SIDE, fit)
