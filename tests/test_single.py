@@ -193,3 +193,13 @@ def test_linpred_weighs_examples_that_move_as_the_gap_does(monkeypatch, gap, len
         v = S.fill_linpred(p, find_gaps(p), rate=100).values
         err[sim] = np.sqrt(np.mean(np.sum((v - truth) ** 2, axis=1)))
     assert err[S.LINPRED_SIMILARITY] < 0.4 * err[0.0]
+
+
+@given(st.integers(1, 40), st.integers(1, 4), st.integers(0, 2**31))
+@settings(max_examples=60, deadline=None)
+def test_median0_is_numpys_median_along_the_first_axis(n, cols, seed):
+    from mocapinterp.interp._single import median0
+
+    a = np.random.default_rng(seed).normal(size=(n, cols))
+    np.testing.assert_array_equal(median0(a), np.median(a, axis=0))
+    np.testing.assert_array_equal(median0(a[:, 0]), np.median(a[:, 0]))

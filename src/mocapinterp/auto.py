@@ -23,8 +23,8 @@ For each gap of length ``L`` of marker ``m``:
    on measured siblings: points that are exactly rigid with two or more others
    (segment axes, joint centres stored as points) are skipped.
 4. Every candidate method fills every validation case (*racing*: after two cases only
-   the four best so far, and the incumbent unless it is hopeless on a short gap, go on); the errors
-   against the hidden
+   the four best so far, and the incumbent unless it is hopeless on a short gap, go
+   on); the errors against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
 5. For gaps of ``PLAUSIBLE_S`` (0.5 s) or more, every validated candidate also fills

@@ -191,6 +191,14 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
     return FillerResult(out, reasons)
 
 
+def median0(a: np.ndarray) -> np.ndarray:
+    """``numpy.median(a, axis=0)`` by one partition (without its overhead: it is on the
+    fillers' hot paths). ``a`` must not be empty."""
+    n = a.shape[0]
+    part = np.partition(a, [n // 2 - 1, n // 2] if n > 1 else [0], axis=0)
+    return part[n // 2] if n % 2 else 0.5 * (part[n // 2 - 1] + part[n // 2])
+
+
 def _check(points: np.ndarray, gaps: GapSet) -> np.ndarray:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
@@ -574,10 +582,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
             dx = np.diff(x, axis=1)
             d2 = np.maximum((np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
                              + np.einsum("ij,ij->i", dq, dq)[None]).min(axis=1), 0.0)
-            half_n = d2.size // 2  # the median, by one partition
-            part = np.partition(d2, [half_n - 1, half_n] if d2.size > 1 else [0])
-            med = part[half_n] if d2.size % 2 else 0.5 * (part[half_n - 1] + part[half_n])
-            h2 = LINPRED_SIMILARITY * float(med)
+            h2 = LINPRED_SIMILARITY * float(median0(d2))
             sw = np.sqrt(np.exp(-d2 / h2))[:, None] if h2 > 0 else np.ones((x.shape[0], 1))
             x, y = x * sw, y * sw
         # normal equations, with a ridge of 1e-12 of the mean eigenvalue only to keep a

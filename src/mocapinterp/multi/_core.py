@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..gaps import GapSet
-from ..interp._single import FillerResult, fill_linpred
+from ..interp._single import FillerResult, fill_linpred, median0
 
 __all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
            "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds",
@@ -524,9 +524,8 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     # weights favouring donors near the marker (median distance over training frames)
     step = max(1, n_train // 64)  # the median distance from at most ~64 training frames
     to_m = xr[tr][::step] - yr[tr][::step][:, None]  # donor minus marker, per frame
-    dist = np.sort(np.sqrt(np.einsum("tdi,tdi->td", to_m, to_m)), axis=0)
-    dist = 0.5 * (dist[(dist.shape[0] - 1) // 2] + dist[dist.shape[0] // 2])  # the median
-    scale = max(float(np.median(dist)), 1e-9)
+    dist = median0(np.sqrt(np.einsum("tdi,tdi->td", to_m, to_m)))
+    scale = max(float(median0(dist)), 1e-9)
     wt = (scale / np.maximum(dist, 1e-3 * scale)) ** power
     flat = xr.reshape(xr.shape[0], -1)
     mu = flat[tr].mean(axis=0)
