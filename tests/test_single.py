@@ -203,3 +203,17 @@ def test_median0_is_numpys_median_along_the_first_axis(n, cols, seed):
     a = np.random.default_rng(seed).normal(size=(n, cols))
     np.testing.assert_array_equal(median0(a), np.median(a, axis=0))
     np.testing.assert_array_equal(median0(a[:, 0]), np.median(a[:, 0]))
+
+
+@pytest.mark.parametrize("before, gap, after", [(12, 1, 12), (12, 5, 12), (3, 20, 12), (12, 20, 4)])
+def test_gcv_shortcut_is_the_banded_solve(before, gap, after):
+    # for gaps the GCV choice does not shorten, the fill comes from its own
+    # eigendecomposition; it must be the full problem's banded solution
+    from mocapinterp.interp._single import gcv_smooth
+
+    rng = np.random.default_rng(gap)
+    t = np.r_[0:before, before + gap:before + gap + after]
+    y = np.cumsum(rng.normal(size=(t.size, 3)), axis=0) + 100.0
+    tg = np.arange(before, before + gap)
+    np.testing.assert_allclose(gcv_smooth(t, y, tg), gcv_smooth(t, y, tg, banded=True),
+                               rtol=0, atol=1e-9)

@@ -401,7 +401,8 @@ def _penalty_banded(n: int, lam: float) -> np.ndarray:
     return ab * lam
 
 
-def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
+def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray, *, banded: bool = False
+               ) -> np.ndarray:
     """Discrete cubic smoothing spline through samples ``y`` at integer frames ``t``, at ``tg``.
 
     Minimises ``sum (y - z)^2 + lam * sum (second difference of z)^2`` over every frame
@@ -409,7 +410,8 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
     solution is a cubic, as for a cubic smoothing spline). ``lam`` is chosen per
     coordinate by generalised cross-validation on the observed samples (with long gaps
     shortened to 20 frames for the choice), then the full problem is solved as a banded
-    system.
+    system; when nothing was shortened the fill comes straight from the choice's own
+    eigendecomposition instead (``banded=True`` always takes the banded solve).
 
     Examples
     --------
@@ -445,7 +447,7 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray) -> np.ndarray:
     tr = f.sum(axis=1)
     g = m * rss / np.maximum(m - tr, 1e-9)[:, None] ** 2
     best = np.argmin(g, axis=0)
-    if un.size and steps.max(initial=0) <= 21 and np.isin(tg - t0, un).all():
+    if not banded and un.size and steps.max(initial=0) <= 21 and np.isin(tg - t0, un).all():
         # nothing was shortened: the compact problem is the full one. Its fit on the
         # observed frames is vec f vec' y, and the unobserved frames follow from it
         # (they minimise the penalty alone: z_u = -P_uu^-1 P_ut z_t)
