@@ -127,9 +127,9 @@ RACE_AFTER = 2
 RACE_KEEP = 4
 #: The incumbent goes on even outside the RACE_KEEP best, except below LONG_S when its
 #: mean error is RACE_DROP times the leader's and it is worse on every case so far.
-#: Measured on the seven gait trials (seeds 0, 1, 2) at 0.05 / 0.1 / 0.25 s: per-gap
-#: error x 0.986-0.993 / 1.000-1.005 / 1.004-1.005, ten other trials x 1.006 / 1.024 /
-#: 0.985 (noise); 7 % less time on the benchmark's gaps
+#: Measured on the seven gait trials (seeds 0, 1) at 0.05 / 0.1 / 0.25 s against
+#: keeping it: per-gap error x 0.990 / 1.004 / 0.997 (noise); 7 % less time on the
+#: benchmark's gaps
 RACE_DROP = 2.0
 _ESTIMATORS = {
     "rms": lambda e: float(np.sqrt(np.mean(e**2))),
