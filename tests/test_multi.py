@@ -250,3 +250,25 @@ def test_bridge_pin_keeps_a_constant_offset():
     res = np.broadcast_to([1.0, 2.0, 3.0], (300, 3)).copy()
     pred, w = _residual_case(res, 100, 200)
     np.testing.assert_allclose(_bridge_pin(pred, w, 0, 100, 200, 5), res[100:200])
+
+
+def test_pca_local_regression_follows_a_nonlinear_relation():
+    # the marker turns twice as fast as its donor: no single linear map of the donor
+    # gives it, a local one per chunk of the gap comes closer
+    from mocapinterp.multi._core import pca_reconstruct
+
+    t = np.arange(600)
+    th = 2 * np.pi * t / 150
+    donor = np.stack([100 * np.cos(th), 100 * np.sin(th), 0 * th], 1)
+    other = np.stack([np.sin(t / 7), np.cos(t / 11), 500 + np.sin(t / 13)], 1) / 10
+    marker = np.stack([40 * np.cos(2 * th), 40 * np.sin(2 * th), 10 + 0 * th], 1)
+    w = np.stack([marker, donor, other], 1)
+    vis = np.ones((600, 3), bool)
+    vis[300:340, 0] = False
+    w[300:340, 0] = np.nan
+    err = {}
+    for local in (0.0, 2.0):
+        pred, why = pca_reconstruct(w, vis, 0, 300, 340, local=local, chunk=10)
+        assert why is None
+        err[local] = np.sqrt(np.mean(np.sum((pred[300:340] - marker[300:340]) ** 2, axis=1)))
+    assert err[2.0] < 0.9 * err[0.0]

@@ -498,11 +498,16 @@ def fill_pattern(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
 def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: float = 1e-8,
                     power: float = 2.0, keep: float = 0.6, per_comp: int = 3,
-                    max_donors: int | None = 10, donors=None, rows=None):
+                    max_donors: int | None = 10, donors=None, rows=None,
+                    local: float = 0.0, chunk: int = 10):
     """Low-rank reconstruction of marker ``m`` over a window (unpinned), or (None, reason).
 
     ``donors`` and ``rows`` (training frames), when given, are used instead of
-    :func:`nearest_donors`' choice.
+    :func:`nearest_donors`' choice. With ``local`` > 0 the gap and its boundary frames
+    are predicted ``chunk`` frames at a time (when there are at least two chunks), each
+    chunk by a regression whose training frames weigh ``exp(-d^2 / (local * median
+    d^2))``, ``d`` the distance of their donor scores from the chunk's mean: the frames
+    where the donors stood as they do in that part of the gap teach it most.
     """
     if donors is None:
         donors, rows = nearest_donors(w, vis, m, gs, ge, keep=keep, max_donors=max_donors)
@@ -542,7 +547,19 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     reg = ridge * np.eye(k + 1) * max(float(np.mean(sc_tr**2)), 1e-12)
     reg[0, 0] = 0.0
     coef = np.linalg.solve(a.T @ a + reg * sc_tr.shape[0], a.T @ yr[tr])
-    pred_use = np.hstack([np.ones((scores.shape[0], 1)), scores]) @ coef + cen
+    full = np.hstack([np.ones((scores.shape[0], 1)), scores])
+    pred_use = full @ coef + cen
+    q = np.flatnonzero(need[use])  # the gap and its boundary frames
+    if local and q.size >= 2 * chunk:
+        for c0 in range(0, q.size, chunk):
+            qi = q[c0:c0 + chunk]
+            d2 = ((sc_tr - scores[qi].mean(axis=0)) ** 2).sum(axis=1)
+            h2 = local * float(median0(d2))
+            if h2 > 0:
+                sw = np.exp(-d2 / h2)
+                aw = a * sw[:, None]
+                c_local = np.linalg.solve(aw.T @ a + reg * sw.sum(), aw.T @ yr[tr])
+                pred_use[qi] = full[qi] @ c_local + cen[qi]
     pred = np.full((n, 3), np.nan)
     pred[use] = pred_use
     return pred, None
@@ -622,7 +639,8 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
     loc[~sub_vis] = np.nan
     own = lvis[:, m].copy()
     own[gs:ge] = False
-    lag = max(1, int(round(LPCA_LAG_S * rate))) if ge - gs >= LPCA_NESTED_S * rate else 0
+    long_gap = ge - gs >= LPCA_NESTED_S * rate
+    lag = max(1, int(round(LPCA_LAG_S * rate))) if long_gap else 0
     out = []
     for count in donor_counts:
         k = min(count, donors.size)
@@ -634,7 +652,9 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
             pred = np.broadcast_to(loc[own, 0].mean(axis=0), (n, 3))
         else:
             pred, reason = pca_reconstruct(loc[:, :k + 1], sub_vis[:, :k + 1], 0, gs, ge,
-                                           donors=np.arange(1, k + 1), rows=rows)
+                                           donors=np.arange(1, k + 1), rows=rows,
+                                           local=LPCA_LOCAL if long_gap else 0.0,
+                                           chunk=max(1, int(LPCA_CHUNK_S * rate)))
             if pred is None:
                 out.append((None, reason.replace("pca", "lpca", 1)))
                 continue
@@ -652,6 +672,17 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
     return out
 
 
+#: for gaps of LPCA_NESTED_S (0.5 s) or more, lpca's regression is local
+#: (``pca_reconstruct``'s ``local``) in chunks of LPCA_CHUNK_S seconds. Measured alone,
+#: against one regression (geometric mean of the per-gap RMSE ratio at 0.5 / 1 / 2 s):
+#: seven gait trials x 0.973 / 0.989 / 0.993 (width 1: 0.960 / 0.987 / 0.993; 0.5:
+#: 0.961 / 1.000 / 1.005; 8: 0.992 / 0.996 / 0.998); ten other trials x 0.958 / 0.992
+#: / 0.994 (width 1: 0.933 / 0.995 / 0.997). In auto (from 0.25 s then): seven trials
+#: x 1.004 / 0.981 / 0.994 / 0.997 at 0.25 / 0.5 / 1 / 2 s, ten other trials x 0.986 /
+#: 0.977 / 0.996 / 0.998; estimates within x2 at 0.25 s 87 -> 85 % and 84 -> 82 %,
+#: hence from 0.5 s only
+LPCA_LOCAL = 2.0
+LPCA_CHUNK_S = 0.1
 #: for gaps of at least LPCA_NESTED_S seconds, lpca averages the reconstructions with
 #: the 3, 4, ... LPCA_MAX most rigid donors as the frame; shorter gaps use the 4 most rigid
 LPCA_MAX = 5
