@@ -199,6 +199,14 @@ def median0(a: np.ndarray) -> np.ndarray:
     return part[n // 2] if n % 2 else 0.5 * (part[n // 2 - 1] + part[n // 2])
 
 
+def similarity_weights(d2: np.ndarray, width: float) -> np.ndarray:
+    """Kernel weights ``exp(-d2 / (width * median d2))`` of examples at squared distances
+    ``d2`` from the case at hand (all 1 when the median is 0): the locally weighted
+    learning of ``linpred`` and ``lpca``."""
+    h2 = width * float(median0(d2))
+    return np.exp(-d2 / h2) if h2 > 0 else np.ones_like(d2)
+
+
 def _check(points: np.ndarray, gaps: GapSet) -> np.ndarray:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
@@ -584,8 +592,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
             dx = np.diff(x, axis=1)
             d2 = np.maximum((np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
                              + np.einsum("ij,ij->i", dq, dq)[None]).min(axis=1), 0.0)
-            h2 = LINPRED_SIMILARITY * float(median0(d2))
-            sw = np.sqrt(np.exp(-d2 / h2))[:, None] if h2 > 0 else np.ones((x.shape[0], 1))
+            sw = np.sqrt(similarity_weights(d2, LINPRED_SIMILARITY))[:, None]
             x, y = x * sw, y * sw
         # normal equations, with a ridge of 1e-12 of the mean eigenvalue only to keep a
         # rank-deficient design (a straight line) solvable

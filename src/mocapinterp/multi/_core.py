@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..gaps import GapSet
-from ..interp._single import FillerResult, fill_linpred, median0
+from ..interp._single import FillerResult, fill_linpred, median0, similarity_weights
 
 __all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
            "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds",
@@ -554,12 +554,10 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
         for c0 in range(0, q.size, chunk):
             qi = q[c0:c0 + chunk]
             d2 = ((sc_tr - scores[qi].mean(axis=0)) ** 2).sum(axis=1)
-            h2 = local * float(median0(d2))
-            if h2 > 0:
-                sw = np.exp(-d2 / h2)
-                aw = a * sw[:, None]
-                c_local = np.linalg.solve(aw.T @ a + reg * sw.sum(), aw.T @ yr[tr])
-                pred_use[qi] = full[qi] @ c_local + cen[qi]
+            sw = similarity_weights(d2, local)
+            aw = a * sw[:, None]
+            c_local = np.linalg.solve(aw.T @ a + reg * sw.sum(), aw.T @ yr[tr])
+            pred_use[qi] = full[qi] @ c_local + cen[qi]
     pred = np.full((n, 3), np.nan)
     pred[use] = pred_use
     return pred, None
