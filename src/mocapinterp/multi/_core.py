@@ -356,6 +356,8 @@ def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
 #: a point whose distances to other points vary by less than this share of the distance
 #: (standard deviation over the frames both are visible) is rigid with them
 COMPUTED_REL = 1e-4
+#: frames x points x points elements computed at once by ``computed_points``
+_COMPUTED_BLOCK = 2_000_000
 
 
 def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners: int = 2
@@ -376,14 +378,22 @@ def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners:
     >>> computed_points(w, np.ones((50, 4), bool), np.arange(4)).tolist()
     [True, True, True, False]
     """
-    out = np.zeros(len(which), bool)
-    for i, j in enumerate(which):
-        both = vis[:, j][:, None] & vis
-        both[:, j] = False
-        use = np.flatnonzero(both.sum(axis=0) >= 3)
-        if use.size:
-            mean, sd, _cnt = distance_spread(w, j, use, both[:, use])
-            out[i] = int(np.sum(sd < COMPUTED_REL * np.maximum(mean, 1e-12))) >= partners
+    which = np.asarray(which, np.int64)
+    n, n_m = vis.shape
+    out = np.zeros(which.size, bool)
+    step = max(1, _COMPUTED_BLOCK // max(n * n_m, 1))  # points per block: bounded memory
+    for lo in range(0, which.size, step):
+        q = which[lo:lo + step]
+        both = vis[:, q, None] & vis[:, None, :]  # frames x q x all points
+        both[:, np.arange(q.size), q] = False
+        diff = w[:, q, None] - w[:, None, :]
+        d2 = np.where(both, np.einsum("fqpk,fqpk->fqp", diff, diff), 0.0)
+        cnt = both.sum(axis=0)
+        k = np.maximum(cnt, 1)
+        mean = np.sqrt(d2).sum(axis=0) / k
+        sd = np.sqrt(np.maximum(d2.sum(axis=0) / k - mean**2, 0.0))
+        rigid = (cnt >= 3) & (sd < COMPUTED_REL * np.maximum(mean, 1e-12))
+        out[lo:lo + step] = rigid.sum(axis=1) >= partners
     return out
 
 
