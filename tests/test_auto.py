@@ -226,11 +226,12 @@ def test_distance_bound_is_a_lower_bound(shift, low, high):
     assert low <= b <= high
 
 
-def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch):
+@pytest.mark.parametrize("length", [5, 20])  # 0.05 s (EST_SIBLINGS_S) and 0.2 s
+def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch, length):
     truth = cluster()
     rng = np.random.default_rng(4)
     p = truth + rng.normal(scale=0.5, size=truth.shape)
-    p[150:170, 1] = np.nan  # 0.2 s: chosen on the marker's own cases
+    p[150:150 + length, 1] = np.nan  # short: chosen on the marker's own cases
     with_sib = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     monkeypatch.setattr(A, "EST_SIBLINGS", 0)
     without = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
@@ -239,6 +240,15 @@ def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch):
     assert "(estimate only)" in with_sib.estimate_how[0]
     assert "nearest markers" not in without.estimate_how[0]
     assert np.isfinite(with_sib.estimate[0]) and with_sib.estimate[0] > 0
+
+
+def test_no_estimate_siblings_below_est_siblings_s():
+    truth = cluster()
+    rng = np.random.default_rng(4)
+    p = truth + rng.normal(scale=0.5, size=truth.shape)
+    p[150:154, 1] = np.nan  # 0.04 s at 100 Hz: below EST_SIBLINGS_S
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert "nearest markers" not in res.estimate_how[0]
 
 
 def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):

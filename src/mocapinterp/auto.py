@@ -363,16 +363,20 @@ SIB_WITH_FILL = True
 #: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
 #: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
 #: filled with the chosen method alone: a sibling hidden over the real gap's frames
-#: shares its motion, which from 0.1 s drives a fill's error (shorter gaps' errors are
-#: mostly the hidden samples' own noise, which no other marker shares). Measured on the
-#: seven gait trials: estimates within x2 at 0.1 s 68 -> 74 %, 0.25 s 83 -> 85 %,
-#: 0.05 s unchanged; with siblings in the choice too, 0.1 s got worse (1.25 -> 1.37 mm).
+#: shares its motion (the moment of the gait cycle), which drives a fill's error where
+#: the error grows with the gap (on BTS and Qualisys already from 1 to 5 frames). Measured on the
+#: seven gait trials: estimates within x2 at 0.1 s 68 -> 74 %, 0.25 s 83 -> 85 %;
+#: with siblings in the choice too, 0.1 s got worse (1.25 -> 1.37 mm).
 #: With EST_WITH_FILL the sibling's window has the marker as the real fill made it
 #: (as SIB_WITH_FILL): 0.1 s 74 -> 79 %, 0.25 s 85 -> 86 % (ten other trials: 70 -> 74,
-#: 86 -> 90 %)
+#: 86 -> 90 %). From 0.05 s in place of 0.1 (seventh session; an early test, before
+#: EST_WITH_FILL and the matched margins, had found no change there): at 0.05 s, seven
+#: gait trials, seeds 0 / 1: 71.4 -> 75.2 %, 69.5 -> 78.1 %; ten other trials (10 per
+#: trial and length), seeds 1 / 2: 69 -> 69 %, 69 -> 80 %; five siblings in place of
+#: three 74.8 / 76.7 %. Fills unchanged (the estimate only)
 EST_SIBLINGS = 3
 EST_WITH_FILL = True
-EST_SIBLINGS_S = 0.1
+EST_SIBLINGS_S = 0.05
 #: a multi-marker method's error is taken to grow as L ** MULTI_GROWTH with the gap's
 #: length L when shorter validation gaps stand in for it (lpca's median on the seven
 #: gait trials grows as L ** 0.06-0.36 from 0.25 to 1 s; with 0.5, estimates at 1 s
