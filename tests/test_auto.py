@@ -56,8 +56,9 @@ def test_line_is_filled_exactly_with_a_zero_estimate():
     assert all("validation: 5 hidden" in h for h in res.estimate_how)
 
 
-def test_validation_gaps_lie_on_measured_samples_only():
+def test_validation_gaps_lie_on_measured_samples_only(monkeypatch):
     """Samples an earlier tool interpolated (residual 0) are no truth to validate on."""
+    monkeypatch.setattr(A, "SIMILAR_BELOW_S", 0.0)  # the nearest candidates: reach shows it
     p = noisy_sines_with_gap()
     gaps = find_gaps(p)
     measured = np.ones(p.shape[:2], bool)
@@ -67,6 +68,23 @@ def test_validation_gaps_lie_on_measured_samples_only():
     assert validation_reach(near.estimate_how[0]) < 60
     assert validation_reach(far.estimate_how[0]) > 100  # beyond the interpolated stretch
     assert far.reasons == [None] and np.isfinite(far.estimate[0])
+
+
+def test_short_gaps_are_validated_where_the_marker_moves_alike():
+    """Below SIMILAR_BELOW_S the validation gaps are those whose neighbours move as the
+    real gap's do: here the fast half of a trajectory that changes pace at frame 300."""
+    t = np.arange(600.0)
+    phase = np.where(t < 300, t / 40, 300 / 40 + (t - 300) / 8)  # slow, then 5x faster
+    y = np.stack([np.sin(phase), np.cos(phase), 0 * t], axis=1) * 100
+    v = np.ones(600, bool)
+    v[303:308] = False
+    like = A.validation_starts(v, 303, 308, 5, margin=8, like=y, span=200)
+    nearest = A.validation_starts(v, 303, 308, 5, margin=8)
+    assert (like >= 300).all() and (nearest < 300).any()
+    p = np.stack([y + [0.0, 0.0, 50.0 * k] for k in range(4)], axis=1)
+    p[303:308, 0] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert res.reasons == [None] and "within" in res.estimate_how[0]
 
 
 def test_rigid_cluster_is_filled_exactly():
@@ -290,7 +308,7 @@ def test_validation_gaps_get_the_real_gaps_neighbours(holes, gap, expected):
 
 def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypatch):
     # (and lpred, with its possible donors, as wide as it learns from)
-    t = np.arange(600.0)[:, None]
+    t = np.arange(1000.0)[:, None]  # room for 1 s windows around the cases
     p = np.concatenate([np.hstack([np.sin(t / 9 + k), np.cos(t / 7), t / 50])[:, None]
                         for k in range(4)], axis=1) * 100
     truth = p.copy()

@@ -148,12 +148,20 @@ def _funcs() -> dict:
 
 
 def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
-                      length: int | None = None, margin: int = _MARGIN) -> np.ndarray:
+                      length: int | None = None, margin: int = _MARGIN,
+                      like: np.ndarray | None = None, span: int = 0) -> np.ndarray:
     """Starts of up to ``k`` validation gaps near the gap ``[start, stop)`` of one marker.
 
     ``valid`` is the marker's visibility. A validation gap of ``length`` frames (default:
     the gap's) needs ``margin`` valid samples on each side; the chosen ones do not
     overlap each other (or the real gap) and are the nearest to the real gap.
+
+    With ``like`` (the marker's positions, frames x 3, its ``margin`` samples on each
+    side of the real gap valid) the candidates within ``span`` frames of the real gap
+    (or, if fewer than ``k`` are, the ``max(20 k, 50)`` nearest) are taken in order of
+    how much their neighbours look like the real gap's: the ``margin`` samples on each
+    side, relative to the mean of the two next to the gap (``linpred``'s inputs),
+    nearest in the sum of squares first.
 
     Examples
     --------
@@ -161,6 +169,9 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
     >>> v = np.ones(60, bool); v[30:35] = False
     >>> validation_starts(v, 30, 35, 3).tolist()
     [22, 38, 17]
+    >>> y = np.zeros((60, 3)); y[:, 0] = np.abs(np.arange(60) - 40.0)  # a turn at 40
+    >>> validation_starts(v, 30, 35, 3, like=y, span=30).tolist()  # not 38: at the turn
+    [22, 17, 12]
     """
     n = valid.size
     length = int(stop - start if length is None else length)
@@ -173,8 +184,22 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
         return ok
     dist = np.where(ok < start, start - (ok + length), ok - stop)
     order = np.argsort(dist, kind="stable")
+    if (like is not None and start >= margin and stop + margin <= n
+            and valid[start - margin:start].all() and valid[stop:stop + margin].all()):
+        inside = order[dist[order] <= span]
+        pool = inside if inside.size >= k else order[: max(20 * k, 50)]
+        sides = np.concatenate([np.arange(-margin, 0), np.arange(length, length + margin)])
+
+        def neighbours(at: np.ndarray) -> np.ndarray:
+            ref = 0.5 * (like[at - 1] + like[at + length])
+            return (like[at[:, None] + sides] - ref[:, None]).reshape(at.size, -1)
+
+        d2 = ((neighbours(ok[pool]) - neighbours(np.array([start]))) ** 2).sum(axis=1)
+        order = pool[np.argsort(d2, kind="stable")]
+    else:
+        order = order[: max(50 * k, 200)]
     picked: list[int] = []
-    for idx in order[: max(50 * k, 200)]:
+    for idx in order:
         s = int(ok[idx])
         if all(abs(s - p) >= length for p in picked):
             picked.append(s)
@@ -205,6 +230,19 @@ def matched_margin(valid: np.ndarray, start: int, stop: int) -> int:
     return int(min(max(min(before.size, after.size), _MARGIN), max(MATCH_MARGIN, _MARGIN)))
 
 
+#: gaps shorter than SIMILAR_BELOW_S seconds are validated where the marker moves as it
+#: does next to the real gap (``validation_starts``' ``like``): among the candidates
+#: within SIMILAR_SPAN_S seconds, those whose neighbours (as ``linpred`` reads them) are
+#: nearest to the real gap's. Measured against the nearest candidates (seventh
+#: session; geometric mean of the per-gap RMSE ratio, estimates within x2): seven gait
+#: trials, seeds 0 and 1, at 0.05 / 0.1 / 0.25 s x 0.982 / 0.980 / 1.003, 76.7 -> 79.3,
+#: 79.5 -> 84.3, 87.6 -> 89.5 % (seed 0 alone: 75.2 -> 81.0 %, 77.6 -> 84.8 %); ten
+#: other trials, seeds 1 and 2, x 0.985 / 0.966 / 1.020, 74.5 -> 76.5, 77.5 -> 76.5,
+#: 85.0 -> 80.5 %; at 0.5 / 1 / 2 s (seven trials) x 1.001 / 1.004 / 1.000. So below
+#: 0.25 s only, where the single-marker methods, whose error is the local motion's,
+#: are in play
+SIMILAR_BELOW_S = 0.25
+SIMILAR_SPAN_S = 2.0
 #: a sibling's truth (its samples over the real gap) must be this share measured, not
 #: interpolated by another tool: all of it would throw away the best evidence of long
 #: gaps for a few interpolated samples (Walking_Hybrid_1_1 at 2 s: x 1.24 per gap)
@@ -557,7 +595,10 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         miss_real = ~valid_all[s:e]
         vlen = length
         margin = matched_margin(valid_all[:, m], s, e)
-        starts = validation_starts(truth_ok[:, m], s, e, n_validation, margin=margin)
+        like = (points[:, m] if kind == "interior" and length < round(SIMILAR_BELOW_S * rate)
+                else None)
+        starts = validation_starts(truth_ok[:, m], s, e, n_validation, margin=margin,
+                                   like=like, span=int(SIMILAR_SPAN_S * rate))
         if starts.size < n_validation and margin > _MARGIN:  # no room: the usual 3
             starts = validation_starts(truth_ok[:, m], s, e, n_validation)
         while starts.size == 0 and vlen > 1:
