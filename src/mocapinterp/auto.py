@@ -6,7 +6,9 @@ For each gap of length ``L`` of marker ``m``:
    own valid data, as near the real gap as possible, not overlapping each other, each
    with as many valid samples on both sides as the real gap has (``matched_margin``:
    3 to 8), and only on samples that were measured (``measured``: residual above 0
-   when the data come through ``fill``), not interpolated by another tool.
+   when the data come through ``fill``), not interpolated by another tool. Gaps under
+   ``SIMILAR_BELOW_S`` (0.25 s) take, instead of the nearest, the candidates within
+   ``SIMILAR_SPAN_S`` (2 s) whose neighbours move most as the real gap's do.
 2. Each validation gap is reproduced honestly: ``m`` is hidden there, and so is every
    other marker that is missing during the real gap (frame by frame, the same
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
