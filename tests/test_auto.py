@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import noisy_sines_with_gap, validation_reach
 from mocapinterp import auto as A
@@ -33,6 +35,27 @@ def test_validation_starts_are_near_valid_and_disjoint():
         assert v[s - 3:s + 20 + 3].all()
     assert all(abs(a - b) >= 20 for i, a in enumerate(starts) for b in starts[i + 1:])
     assert np.abs(starts - 100).max() < 120
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), length=st.integers(1, 12), k=st.integers(1, 6),
+       margin=st.integers(1, 8), span=st.integers(0, 300), alike=st.booleans())
+def test_validation_starts_are_valid_and_disjoint_either_way(seed, length, k, margin,
+                                                             span, alike):
+    rng = np.random.default_rng(seed)
+    n = 400
+    v = rng.random(n) > 0.03  # a few random holes
+    start = int(rng.integers(margin + 1, n - length - margin - 1))
+    v[start - margin:start] = True
+    v[start + length:start + length + margin] = True
+    v[start:start + length] = False
+    y = np.cumsum(rng.normal(size=(n, 3)), axis=0)
+    starts = A.validation_starts(v, start, start + length, k, margin=margin,
+                                 like=y if alike else None, span=span)
+    assert starts.size <= k
+    for s in starts:
+        assert v[s - margin:s + length + margin].all()  # its margins valid, off the gap
+    assert all(abs(a - b) >= length for i, a in enumerate(starts) for b in starts[i + 1:])
 
 
 def test_validation_starts_none_when_no_room():
