@@ -312,6 +312,33 @@ def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
     assert seen and all(seen)
 
 
+@pytest.mark.parametrize("mask", [True, False])
+def test_sibling_cases_hide_the_sibling_where_the_marker_is_missing(monkeypatch, mask):
+    """With ``SIB_MASK``, a sibling's case has the marker's other gaps too: the sibling
+    learns from the frames the marker's own fill learns from."""
+    truth = cluster()
+    p = truth.copy()
+    p[150:230, 1] = np.nan  # 0.8 s: siblings
+    p[100:120, 1] = np.nan  # another gap of the marker, inside the fills' windows
+    funcs = A._funcs()
+    seen = []
+
+    def spy(points, gaps, **kw):
+        k = int(gaps.marker[0])
+        if points is not p and k != 1:  # a sibling's case
+            g0, g1 = int(gaps.start[0]), int(gaps.stop[0])
+            other = np.isnan(points[:, 1, 0])
+            other[g0:g1] = False
+            assert other.any()
+            seen.append(bool(np.isnan(points[other, k, 0]).all()))
+        return funcs["rigid"](points, gaps, **kw)
+
+    monkeypatch.setattr(A, "SIB_MASK", mask)
+    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "rigid": spy})
+    A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("rigid",), jobs=1)
+    assert seen and all(s_ is mask for s_ in seen)
+
+
 @pytest.mark.parametrize(
     ("holes", "gap", "expected"),
     [

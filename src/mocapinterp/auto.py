@@ -313,6 +313,29 @@ def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     return w, g0
 
 
+def _sibling_window(points, m, k, s, e, kind, rate):
+    """Sibling ``k``'s validation case for marker ``m``'s gap ``[s, e)``: a copy of the
+    data around the gap with ``k`` hidden over the gap's frames and, with
+    ``SIB_MASK``, wherever ``m`` is missing in the window too, so that the sibling
+    learns from the frames the marker's own fill has (the marker's other gaps are
+    its gaps as well).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.arange(60.0).reshape(20, 1, 3).repeat(3, axis=1)
+    >>> p[8:12, 0] = np.nan; p[2:4, 0] = np.nan
+    >>> w, g0 = _sibling_window(p, 0, 1, 8, 12, "interior", 100.0)
+    >>> np.flatnonzero(np.isnan(w[:, 1, 0])).tolist() == [2, 3, 8, 9, 10, 11]
+    True
+    """
+    w, g0 = _validation_window(points, np.zeros((e - s, points.shape[1]), bool), k, s, e,
+                               s, kind, rate)
+    if SIB_MASK:
+        w[np.isnan(w[:, m]).any(axis=1), k] = np.nan
+    return w, g0
+
+
 def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
     """Marker ``m`` around validation gap ``[sv, sv + length)``, that gap hidden, as wide
     as ``linpred`` learns from; with ``donors``, as wide as ``lpred`` does
@@ -400,6 +423,17 @@ PLAUSIBLE_REL = 0.01
 #: 3.25, 10.05 -> 9.58 mm, estimates within x2 at 2 s 72 -> 75 %; ten other trials
 #: within x2 at 1 / 2 s 73 -> 80 %, 62 -> 78 %, 2 s median 16.35 -> 12.21 mm
 SIB_WITH_FILL = True
+#: a sibling's case also hides the sibling wherever the marker is missing in the window
+#: (``_sibling_window``): the real fill learns from the frames where the marker is
+#: seen, and a sibling that is seen where the marker is not had more to learn from.
+#: Measured (eighth session; the seven gait trials, seeds 0 / 1; 30 per trial and
+#: length): estimates within x2 at 2 s 68 -> 72 %, 70 -> 72 % (Walking_Hybrid_1_1
+#: 20 -> 37 %, 27 -> 37 %), at 1 s 89 -> 90 %, 85 -> 84 %; medians at 0.5 / 1 / 2 s
+#: 3.07 / 3.55 / 7.35 -> 3.07 / 3.55 / 7.47 mm and 3.19 / 3.48 / 8.10 -> 3.19 / 3.44 /
+#: 8.09 mm; 0.05-0.25 s unchanged to 0.02 mm and 1 point. The ten other trials
+#: (5 per trial and length, seed 1) are unchanged: their markers have no other gaps
+#: near the evaluation's.
+SIB_MASK = True
 #: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
 #: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
 #: filled with the chosen method alone: a sibling hidden over the real gap's frames
@@ -635,8 +669,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             cases.append((m, sv, w, g0))
         n_own = len(cases)
         for k in sib:
-            w, g0 = _validation_window(points, np.zeros_like(miss_real), k, s, e, s, kind,
-                                       rate)
+            w, g0 = _sibling_window(points, m, int(k), s, e, kind, rate)
             cases.append((int(k), s, w, g0))
         vl = [vlen] * n_own + [length] * len(sib)
         # validation: every candidate on every validation gap
@@ -792,8 +825,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             extra = []
             for k in sibling_markers(points, valid_all, m, s, e, EST_SIBLINGS,
                                      truth=truth_ok):
-                w, g0 = _validation_window(points, np.zeros_like(miss_real), int(k), s, e, s,
-                                           kind, rate)
+                w, g0 = _sibling_window(points, m, int(k), s, e, kind, rate)
                 if EST_WITH_FILL:  # the marker as the real fill has it (see SIB_WITH_FILL)
                     w[g0:g0 + length, m] = out[offsets[i]:offsets[i + 1]]
                 one_k = GapSet(np.array([int(k)]), np.array([g0]), np.array([g0 + length]),
