@@ -344,7 +344,12 @@ def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
     >>> float(mean[0]), round(float(sd[0]), 4), int(cnt[0])
     (2.0, 0.8165, 3)
     """
-    dist = np.linalg.norm(w[:, idx] - w[:, m][:, None], axis=2)
+    return _spread(np.linalg.norm(w[:, idx] - w[:, m][:, None], axis=2), both)
+
+
+def _spread(dist: np.ndarray, both: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, standard deviation and count over axis 0 (the frames) of the distances
+    ``dist`` where ``both`` is True (0, 0, 0 where it never is)."""
     dist = np.where(both, dist, 0.0)
     cnt = both.sum(axis=0)
     k = np.maximum(cnt, 1)
@@ -387,11 +392,7 @@ def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners:
         both = vis[:, q, None] & vis[:, None, :]  # frames x q x all points
         both[:, np.arange(q.size), q] = False
         diff = w[:, q, None] - w[:, None, :]
-        d2 = np.where(both, np.einsum("fqpk,fqpk->fqp", diff, diff), 0.0)
-        cnt = both.sum(axis=0)
-        k = np.maximum(cnt, 1)
-        mean = np.sqrt(d2).sum(axis=0) / k
-        sd = np.sqrt(np.maximum(d2.sum(axis=0) / k - mean**2, 0.0))
+        mean, sd, cnt = _spread(np.sqrt(np.einsum("fqpk,fqpk->fqp", diff, diff)), both)
         rigid = (cnt >= 3) & (sd < COMPUTED_REL * np.maximum(mean, 1e-12))
         out[lo:lo + step] = rigid.sum(axis=1) >= partners
     return out
