@@ -377,6 +377,9 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
         return funcs["lpred"](points, gaps, **kw)
 
     monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "linpred": spy, "lpred": spy_lpred})
+    # linpred in xpred's place among the candidates (as until the ninth session)
+    monkeypatch.setattr(A, "CANDIDATES", tuple("linpred" if c == "xpred" else c
+                                               for c in A.CANDIDATES))
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     assert {n for n, _ in calls} == {6, 15}
     # validation cases are one-marker copies; the real gap sees the whole trial
@@ -384,6 +387,35 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
     # lpred's cases are as wide as it learns from (1 s on each side at 100 Hz)
     assert {n for n, _ in lpred_frames} == {15} and min(f for _, f in lpred_frames) >= 215
     np.testing.assert_allclose(res.values[:6], truth[300:306, 0], atol=1e-3)
+
+
+def test_xpred_is_validated_with_its_donors_as_wide_as_it_learns_and_not_for_long_gaps(
+        monkeypatch):
+    t = np.arange(1000.0)[:, None]
+    p = np.concatenate([np.hstack([np.sin(t / 9 + k), np.cos(t / 7), t / 50])[:, None]
+                        for k in range(4)], axis=1) * 100
+    truth = p.copy()
+    p[500:506, 0] = np.nan   # 0.06 s at 100 Hz: xpred is a candidate
+    p[100:160, 1] = np.nan   # 0.6 s: it is not
+    p[700:715, 2] = np.nan   # 0.15 s: it is
+    assert "xpred" in A.CANDIDATES and "linpred" not in A.CANDIDATES
+    funcs = A._funcs()
+    calls = []
+
+    def spy(points, gaps, **kw):
+        calls.append((int(gaps.stop[0] - gaps.start[0]), points.shape))
+        return funcs["xpred"](points, gaps, **kw)
+
+    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "xpred": spy})
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert {n for n, _ in calls} == {6, 15}
+    # the cases have the marker's possible donors (here the four markers; a sibling's
+    # case of the choice lacks the gap's marker, missing there) and are as wide as
+    # xpred learns from: 2 s on each side at 100 Hz, within the trial
+    assert all(shape[1] >= 3 for _, shape in calls)
+    assert sum(shape[1] == 4 for _, shape in calls) >= 12
+    assert min(shape[0] for _, shape in calls) >= 2 * 200 - 100
+    np.testing.assert_allclose(res.values[:6], truth[500:506, 0], atol=1e-3)
 
 
 @pytest.mark.parametrize("drop, linear_cases", [(2.0, A.RACE_AFTER), (0.0, 5)])

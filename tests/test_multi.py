@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapinterp.gaps import GapSet, find_gaps
+from mocapinterp.interp._single import fill_linpred
 from mocapinterp.multi import (
     MULTI_METHODS,
     fill_lpca,
@@ -15,6 +16,7 @@ from mocapinterp.multi import (
     fill_pattern,
     fill_pca,
     fill_rigid,
+    fill_xpred,
     kabsch,
 )
 from mocapinterp.multi._core import choose_donors
@@ -175,7 +177,7 @@ def test_pattern_copies_a_translating_donor():
     np.testing.assert_allclose(res.values, truth[30:70, 0], atol=1e-9)
 
 
-@pytest.mark.parametrize("method", sorted(MULTI_METHODS))
+@pytest.mark.parametrize("method", sorted(set(MULTI_METHODS) - {"xpred"}))
 def test_no_donor_visible_during_the_gap(method):
     truth = rigid_cluster(n_markers=4)
     p = truth.copy()
@@ -272,3 +274,83 @@ def test_pca_local_regression_follows_a_nonlinear_relation():
         assert why is None
         err[local] = np.sqrt(np.mean(np.sum((pred[300:340] - marker[300:340]) ** 2, axis=1)))
     assert err[2.0] < 0.9 * err[0.0]
+
+
+# --------------------------------------------------------------------------------------
+# xpred
+
+
+def shared_motion(n_frames=800, n_markers=5, seed=3):
+    """Markers that share a random walk (a body's jolts) and each add a slow motion of
+    their own: the marker's own neighbours cannot tell the walk inside a gap, the
+    other markers show it."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n_frames, dtype=float)[:, None]
+    walk = np.cumsum(rng.normal(0, 2.0, (n_frames, 3)), axis=0)
+    out = []
+    for j in range(n_markers):
+        a, b = rng.uniform(0.01, 0.03, 2)
+        out.append(np.hstack([50 * np.sin(a * t), 40 * np.cos(b * t), 2 * t]) + walk + 100 * j)
+    return np.stack(out, 1)
+
+
+def test_xpred_reads_the_motion_the_neighbours_share():
+    truth = shared_motion()
+    p = truth.copy()
+    p[400:406, 0] = np.nan
+    g = find_gaps(p)
+    xp = fill_xpred(p, g, rate=100.0)
+    lp = fill_linpred(p, g, rate=100.0)
+    assert xp.reasons == [None]
+    err_x = np.abs(xp.values - truth[400:406, 0]).max()
+    err_l = np.abs(lp.values - truth[400:406, 0]).max()
+    # (0.59 against 4.16: the ridge keeps a little of the walk out)
+    assert err_x < 0.2 * err_l
+
+
+@pytest.mark.parametrize("donors_gone", ["in the gap", "everywhere"])
+def test_xpred_without_donors_is_linpred(donors_gone):
+    truth = shared_motion()
+    p = truth.copy()
+    p[400:406, 0] = np.nan
+    if donors_gone == "in the gap":
+        p[403, 1:] = np.nan
+    else:
+        p[:, 1:] = np.nan
+    gap = GapSet(np.array([0]), np.array([400]), np.array([406]), p.shape[0])
+    np.testing.assert_array_equal(fill_xpred(p, gap, rate=100.0).values,
+                                  fill_linpred(p, gap, rate=100.0).values)
+
+
+def test_xpred_passes_over_a_donor_missing_in_the_gap():
+    truth = shared_motion()
+    p = truth.copy()
+    p[400:406, 0] = np.nan
+    gap = GapSet(np.array([0]), np.array([400]), np.array([406]), p.shape[0])
+    # the nearest donor (marker 1) missing for one frame inside the gap: the fill is
+    # the one without that marker at all
+    q = p.copy()
+    q[402, 1] = np.nan
+    without = np.delete(p, 1, axis=1)
+    np.testing.assert_allclose(fill_xpred(q, gap, rate=100.0).values,
+                               fill_xpred(without, gap, rate=100.0).values, atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(v=st.lists(st.floats(-30, 30), min_size=3, max_size=3),
+       start=st.integers(60, 500), length=st.integers(1, 40))
+def test_xpred_recovers_a_straight_constant_speed_line(v, start, length):
+    t = np.arange(600.0)[:, None]
+    p = np.stack([t * v + [0.0, 0.0, 100.0 * j] for j in range(4)], 1)
+    truth = p[start:start + length, 0].copy()
+    p[start:start + length, 0] = np.nan
+    res = fill_xpred(p, find_gaps(p), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth, atol=1e-6 * (1 + np.abs(truth).max()))
+
+
+def test_xpred_leaves_edge_gaps():
+    p = shared_motion()
+    p[:10, 0] = np.nan
+    res = fill_xpred(p, find_gaps(p), rate=100.0)
+    assert res.reasons[0] and np.isnan(res.values).all()

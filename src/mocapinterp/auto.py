@@ -38,9 +38,9 @@ For each gap of length ``L`` of marker ``m``:
    at least this bound for the choice. A fill perfect on the validation cases but
    wrong on the real gap is caught here. The estimate stays the validation's.
 6. Selection guards against noise: the first candidate in order of preference
-   (``CANDIDATES``: lpca, pca, rigid, pattern, lpred, linpred, gcv, hermite, spline,
+   (``CANDIDATES``: lpca, pca, rigid, pattern, lpred, xpred, gcv, hermite, spline,
    linear; each over the gap lengths in ``LENGTHS``: below 0.25 s without pca, rigid
-   and pattern, below 0.1 s without lpred, from 0.5 s without linpred and lpred, which
+   and pattern, below 0.1 s without lpred, from 0.5 s without xpred and lpred, which
    are validated on cases as wide as they learn from) is kept unless
    another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
@@ -75,13 +75,13 @@ import numpy as np
 from .gaps import GapSet
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_half, side_run
 from .multi import MULTI_METHODS
-from .multi._core import computed_points, lpred_bounds, nearest_candidates
+from .multi._core import computed_points, nearest_candidates, xpred_bounds
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
            "validation_starts"]
 
 #: candidate methods, in order of preference on ties
-CANDIDATES = ("lpca", "pca", "rigid", "pattern", "lpred", "linpred", "gcv", "hermite",
+CANDIDATES = ("lpca", "pca", "rigid", "pattern", "lpred", "xpred", "gcv", "hermite",
               "spline", "linear")
 #: multiplies the validation RMSE (picking the best of several candidates on the same
 #: validation gaps could make it optimistic; measured, it is not: 1.0)
@@ -115,14 +115,16 @@ SIBLINGS_S = 0.5
 #: at 0.5, 1 and 2 s) and its validation windows (8 gap lengths on each side) cost the
 #: most there; ``lpred`` was measured below 0.5 s only. Below 0.1 s ``lpred`` gained
 #: 3 % per gap on the seven gait trials (8 % on ten others) and cost the most on the
-#: 100 x 20,000 benchmark (49.0 -> 29.8 s without it).
+#: 100 x 20,000 benchmark (49.0 -> 29.8 s without it). ``xpred`` (``linpred`` with the
+#: nearest markers' samples in the gap as inputs; without donors it is ``linpred``)
+#: took ``linpred``'s place and lengths in the ninth session: see ``docs/methods.md``.
 LENGTHS = {"pca": (0.25, None), "rigid": (0.25, None), "pattern": (0.25, None),
-           "lpred": (0.1, LONG_S), "linpred": (None, LONG_S)}
+           "lpred": (0.1, LONG_S), "linpred": (None, LONG_S), "xpred": (None, LONG_S)}
 #: candidates validated over the wider span they learn from (``_wide_case``): on the
-#: marker's own trajectory alone, or (``lpred``) with its nearest possible donors
-#: (over ``lpred_bounds``)
-WIDE = ("linpred", "lpred")
-_WIDE_DONORS = ("lpred",)
+#: marker's own trajectory alone, or (``lpred``, ``xpred``) with its nearest possible
+#: donors
+WIDE = ("linpred", "lpred", "xpred")
+_WIDE_DONORS = ("lpred", "xpred")
 #: racing: after RACE_AFTER validation cases only the RACE_KEEP candidates with the lowest
 #: mean error so far (and the incumbent, the first in order of preference) go on
 RACE_AFTER = 2
@@ -336,26 +338,33 @@ def _sibling_window(points, m, k, s, e, kind, rate):
     return w, g0
 
 
-def _wide_case(points, miss_real, m, sv, length, rate, donors=False):
+def _wide_case(points, miss_real, m, sv, length, rate, donors=False, fill=None):
     """Marker ``m`` around validation gap ``[sv, sv + length)``, that gap hidden, as wide
-    as ``linpred`` learns from; with ``donors``, as wide as ``lpred`` does
-    (``lpred_bounds``) and with the markers it could take as donors
-    (``nearest_candidates``, leaving out those missing during the real gap,
-    ``miss_real``). Returns the copy (``m`` first) and the gap in it: a copy of every
-    marker this wide per case would cost more than the fills."""
+    as ``linpred`` learns from; with ``donors``, also with the markers it could take as
+    donors (``nearest_candidates``, leaving out those missing during the real gap,
+    ``miss_real``), as wide as ``xpred`` learns from (``xpred_bounds``, which holds
+    ``lpred``'s narrower window: one copy serves both). ``fill`` (a sibling's case of
+    an estimate: the marker and its fill of the real gap, over the same frames) puts
+    the marker back as the real fill has it, so that it can be the sibling's donor.
+    Returns the copy (``m`` first) and the gap in it: a copy of every marker this wide
+    per case would cost more than the fills."""
     n = points.shape[0]
     if donors:
-        a, b = lpred_bounds(n, sv, sv + length, rate)
+        a, b = xpred_bounds(n, sv, sv + length, rate)
     else:
         half = linpred_half(length, rate)
         a, b = max(0, sv - half), min(n, sv + length + half)
     g0 = sv - a
-    keep = [m]
+    keep = np.array([m])
     if donors:
         keep = nearest_candidates(points[a:b], m, g0, g0 + length,
                                   exclude=miss_real.any(axis=0))
-    y = points[a:b, keep].copy()
+        if fill is not None and fill[0] not in keep:  # missing over the gap, so left out
+            keep = np.append(keep, fill[0])
+    y = points[a:b, keep]  # fancy indexing: a copy
     y[g0:g0 + length, 0] = np.nan
+    if donors and fill is not None:
+        y[g0:g0 + length, int(np.flatnonzero(keep == fill[0])[0])] = fill[1]
     return y, GapSet(np.array([0]), np.array([g0]), np.array([g0 + length]), b - a)
 
 
@@ -718,15 +727,19 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             case_gap = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]),
                               w.shape[0])
             row = []
+            wide: dict = {}  # this case's wide copies, with and without donors
             for c_i, c in enumerate(cset):
                 if not alive[c_i]:
                     row.append(None)
                     continue
                 w_c, gap_c = w, case_gap
                 if c in WIDE:
-                    w_c, gap_c = _wide_case(points, miss_real if j < n_own else
-                                            np.zeros_like(miss_real), mk, sv, n_v, rate,
-                                            c in _WIDE_DONORS)
+                    with_donors = c in _WIDE_DONORS
+                    if with_donors not in wide:
+                        wide[with_donors] = _wide_case(
+                            points, miss_real if j < n_own else np.zeros_like(miss_real),
+                            mk, sv, n_v, rate, with_donors)
+                    w_c, gap_c = wide[with_donors]
                 elif with_fill and j >= n_own and real_fill.get(c) is not None:
                     w_c = w.copy()
                     w_c[g0:g0 + n_v, m] = real_fill[c]
@@ -832,7 +845,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                                w.shape[0])
                 fk = [_real_fill(funcs[p_], *((w, one_k) if p_ not in WIDE else _wide_case(
                                      points, np.zeros_like(miss_real), int(k), s, length,
-                                     rate, p_ in _WIDE_DONORS)), rate, labels)[0]
+                                     rate, p_ in _WIDE_DONORS,
+                                     (m, out[offsets[i]:offsets[i + 1]]) if EST_WITH_FILL
+                                     else None)), rate, labels)[0]
                       for p_ in names[best].split("+")]
                 if all(f_ is not None for f_ in fk):
                     extra.append(_rmse(np.mean(fk, axis=0), points[s:e, int(k)]))

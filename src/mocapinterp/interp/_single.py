@@ -519,6 +519,50 @@ LINPRED_HALF_GAPS = 8
 LINPRED_SIMILARITY = 2.0
 
 
+def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | None = None,
+                  ridge: float = 0.0) -> np.ndarray:
+    """Least-squares weights mapping the examples' inputs ``x`` to their targets ``y``, each
+    example weighted by its likeness to the case at hand (the learning of ``linpred`` and
+    ``xpred``).
+
+    ``q`` holds the case's inputs (one row per axis). Likeness is measured on the first
+    ``own`` inputs (the marker's own neighbours; all when None): the differences of an
+    example's inputs against those of the nearest of ``q``'s rows, turned into weights by
+    :func:`similarity_weights` with ``LINPRED_SIMILARITY`` (0: equal weights). The
+    normal equations carry a ridge of 1e-12 of the mean eigenvalue, only to keep a
+    rank-deficient design (a straight line) solvable, and ``ridge`` times the mean
+    eigenvalue of the other inputs' block on those inputs (``xpred``'s donors: they
+    are used as far as they explain what the marker's own neighbours do not).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]); y = x @ [[2.0], [3.0]]
+    >>> np.round(learn_weights(x, y, x[:1]), 6).ravel().tolist()
+    [2.0, 3.0]
+    """
+    own = x.shape[1] if own is None else own
+    if LINPRED_SIMILARITY:
+        # examples whose neighbours move as the gap's do (the differences of the
+        # inputs, against the nearest of the gap's three axes) weigh more
+        dq = np.diff(q[:, :own], axis=1)
+        dx = np.diff(x[:, :own], axis=1)
+        d2 = np.maximum((np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
+                         + np.einsum("ij,ij->i", dq, dq)[None]).min(axis=1), 0.0)
+        xw = x * similarity_weights(d2, LINPRED_SIMILARITY)[:, None]
+    else:
+        xw = x
+    g = xw.T @ x
+    diag = np.diag_indices_from(g)
+    if ridge and own < g.shape[0]:
+        extra = ridge * np.trace(g[own:, own:]) / (g.shape[0] - own)
+        g[diag] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
+        g[own:, own:][np.diag_indices(g.shape[0] - own)] += extra
+    else:
+        g[diag] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
+    return np.linalg.solve(g, xw.T @ y)
+
+
 def linpred_half(length: int, rate: float) -> int:
     """Frames on each side of a ``length``-frame gap that ``linpred`` learns from."""
     return int(max(LINPRED_HALF_S * rate, LINPRED_HALF_GAPS * length))
@@ -585,20 +629,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         nb = np.concatenate([col[s - k:s], col[e:e + k]])  # 2k x 3
         r0 = 0.5 * (nb[k - 1] + nb[k])
         y = rows[:, k:k + length] - ref
-        if LINPRED_SIMILARITY:
-            # examples whose neighbours move as the gap's do (the differences of the
-            # inputs, against the nearest of the gap's three axes) weigh more
-            dq = np.diff((nb - r0).T, axis=1)
-            dx = np.diff(x, axis=1)
-            d2 = np.maximum((np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
-                             + np.einsum("ij,ij->i", dq, dq)[None]).min(axis=1), 0.0)
-            sw = np.sqrt(similarity_weights(d2, LINPRED_SIMILARITY))[:, None]
-            x, y = x * sw, y * sw
-        # normal equations, with a ridge of 1e-12 of the mean eigenvalue only to keep a
-        # rank-deficient design (a straight line) solvable
-        g = x.T @ x
-        g[np.diag_indices_from(g)] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
-        w = np.linalg.solve(g, x.T @ y)
+        w = learn_weights(x, y, (nb - r0).T)
         return ((nb - r0).T @ w).T + r0
 
     return _run_per_gap(points, gaps, LINPRED_SIDE, LINPRED_MIN_SIDE, fit)

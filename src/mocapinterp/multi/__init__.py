@@ -1,4 +1,4 @@
-"""Multi-marker gap fillers (``rigid``, ``pattern``, ``pca``, ``lpca``, ``lpred``): see
+"""Multi-marker gap fillers (``rigid``, ``pattern``, ``pca``, ``lpca``, ``lpred``, ``xpred``): see
 :mod:`._core`."""
 
 from ._core import (
@@ -8,11 +8,12 @@ from ._core import (
     fill_pattern,
     fill_pca,
     fill_rigid,
+    fill_xpred,
     kabsch,
 )
 
 __all__ = ["MULTI_METHODS", "fill_lpca", "fill_lpred", "fill_pattern", "fill_pca", "fill_rigid",
-           "kabsch"]
+           "fill_xpred", "kabsch"]
 
 
 def _register() -> None:

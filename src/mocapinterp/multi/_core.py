@@ -32,6 +32,11 @@ an AR(1) process, :func:`_bridge_pin`).
     marker's coordinates in the moving frame of its 4 most rigid donors, carried back:
     the cluster gives the motion the gap's own neighbours cannot, the learned predictor
     the slow local drift. Not pinned: ``linpred`` joins the ends itself.
+``xpred``
+    ``linpred`` with the 3 nearest visible markers' samples inside the gap as further
+    inputs: the weights, learned from the window, carry over whatever motion the
+    neighbours share (a segment's, the whole body's) and leave their own noise out.
+    Without usable donors it is ``linpred``. Not pinned either.
 """
 
 from __future__ import annotations
@@ -39,11 +44,21 @@ from __future__ import annotations
 import numpy as np
 
 from ..gaps import GapSet
-from ..interp._single import FillerResult, fill_linpred, median0, similarity_weights
+from ..interp._single import (
+    LINPRED_MIN_SIDE,
+    LINPRED_SIDE,
+    FillerResult,
+    fill_linpred,
+    learn_weights,
+    linpred_half,
+    median0,
+    side_run,
+    similarity_weights,
+)
 
 __all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
-           "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "kabsch", "lpred_bounds",
-           "rigid_donors"]
+           "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "fill_xpred", "kabsch",
+           "lpred_bounds", "rigid_donors", "xpred_bounds"]
 
 
 # --------------------------------------------------------------------------------------
@@ -302,7 +317,11 @@ def _nearest_subset(w, m, gs, ge):
 
 
 def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one,
-             bounds=window_bounds) -> FillerResult:
+             bounds=window_bounds, subset: bool = True) -> FillerResult:
+    """Call ``one(w, vis, m, gs, ge, rate) -> (values, reason)`` on each gap's window
+    ``bounds``: with ``subset``, on the marker and its nearest possible donors
+    (:func:`_nearest_subset`) and their visibility; without, on every marker, ``vis``
+    None (for a method that looks at only a few)."""
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
@@ -317,7 +336,8 @@ def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one,
             reasons.append("the marker is never visible")
             continue
         a, b = bounds(n_frames, s, e, rate)
-        w, vis, m_local = _nearest_subset(points[a:b], m, s - a, e - a)
+        w, vis, m_local = (_nearest_subset(points[a:b], m, s - a, e - a) if subset
+                           else (points[a:b], None, m))
         vals, reason = one(w, vis, m_local, s - a, e - a, rate)
         if vals is not None:
             out[offsets[i]:offsets[i + 1]] = vals
@@ -830,10 +850,133 @@ def fill_lpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     return _per_gap(points, gaps, rate, _lpred_one, bounds=lpred_bounds)
 
 
+# --------------------------------------------------------------------------------------
+# xpred
+
+#: ``xpred``'s donors: the XPRED_DONORS markers nearest to the gap's marker at its ends
+#: among those visible over the gap and the marker's neighbours it reads
+XPRED_DONORS = 3
+#: the donors' samples it reads: the gap's frames and XPRED_PAD on each side
+XPRED_PAD = 1
+#: ridge on the donors' inputs, relative to their mean eigenvalue. Measured alone
+#: against ``linpred`` (geometric mean of the per-gap RMSE ratio at 0.05 / 0.1 / 0.25 s,
+#: seven gait trials, 30 per trial and length, seed 0): 0.001 x 1.04 / 0.93 (3 donors
+#: over the whole window), 0.1 x 0.99 / 0.92 / 0.75, 0.3 x 0.99 / 0.94 / 0.75, 1 and 3
+#: x 0.99 / 0.96-0.98
+XPRED_RIDGE = 0.1
+#: examples (each axis of each whole window) needed per weight; the ridge keeps the
+#: donors' weights in check where there are few (with 4, as ``linpred`` needs: x 0.75
+#: against ``linpred`` at 0.25 s, where 2 gives x 0.73)
+XPRED_EXAMPLES = 2
+
+
+def xpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int, int]:
+    """The frames ``[a, b)`` around a gap that ``xpred`` learns from (``linpred``'s)."""
+    half = linpred_half(stop - start, rate)
+    return max(0, start - half), min(n_frames, stop + half)
+
+
+def _whole_windows(ok: np.ndarray, span: int) -> np.ndarray:
+    """Starts of the runs of ``span`` frames where ``ok`` holds throughout."""
+    if ok.size < span:
+        return np.zeros(0, np.int64)
+    seen = np.concatenate([[0], np.cumsum(ok)])
+    return np.flatnonzero(seen[span:] - seen[:-span] == span)
+
+
+def _xpred_one(w, vis, m, gs, ge, rate):
+    n, length = w.shape[0], ge - gs
+    before, after = side_run(~np.isnan(w[:, m]).any(axis=1), gs, ge, LINPRED_SIDE)
+    k = min(before.size, after.size)
+    if k >= LINPRED_MIN_SIDE:
+        span = 2 * k + length
+        cand = (~np.isnan(w[gs - k:ge + k]).any(axis=2)).all(axis=0)
+        cand[m] = False
+        idx = np.flatnonzero(cand)
+        if idx.size > 1:  # nearest first: the farthest are dropped first
+            d = (np.linalg.norm(w[gs - 1, idx] - w[gs - 1, m], axis=1)
+                 + np.linalg.norm(w[ge, idx] - w[ge, m], axis=1))
+            idx = idx[np.argsort(d, kind="stable")[:XPRED_DONORS]]
+        pad = XPRED_PAD
+        # as many donors as the window shows whole examples for (XPRED_EXAMPLES per
+        # weight, three axes an example each)
+        seen = ~np.isnan(w[:, np.concatenate([[m], idx])]).any(axis=2)
+        for n_d in range(idx.size, 0, -1):
+            cols = np.concatenate([[m], idx[:n_d]])
+            pos = _whole_windows(seen[:, :n_d + 1].all(axis=1), span)
+            if 3 * pos.size >= XPRED_EXAMPLES * (2 * k + n_d * (length + 2 * pad)):
+                break
+        else:
+            cols = None
+        if cols is not None:
+            # the examples and, last, the gap itself (whose marker samples inside are
+            # not read): the marker's k + k outer samples, the donors' inner ones, each
+            # relative to the mean of its two samples next to the middle; rows are
+            # (window, axis)
+            sub = w[:, cols]
+            fr = np.concatenate([pos, [gs - k]])[:, None] + np.arange(span)
+            zm = sub[fr, 0]  # P x span x 3
+            zd = sub[fr[:, k - pad:k + length + pad], 1:]  # P x (L + 2 pad) x D x 3
+            zm = zm - 0.5 * (zm[:, k - 1] + zm[:, k + length])[:, None]
+            zd = zd - 0.5 * (zd[:, pad - 1] + zd[:, pad + length])[:, None]
+            rows = zm.shape[0] * 3
+            x = np.concatenate([
+                np.concatenate([zm[:, :k], zm[:, k + length:]], axis=1).transpose(0, 2, 1)
+                .reshape(rows, 2 * k),
+                zd.transpose(0, 3, 2, 1).reshape(rows, -1)], axis=1)
+            y = zm[:-1, k:k + length].transpose(0, 2, 1).reshape(rows - 3, length)
+            r0 = 0.5 * (w[gs - 1, m] + w[ge, m])
+            wts = learn_weights(x[:-3], y, x[-3:], own=2 * k, ridge=XPRED_RIDGE)
+            return (x[-3:] @ wts).T + r0, None
+    # no donor set to learn from: the marker's own linear predictor
+    res = fill_linpred(w[:, m:m + 1], GapSet(np.array([0]), np.array([gs]), np.array([ge]), n),
+                       rate=rate)
+    if res.reasons[0] is not None:
+        return None, res.reasons[0].replace("linpred", "xpred", 1)
+    return np.asarray(res.values), None
+
+
+def fill_xpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
+               labels: list[str] | None = None) -> FillerResult:
+    """``linpred`` that also reads the nearest markers inside the gap.
+
+    For a gap of ``L`` frames with ``k`` (up to 8) valid samples on each side, the 3
+    markers nearest to the gap's marker at its ends, among those visible over the gap
+    and those ``k + k`` neighbours, are *donors*. Every stretch of ``2k + L`` frames
+    within :func:`xpred_bounds` (``linpred``'s window) where the marker and its donors
+    are all seen is an example: its inputs are the marker's ``k + k`` outer samples and
+    the donors' samples over the middle ``L`` frames and one on each side, its targets
+    the marker's middle ``L``; each axis is an example, each trajectory is taken
+    relative to the mean of its two samples next to the middle, and each example is
+    weighted by its likeness to the gap, as in
+    :func:`~mocapinterp.interp._single.fill_linpred`. The donors' inputs carry a ridge
+    (``XPRED_RIDGE``), so they count as far as they explain what the marker's own
+    neighbours do not: the motion the neighbours share with the marker (its segment's,
+    the whole body's), not their own noise. With fewer examples than 4 per weight it
+    takes fewer donors, and with none it is ``linpred``. Interior gaps only.
+
+    A straight constant-speed line (of the marker and its donors) is reproduced
+    exactly, as by ``linpred``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.arange(600.0)[:, None]
+    >>> sway = 40 * np.sin(t / 3) * (np.sin(t / 37) > 0)  # a shared motion, on and off
+    >>> p = np.stack([np.hstack([sway + 10 * j, 0 * t + j, t / 9]) for j in range(4)], 1)
+    >>> truth = p[300:306, 0].copy(); p[300:306, 0] = np.nan
+    >>> bool(np.abs(fill_xpred(p, find_gaps(p), rate=100).values - truth).max() < 0.5)
+    True
+    """
+    return _per_gap(points, gaps, rate, _xpred_one, bounds=xpred_bounds, subset=False)
+
+
 MULTI_METHODS = {
     "rigid": (fill_rigid, "rigid-body fill from the donors with the most constant distances"),
     "pattern": (fill_pattern, "shape of the most similar donor marker, pinned to the ends"),
     "pca": (fill_pca, "low-rank (PCA) reconstruction from nearby markers, pinned to the ends"),
     "lpca": (fill_lpca, "pca in the moving frame of the marker's most rigid donors, pinned"),
     "lpred": (fill_lpred, "linpred in the moving frame of the marker's most rigid donors"),
+    "xpred": (fill_xpred, "linpred that also reads the nearest markers inside the gap"),
 }
