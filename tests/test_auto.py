@@ -452,3 +452,43 @@ def test_a_gap_longer_than_what_is_seen_of_the_marker_says_so():
     p = truth.copy()
     p[100:150, 1] = np.nan
     assert "seen in only" not in A.fill_auto(p, find_gaps(p), rate=100.0).estimate_how[0]
+
+
+@pytest.mark.parametrize("spread", [100.0, 1.0, None])
+def test_thin_evidence_raises_the_estimate_towards_the_methods_disagreement(monkeypatch,
+                                                                            spread):
+    # the marker is seen in 150 frames outside a 250-frame gap: the estimate is raised,
+    # never lowered, to the geometric mean of itself and the distance from the fill to
+    # the nearest other method's fill (here stubbed: 100 mm, 1 mm, or the option off);
+    # the fill itself does not change
+    truth = cluster(400)
+    t = np.linspace(0, 4, 400)[:, None]
+    for j in range(truth.shape[1]):  # not rigid: the markers are siblings, not computed
+        truth[:, j] += np.hstack([3 * np.sin((2 + j) * t + j), 2 * np.cos((1.3 + 0.7 * j) * t),
+                                  2 * np.sin((0.9 + j) * t)])
+    p = truth.copy()
+    p[100:350, 1] = np.nan
+    monkeypatch.setattr(A, "UNCERTAIN_SPREAD", False)
+    off = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    calls = []
+
+    def stub(fill, parts, others, *args):
+        calls.append((parts, others))
+        return spread
+
+    monkeypatch.setattr(A, "_fill_spread", stub)
+    monkeypatch.setattr(A, "UNCERTAIN_SPREAD", spread is not None)
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    np.testing.assert_array_equal(res.values, off.values)
+    est = off.estimate[0]
+    assert 1.0 < est < 100.0  # (4.2 mm from the siblings; the fill is 5.1 mm off)
+    if spread is None:
+        assert calls == [] and res.estimate[0] == est
+    elif spread > est:
+        assert res.estimate[0] == pytest.approx(np.sqrt(est * spread))
+        assert f"raised from {est:.3g} towards 100" in res.estimate_how[0]
+    else:
+        assert res.estimate[0] == est and "raised" not in res.estimate_how[0]
+    # the other fills it is measured against are the multi-marker candidates
+    assert all(set(o) <= set(A.MULTI_METHODS) and set(p_) <= set(A.CANDIDATES)
+               for p_, o in calls)

@@ -443,6 +443,20 @@ SIB_WITH_FILL = True
 #: (5 per trial and length, seed 1) are unchanged: their markers have no other gaps
 #: near the evaluation's.
 SIB_MASK = True
+#: a long gap of a marker seen in fewer frames outside it than the gap is long has thin
+#: evidence: the real fill learns from a few frames, and its siblings, hidden over the
+#: same frames, are easier than the marker (Walking_Hybrid_1_1's heel: siblings 26-27
+#: mm, the heel 87). There the estimate is raised, never lowered, to the geometric
+#: mean of itself and the RMS distance from the fill to the nearest other multi-marker
+#: candidate's fill of the gap (``_fill_spread``): where the methods disagree, the
+#: truth is at least that uncertain. Measured (ninth session, estimates within x2 at
+#: 0.5 / 1 / 2 s): seven gait trials 94 / 90 / 72 -> 94 / 90 / 79 % (seed 0; 30 per
+#: trial and length) and 95 / 84 / 72 -> 95 / 86 / 82 % (seed 1); ten other trials
+#: 84 / 80 / 82 -> 80 / 80 / 80 % (seed 1; 5 per trial) and 92 / 76 / 64 -> 90 / 76 /
+#: 71 % (seed 2). The distance itself as the estimate: 2 s 79 / 79 % and 73 / 73 %;
+#: the geometric mean raising or lowering: 83 / 85 % but 69 / 62 %; raising on every
+#: long gap: 79 / 79 % but 73 / 67 %. Fills are unchanged.
+UNCERTAIN_SPREAD = True
 #: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
 #: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
 #: filled with the chosen method alone: a sibling hidden over the real gap's frames
@@ -485,6 +499,28 @@ def _real_fills(parts, cache, funcs, points, one, rate, labels, fails):
                 fails.append(f"{p_}: {why}")
     vals = [cache[p_] for p_ in parts]
     return None if any(v is None for v in vals) else vals
+
+
+def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -> float:
+    """RMS distance from ``fill`` to the nearest fill of the real gap by one of the
+    ``others`` not in ``parts`` (fills kept in ``cache``); 0 when there is none.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cache = {"a": np.zeros((4, 3)), "b": np.full((4, 3), 2.0), "c": None}
+    >>> round(_fill_spread(np.ones((4, 3)), ["a"], ["a", "b", "c"], cache, {}, None,
+    ...                    None, 100.0, None), 6)
+    1.732051
+    """
+    dist = []
+    for c in others:
+        if c in parts:
+            continue
+        vals = _real_fills([c], cache, funcs, points, one, rate, labels, [])
+        if vals is not None:
+            dist.append(float(np.sqrt(np.mean(np.sum((vals[0] - fill) ** 2, axis=1)))))
+    return min(dist, default=0.0)
 
 
 def _distance_reference(points, valid_all, m, s, e, rate):
@@ -867,6 +903,14 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             note += (f"; the marker is seen in only {seen_out} frames outside this "
                      f"{length}-frame gap: what was learnt from them, and the estimate, "
                      "may be far off")
+            if UNCERTAIN_SPREAD and length >= round(LONG_S * rate):
+                spread = _fill_spread(out[offsets[i]:offsets[i + 1]], choice.split("+"),
+                                      [c for c in cset if c in multi], real_fill, funcs,
+                                      points, one, rate, labels)
+                if spread > est[i]:
+                    note += (f"; raised from {est[i]:.3g} towards {spread:.3g}, the "
+                             "distance to the nearest other method's fill")
+                    est[i] = np.sqrt(est[i] * spread)
         parts_how = []
         if n_own:
             parts_how.append(f"{n_own} hidden {vlen}-frame gaps of this marker within "
