@@ -953,7 +953,9 @@ def fill_xpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     (``XPRED_RIDGE``), so they count as far as they explain what the marker's own
     neighbours do not: the motion the neighbours share with the marker (its segment's,
     the whole body's), not their own noise. With fewer examples than 4 per weight it
-    takes fewer donors, and with none it is ``linpred``. Interior gaps only.
+    takes fewer donors, and with none it is ``linpred``. Interior gaps only. A method for
+    short gaps: from 0.5 s its fills can be far off (see ``docs/methods.md``), and
+    ``auto`` does not try it there.
 
     A straight constant-speed line (of the marker and its donors) is reproduced
     exactly, as by ``linpred``.
