@@ -553,14 +553,29 @@ def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | Non
     else:
         xw = x
     g = xw.T @ x
-    diag = np.diag_indices_from(g)
-    if ridge and own < g.shape[0]:
-        extra = ridge * np.trace(g[own:, own:]) / (g.shape[0] - own)
-        g[diag] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
-        g[own:, own:][np.diag_indices(g.shape[0] - own)] += extra
-    else:
-        g[diag] += 1e-12 * np.trace(g) / g.shape[0] + 1e-300
+    n = g.shape[0]
+    extra = ridge * np.trace(g[own:, own:]) / (n - own) if ridge and own < n else 0.0
+    g[np.diag_indices(n)] += 1e-12 * np.trace(g) / n + 1e-300
+    if extra:
+        g[own:, own:][np.diag_indices(n - own)] += extra
     return np.linalg.solve(g, xw.T @ y)
+
+
+def whole_windows(counts: np.ndarray, span: int) -> np.ndarray:
+    """Starts of the stretches of ``span`` frames where a condition holds throughout,
+    from ``counts = [0, cumsum(condition)]`` (the examples ``linpred`` and ``xpred``
+    learn from).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ok = np.array([1, 1, 1, 0, 1, 1, 1, 1], bool)
+    >>> whole_windows(np.concatenate([[0], np.cumsum(ok)]), 3).tolist()
+    [0, 4, 5]
+    """
+    if counts.size - 1 < span:
+        return np.zeros(0, np.int64)
+    return np.flatnonzero(counts[span:] - counts[:-span] == span)
 
 
 def linpred_half(length: int, rate: float) -> int:
@@ -615,8 +630,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         # (at least 4 examples per weight)
         while True:
             span = 2 * k + length
-            pos = np.flatnonzero(seen[span:] - seen[:-span] == span) if z.shape[0] >= span \
-                else np.zeros(0, np.int64)
+            pos = whole_windows(seen, span)
             if 3 * pos.size >= 4 * 2 * k or k == LINPRED_MIN_SIDE:
                 break
             k -= 1

@@ -54,6 +54,7 @@ from ..interp._single import (
     median0,
     side_run,
     similarity_weights,
+    whole_windows,
 )
 
 __all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
@@ -876,14 +877,6 @@ def xpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int
     return max(0, start - half), min(n_frames, stop + half)
 
 
-def _whole_windows(ok: np.ndarray, span: int) -> np.ndarray:
-    """Starts of the runs of ``span`` frames where ``ok`` holds throughout."""
-    if ok.size < span:
-        return np.zeros(0, np.int64)
-    seen = np.concatenate([[0], np.cumsum(ok)])
-    return np.flatnonzero(seen[span:] - seen[:-span] == span)
-
-
 def _xpred_one(w, vis, m, gs, ge, rate):
     n, length = w.shape[0], ge - gs
     before, after = side_run(~np.isnan(w[:, m]).any(axis=1), gs, ge, LINPRED_SIDE)
@@ -903,7 +896,8 @@ def _xpred_one(w, vis, m, gs, ge, rate):
         seen = ~np.isnan(w[:, np.concatenate([[m], idx])]).any(axis=2)
         for n_d in range(idx.size, 0, -1):
             cols = np.concatenate([[m], idx[:n_d]])
-            pos = _whole_windows(seen[:, :n_d + 1].all(axis=1), span)
+            pos = whole_windows(np.concatenate([[0], np.cumsum(seen[:, :n_d + 1].all(axis=1))]),
+                                span)
             if 3 * pos.size >= XPRED_EXAMPLES * (2 * k + n_d * (length + 2 * pad)):
                 break
         else:
