@@ -956,13 +956,22 @@ def fill_xpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
 
     Examples
     --------
+    Four markers share a random walk (a body's jolts) and each adds a slow motion of its
+    own; the walk inside a gap is what the marker's own neighbours cannot tell:
+
     >>> import numpy as np
     >>> from mocapinterp.gaps import find_gaps
-    >>> t = np.arange(600.0)[:, None]
-    >>> sway = 40 * np.sin(t / 3) * (np.sin(t / 37) > 0)  # a shared motion, on and off
-    >>> p = np.stack([np.hstack([sway + 10 * j, 0 * t + j, t / 9]) for j in range(4)], 1)
-    >>> truth = p[300:306, 0].copy(); p[300:306, 0] = np.nan
-    >>> bool(np.abs(fill_xpred(p, find_gaps(p), rate=100).values - truth).max() < 0.5)
+    >>> from mocapinterp.interp._single import fill_linpred
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.arange(800.0)[:, None]
+    >>> walk = np.cumsum(rng.normal(0, 2.0, (800, 3)), axis=0)
+    >>> p = np.stack([np.hstack([50 * np.sin(t / (40 + 9 * j)), 40 * np.cos(t / 60), 2 * t])
+    ...               + walk + 100 * j for j in range(4)], 1)
+    >>> truth = p[400:406, 0].copy(); p[400:406, 0] = np.nan
+    >>> gaps = find_gaps(p)
+    >>> err_x = np.abs(fill_xpred(p, gaps, rate=100).values - truth).max()
+    >>> err_l = np.abs(fill_linpred(p, gaps, rate=100).values - truth).max()
+    >>> bool(err_x < 0.25 * err_l)
     True
     """
     return _per_gap(points, gaps, rate, _xpred_one, bounds=xpred_bounds, subset=False)
