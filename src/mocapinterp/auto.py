@@ -73,9 +73,9 @@ from concurrent.futures.process import BrokenProcessPool
 import numpy as np
 
 from .gaps import GapSet
-from .interp._single import SINGLE_METHODS, FillerResult, linpred_half, side_run
+from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
-from .multi._core import computed_points, nearest_candidates, xpred_bounds
+from .multi._core import computed_points, nearest_candidates
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
            "validation_starts"]
@@ -340,20 +340,15 @@ def _sibling_window(points, m, k, s, e, kind, rate):
 
 def _wide_case(points, miss_real, m, sv, length, rate, donors=False, fill=None):
     """Marker ``m`` around validation gap ``[sv, sv + length)``, that gap hidden, as wide
-    as ``linpred`` learns from; with ``donors``, also with the markers it could take as
-    donors (``nearest_candidates``, leaving out those missing during the real gap,
-    ``miss_real``), as wide as ``xpred`` learns from (``xpred_bounds``, which holds
-    ``lpred``'s narrower window: one copy serves both). ``fill`` (a sibling's case of
+    as ``linpred`` and ``xpred`` learn from (``linpred_bounds``, which holds ``lpred``'s
+    narrower window: one copy serves both); with ``donors``, also with the markers it
+    could take as donors (``nearest_candidates``, leaving out those missing during the
+    real gap, ``miss_real``). ``fill`` (a sibling's case of
     an estimate: the marker and its fill of the real gap, over the same frames) puts
     the marker back as the real fill has it, so that it can be the sibling's donor.
     Returns the copy (``m`` first) and the gap in it: a copy of every marker this wide
     per case would cost more than the fills."""
-    n = points.shape[0]
-    if donors:
-        a, b = xpred_bounds(n, sv, sv + length, rate)
-    else:
-        half = linpred_half(length, rate)
-        a, b = max(0, sv - half), min(n, sv + length + half)
+    a, b = linpred_bounds(points.shape[0], sv, sv + length, rate)
     g0 = sv - a
     keep = np.array([m])
     if donors:

@@ -583,6 +583,12 @@ def linpred_half(length: int, rate: float) -> int:
     return int(max(LINPRED_HALF_S * rate, LINPRED_HALF_GAPS * length))
 
 
+def linpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int, int]:
+    """The frames ``[a, b)`` around a gap that ``linpred`` (and ``xpred``) learn from."""
+    half = linpred_half(stop - start, rate)
+    return max(0, start - half), min(n_frames, stop + half)
+
+
 def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
                  labels: list[str] | None = None) -> FillerResult:
     """Fill each gap with a linear predictor learned from the marker's own trajectory.
@@ -622,8 +628,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         s, e = int(tg[0]), int(tg[-1]) + 1
         length = e - s
         k = min(int((t < s).sum()), int((t >= e).sum()))
-        half = linpred_half(length, rate)
-        a, b = max(0, s - half), min(n, e + half)
+        a, b = linpred_bounds(n, s, e, rate)
         z = col[a:b]
         seen = np.concatenate([[0], np.cumsum(~np.isnan(z).any(axis=1))])
         # fewer neighbours where the marker shows too few whole windows of 2k + L frames

@@ -50,7 +50,7 @@ from ..interp._single import (
     FillerResult,
     fill_linpred,
     learn_weights,
-    linpred_half,
+    linpred_bounds,
     median0,
     side_run,
     similarity_weights,
@@ -59,7 +59,7 @@ from ..interp._single import (
 
 __all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
            "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "fill_xpred", "kabsch",
-           "lpred_bounds", "rigid_donors", "xpred_bounds"]
+           "lpred_bounds", "rigid_donors"]
 
 
 # --------------------------------------------------------------------------------------
@@ -871,12 +871,6 @@ XPRED_RIDGE = 0.1
 XPRED_EXAMPLES = 2
 
 
-def xpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int, int]:
-    """The frames ``[a, b)`` around a gap that ``xpred`` learns from (``linpred``'s)."""
-    half = linpred_half(stop - start, rate)
-    return max(0, start - half), min(n_frames, stop + half)
-
-
 def _xpred_one(w, vis, m, gs, ge, rate):
     n, length = w.shape[0], ge - gs
     before, after = side_run(~np.isnan(w[:, m]).any(axis=1), gs, ge, LINPRED_SIDE)
@@ -937,19 +931,19 @@ def fill_xpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     For a gap of ``L`` frames with ``k`` (up to 8) valid samples on each side, the 3
     markers nearest to the gap's marker at its ends, among those visible over the gap
     and those ``k + k`` neighbours, are *donors*. Every stretch of ``2k + L`` frames
-    within :func:`xpred_bounds` (``linpred``'s window) where the marker and its donors
-    are all seen is an example: its inputs are the marker's ``k + k`` outer samples and
-    the donors' samples over the middle ``L`` frames and one on each side, its targets
-    the marker's middle ``L``; each axis is an example, each trajectory is taken
-    relative to the mean of its two samples next to the middle, and each example is
-    weighted by its likeness to the gap, as in
+    within ``linpred``'s window (:func:`~mocapinterp.interp._single.linpred_bounds`)
+    where the marker and its donors are all seen is an example: its inputs are the
+    marker's ``k + k`` outer samples and the donors' samples over the middle ``L``
+    frames and one on each side, its targets the marker's middle ``L``; each axis is an
+    example, each trajectory is taken relative to the mean of its two samples next to
+    the middle, and each example is weighted by its likeness to the gap, as in
     :func:`~mocapinterp.interp._single.fill_linpred`. The donors' inputs carry a ridge
     (``XPRED_RIDGE``), so they count as far as they explain what the marker's own
     neighbours do not: the motion the neighbours share with the marker (its segment's,
-    the whole body's), not their own noise. With fewer examples than 4 per weight it
-    takes fewer donors, and with none it is ``linpred``. Interior gaps only. A method for
-    short gaps: from 0.5 s its fills can be far off (see ``docs/methods.md``), and
-    ``auto`` does not try it there.
+    the whole body's), not their own noise. With fewer examples than 2 per weight
+    (``XPRED_EXAMPLES``) it takes fewer donors, and with none it is ``linpred``.
+    Interior gaps only. A method for short gaps: from 0.5 s its fills can be far off
+    (see ``docs/methods.md``), and ``auto`` does not try it there.
 
     A straight constant-speed line (of the marker and its donors) is reproduced
     exactly, as by ``linpred``.
@@ -974,7 +968,7 @@ def fill_xpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     >>> bool(err_x < 0.25 * err_l)
     True
     """
-    return _per_gap(points, gaps, rate, _xpred_one, bounds=xpred_bounds, subset=False)
+    return _per_gap(points, gaps, rate, _xpred_one, bounds=linpred_bounds, subset=False)
 
 
 MULTI_METHODS = {
