@@ -492,3 +492,32 @@ def test_thin_evidence_raises_the_estimate_towards_the_methods_disagreement(monk
     # the other fills it is measured against are the multi-marker candidates
     assert all(set(o) <= set(A.MULTI_METHODS) and set(p_) <= set(A.CANDIDATES)
                for p_, o in calls)
+
+
+@pytest.mark.parametrize("echo_rel", [1e-9, 0.0])
+def test_a_sibling_case_that_echoes_its_own_truth_is_left_out_of_the_estimate(monkeypatch,
+                                                                             echo_rel):
+    # markers 0 and 1 share a walk (1 = 0 + offset + a little noise), the others walk
+    # alone: pattern fills 1's long gap from 0, and 0's sibling case, whose window has 1
+    # filled so, gets 0 back exactly from 1 (an echo, RMSE 0); the estimate leaves it out
+    # and says so, the fill and the other cases stay as they are
+    rng = np.random.default_rng(3)
+    n = 400
+    walks = np.cumsum(rng.normal(size=(n, 5, 3)), axis=0) + 60.0 * np.arange(5)[:, None]
+    walks[:, 1] = walks[:, 0] + [8.0, 0.0, 0.0] + 0.05 * rng.normal(size=(n, 3))
+    p = walks.copy()
+    p[150:230, 1] = np.nan  # 0.8 s at 100 Hz: siblings, with the marker filled
+    monkeypatch.setattr(A, "ECHO_REL", echo_rel)
+    log = []
+    monkeypatch.setitem(A._ESTIMATORS, "median",
+                        lambda e: log.append(np.array(e)) or float(np.median(e)))
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("pattern",), jobs=1)
+    assert res.used == ["pattern"]
+    np.testing.assert_allclose(res.values, walks[150:230, 0] + [8.0, 0.0, 0.0], atol=0.5)
+    e_val = log[-1]
+    if echo_rel:
+        assert "1 sibling case left out" in res.estimate_how[0]
+        assert (e_val > 0.01).all()
+    else:
+        assert "left out" not in res.estimate_how[0]
+        assert (e_val < 1e-9).sum() == 1

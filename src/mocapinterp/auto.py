@@ -452,6 +452,20 @@ SIB_MASK = True
 #: the geometric mean raising or lowering: 83 / 85 % but 69 / 62 %; raising on every
 #: long gap: 79 / 79 % but 73 / 67 %. Fills are unchanged.
 UNCERTAIN_SPREAD = True
+#: a sibling case whose window has the marker as a candidate's real fill made it
+#: (SIB_WITH_FILL, EST_WITH_FILL) can get the sibling's own truth back: ``pattern``
+#: copies the shape of its donor into the marker, and when that donor is the sibling,
+#: ``pattern`` refills the sibling from the marker exactly (Walking_Hybrid_1_1's foot
+#: markers: RMSE 0.0 over 480 frames, beside 26 and 27 mm on the other siblings). Such
+#: an echo (an error at most ECHO_REL of the truth's RMS deviation from its mean) is
+#: not evidence of the fill's error: it is left out of the estimate (unless every case
+#: is one). It stays in the choice: there, refilling the case without the marker
+#: instead made Walking_Hybrid_1_1's 2 s fills 1.2-4 x worse. Measured (tenth
+#: session, estimates within x2 at 0.5 / 1 / 2 s): ten other trials (5 per trial and
+#: length) 80 / 80 / 80 -> 80 / 87 / 87 % (seed 1), 90 / 76 / 71 -> 92 / 76 / 78 %
+#: (seed 2); the seven gait trials unchanged (94 / 90 / 79 %, 95 / 86 / 82 %: their
+#: echoed gaps are off on the other siblings too). Fills are unchanged.
+ECHO_REL = 1e-9
 #: gaps of EST_SIBLINGS_S seconds or more validated on the marker's own cases only (no
 #: siblings in the choice) also take their estimate from up to EST_SIBLINGS siblings,
 #: filled with the chosen method alone: a sibling hidden over the real gap's frames
@@ -547,6 +561,20 @@ def _distance_bound(ref, fill: np.ndarray) -> float:
     d = np.linalg.norm(fill[:, None, :] - donors, axis=2)
     excess = float(np.mean((d - mean) ** 2) - np.mean(sd**2))
     return float(np.sqrt(PLAUSIBLE_FACTOR**2 * max(excess, 0.0)))
+
+
+def _echo(err: float, truth: np.ndarray) -> bool:
+    """Whether a sibling case's error ``err`` is an echo of its hidden ``truth`` (see
+    ``ECHO_REL``): at most ECHO_REL of the truth's own RMS deviation from its mean.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> truth = np.stack([np.linspace(0, 100, 50)] * 3, 1)
+    >>> _echo(0.0, truth), _echo(1e-3, truth)
+    (True, False)
+    """
+    return bool(ECHO_REL) and err <= ECHO_REL * _rmse(truth, truth.mean(axis=0))
 
 
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
@@ -714,6 +742,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         vl = [vlen] * n_own + [length] * len(sib)
         # validation: every candidate on every validation gap
         errs = np.full((len(cases), len(cset)), np.inf)
+        echo = np.zeros((len(cases), len(cset)), bool)  # see ECHO_REL
         fills: list[list[np.ndarray | None]] = []
         truths = []
         # shorter validation gaps than the real one: each candidate's errors are scaled
@@ -778,6 +807,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 v = np.asarray(r.values)
                 if r.reasons[0] is None and np.isfinite(v).all():
                     errs[j, c_i] = _rmse(v, truth)
+                    echo[j, c_i] = w_c is not w and c not in WIDE and _echo(errs[j, c_i], truth)
                     row.append(v)
                 else:
                     row.append(None)
@@ -861,6 +891,10 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             continue
         out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
         e_val = raw[best]  # the validation errors themselves (the bound is for choosing)
+        fed_back = echo[:, [cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
+        n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
+        if n_echo:
+            e_val = e_val[~fed_back]
         n_est_sib = 0
         if (EST_SIBLINGS and len(sib) == 0 and siblings
                 and length >= round(EST_SIBLINGS_S * rate)):
@@ -881,7 +915,11 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                                      else None)), rate, labels)[0]
                       for p_ in names[best].split("+")]
                 if all(f_ is not None for f_ in fk):
-                    extra.append(_rmse(np.mean(fk, axis=0), points[s:e, int(k)]))
+                    err_k = _rmse(np.mean(fk, axis=0), points[s:e, int(k)])
+                    if EST_WITH_FILL and _echo(err_k, points[s:e, int(k)]):
+                        n_echo += 1
+                    else:
+                        extra.append(err_k)
             if extra:
                 e_val = np.concatenate([e_val, extra])
                 n_est_sib = len(extra)
@@ -891,6 +929,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         if prior and best == int(np.flatnonzero(np.isfinite(score))[0]):
             note += ("; long gap on weak or unrepresentative validation: the first "
                      "candidate kept, estimate likely pessimistic")
+        if n_echo:
+            note += (f"; {n_echo} sibling case{'s' if n_echo > 1 else ''} left out: the "
+                     "sibling's own truth came back through the marker's fill")
         seen_out = int(valid_all[:, m].sum())
         if seen_out < length:
             # (measured: Walking_Hybrid_1_1's 2 s gaps, the marker seen 36-184 frames of
