@@ -500,7 +500,7 @@ def test_a_sibling_case_that_echoes_its_own_truth_is_left_out_of_the_estimate(mo
     # markers 0 and 1 share a walk (1 = 0 + offset + a little noise), the others walk
     # alone: pattern fills 1's long gap from 0, and 0's sibling case, whose window has 1
     # filled so, gets 0 back exactly from 1 (an echo, RMSE 0); the estimate leaves it out
-    # and says so, the fill and the other cases stay as they are
+    # and says so (with the option off, the echo is among the estimate's cases)
     rng = np.random.default_rng(3)
     n = 400
     walks = np.cumsum(rng.normal(size=(n, 5, 3)), axis=0) + 60.0 * np.arange(5)[:, None]

@@ -792,7 +792,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                 if not alive[c_i]:
                     row.append(None)
                     continue
-                w_c, gap_c = w, case_gap
+                w_c, gap_c, filled = w, case_gap, False
                 if c in WIDE:
                     with_donors = c in _WIDE_DONORS
                     if with_donors not in wide:
@@ -801,13 +801,13 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                             mk, sv, n_v, rate, with_donors)
                     w_c, gap_c = wide[with_donors]
                 elif with_fill and j >= n_own and real_fill.get(c) is not None:
-                    w_c = w.copy()
+                    w_c, filled = w.copy(), True
                     w_c[g0:g0 + n_v, m] = real_fill[c]
                 r = funcs[c](w_c, gap_c, rate=rate, labels=labels)
                 v = np.asarray(r.values)
                 if r.reasons[0] is None and np.isfinite(v).all():
                     errs[j, c_i] = _rmse(v, truth)
-                    echo[j, c_i] = w_c is not w and c not in WIDE and _echo(errs[j, c_i], truth)
+                    echo[j, c_i] = filled and _echo(errs[j, c_i], truth)
                     row.append(v)
                 else:
                     row.append(None)
