@@ -29,6 +29,7 @@ Every method reproduces a straight constant-speed line exactly.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -409,6 +410,34 @@ def _penalty_banded(n: int, lam: float) -> np.ndarray:
     return ab * lam
 
 
+@functools.lru_cache(maxsize=256)
+def _gcv_basis(tc_bytes: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`gcv_smooth` needs of the observed frames' pattern alone (compact frame
+    numbers ``tc`` from 0, as bytes of int64): the unobserved frames ``un``, the map
+    ``elim`` from the observed samples to them (``z_u = -elim z_t``), and the
+    eigendecomposition ``kap, vec`` of the penalty with the unobserved frames eliminated.
+    Cached, read-only: gaps of one length with full windows on both sides (a gap and its
+    validation gaps in ``auto``) share one pattern."""
+    tc = np.frombuffer(tc_bytes, np.int64)
+    nc = int(tc[-1]) + 1
+    # the hat matrix on the observed samples is (I + lam K)^-1, K the penalty with the
+    # unobserved frames eliminated (a Schur complement); one eigendecomposition of K
+    # gives the fit and its trace for every lambda
+    d = np.diff(np.eye(nc), 2, axis=0)
+    pen = d.T @ d
+    un = np.setdiff1d(np.arange(nc), tc)
+    k = pen[np.ix_(tc, tc)]
+    elim = np.zeros((0, tc.size))
+    if un.size:
+        elim = np.linalg.solve(pen[np.ix_(un, un)], pen[np.ix_(un, tc)])
+        k = k - pen[np.ix_(tc, un)] @ elim
+    kap, vec = np.linalg.eigh((k + k.T) / 2)
+    kap = np.maximum(kap, 0.0)
+    for a in (un, elim, kap, vec):
+        a.setflags(write=False)
+    return un, elim, kap, vec
+
+
 def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray, *, banded: bool = False
                ) -> np.ndarray:
     """Discrete cubic smoothing spline through samples ``y`` at integer frames ``t``, at ``tg``.
@@ -435,19 +464,7 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray, *, banded: bool = F
     # lambda by GCV on a compact version (gaps longer than 20 frames shortened)
     steps = np.diff(t)
     tc = np.concatenate([[0], np.cumsum(np.minimum(steps, 21))])
-    nc = int(tc[-1]) + 1
-    # the hat matrix on the observed samples is (I + lam K)^-1, K the penalty with the
-    # unobserved frames eliminated (a Schur complement); one eigendecomposition of K
-    # gives the fit and its trace for every lambda
-    d = np.diff(np.eye(nc), 2, axis=0)
-    pen = d.T @ d
-    un = np.setdiff1d(np.arange(nc), tc)
-    k = pen[np.ix_(tc, tc)]
-    if un.size:
-        elim = np.linalg.solve(pen[np.ix_(un, un)], pen[np.ix_(un, tc)])
-        k = k - pen[np.ix_(tc, un)] @ elim
-    kap, vec = np.linalg.eigh((k + k.T) / 2)
-    kap = np.maximum(kap, 0.0)
+    un, elim, kap, vec = _gcv_basis(tc.tobytes())
     f = 1.0 / (1.0 + _GCV_LAMBDAS[:, None] * kap[None, :])  # G x m shrink factors
     c = vec.T @ y  # m x 3
     rss = (((1.0 - f) ** 2) @ (c**2))  # G x 3
