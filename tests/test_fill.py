@@ -60,7 +60,10 @@ def test_markers_selects_and_validates():
     ({"method": "linear", "max_gap": 0}, "max_gap must be at least 1"),
     ({"method": "linear", "max_gap": 2.5}, "max_gap must be an integer"),
     ({"method": "linear", "max_error": -1}, "max_error must be a finite number greater than 0"),
-    ({"method": "linear", "extrapolate": True}, "cannot extrapolate"),
+    ({"method": "linear", "extrapolate": True}, "uses one marker and cannot extrapolate"),
+    ({"method": "xpred", "extrapolate": True},
+     "'xpred' fills interior gaps only and cannot extrapolate leading or trailing gaps; "
+     "methods that can: auto, lpca, pattern, pca, rigid$"),
 ])
 def test_refusals(kwargs, message):
     with pytest.raises(ValueError, match=message):

@@ -19,7 +19,7 @@ from mocapinterp.multi import (
     fill_xpred,
     kabsch,
 )
-from mocapinterp.multi._core import choose_donors
+from mocapinterp.multi._core import INTERIOR_ONLY, choose_donors
 
 
 def rotations(angles: np.ndarray, axis: np.ndarray) -> np.ndarray:
@@ -349,8 +349,13 @@ def test_xpred_recovers_a_straight_constant_speed_line(v, start, length):
     np.testing.assert_allclose(res.values, truth, atol=1e-6 * (1 + np.abs(truth).max()))
 
 
-def test_xpred_leaves_edge_gaps():
+@pytest.mark.parametrize(("method", "edge", "word"), [
+    ("xpred", slice(0, 10), "leading"), ("xpred", slice(-10, None), "trailing"),
+    ("lpred", slice(0, 10), "leading"), ("lpred", slice(-10, None), "trailing"),
+])
+def test_interior_only_methods_leave_edge_gaps_and_say_so(method, edge, word):
     p = shared_motion()
-    p[:10, 0] = np.nan
-    res = fill_xpred(p, find_gaps(p), rate=100.0)
-    assert res.reasons[0] and np.isnan(res.values).all()
+    p[edge, 0] = np.nan
+    res = MULTI_METHODS[method][0](p, find_gaps(p), rate=100.0)
+    assert res.reasons[0] == f"{word} gap: {method} fills interior gaps only"
+    assert np.isnan(res.values).all() and method in INTERIOR_ONLY

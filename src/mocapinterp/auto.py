@@ -75,7 +75,7 @@ import numpy as np
 from .gaps import GapSet
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
-from .multi._core import computed_points, nearest_candidates
+from .multi._core import INTERIOR_ONLY, computed_points, nearest_candidates
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
            "validation_starts"]
@@ -689,7 +689,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
-        cset = [c for c in cands if (kind == "interior" or c in multi)
+        cset = [c for c in cands if (kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
                 and (candidates is not None or _tried(c, length, rate))]
         if not cset:
             reasons.append(f"{kind} gap: no candidate that uses other markers")

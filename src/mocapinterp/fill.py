@@ -63,6 +63,7 @@ class _Method:
     func: Filler
     multi_marker: bool
     description: str
+    extrapolates: bool
 
 
 _REGISTRY: dict[str, _Method] = {}
@@ -72,7 +73,8 @@ COMPUTED_REASON = ("computed point (a model output the file lists under POINT): 
                    "recompute it from the filled markers")
 
 
-def register_filler(name: str, func: Filler, *, multi_marker: bool, description: str) -> None:
+def register_filler(name: str, func: Filler, *, multi_marker: bool, description: str,
+                    extrapolates: bool | None = None) -> None:
     """Make ``func`` available as ``fill(..., method=name)`` and ``fill --method name``.
 
     Parameters
@@ -86,8 +88,12 @@ def register_filler(name: str, func: Filler, *, multi_marker: bool, description:
         leading/trailing gaps).
     description : str
         One line for ``--help`` and the docs.
+    extrapolates : bool, optional
+        Whether it fills leading/trailing gaps (``extrapolate=True``); default: as
+        ``multi_marker``. False for a multi-marker method that fills interior gaps only.
     """
-    _REGISTRY[name] = _Method(func, multi_marker, description)
+    _REGISTRY[name] = _Method(func, multi_marker, description,
+                              multi_marker if extrapolates is None else extrapolates)
 
 
 def _load_methods() -> None:
@@ -209,11 +215,12 @@ def fill(
     max_error = check_positive_float("max_error", max_error, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
-    if extrapolate and not spec.multi_marker:
-        multi = [k for k, v in sorted(_REGISTRY.items()) if v.multi_marker]
+    if extrapolate and not spec.extrapolates:
+        can = [k for k, v in sorted(_REGISTRY.items()) if v.extrapolates]
+        what = ("fills interior gaps only" if spec.multi_marker else "uses one marker")
         raise ValueError(
-            f"method {method!r} uses one marker and cannot extrapolate leading or trailing gaps; "
-            f"methods that can: {', '.join(multi) or '(none built)'}"
+            f"method {method!r} {what} and cannot extrapolate leading or trailing gaps; "
+            f"methods that can: {', '.join(can) or '(none built)'}"
         )
 
     gaps = find_gaps(trial.points)

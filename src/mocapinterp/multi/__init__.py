@@ -2,6 +2,7 @@
 :mod:`._core`."""
 
 from ._core import (
+    INTERIOR_ONLY,
     MULTI_METHODS,
     fill_lpca,
     fill_lpred,
@@ -22,7 +23,8 @@ def _register() -> None:
     except ImportError:  # pragma: no cover - fill.py not there
         return
     for name, (func, desc) in MULTI_METHODS.items():
-        register_filler(name, func, multi_marker=True, description=desc)
+        register_filler(name, func, multi_marker=True, description=desc,
+                        extrapolates=name not in INTERIOR_ONLY)
 
 
 _register()

@@ -57,9 +57,9 @@ from ..interp._single import (
     whole_windows,
 )
 
-__all__ = ["COMPUTED_REL", "MULTI_METHODS", "computed_points", "distance_spread", "fill_lpca",
-           "fill_lpred", "fill_pca", "fill_pattern", "fill_rigid", "fill_xpred", "kabsch",
-           "lpred_bounds", "rigid_donors"]
+__all__ = ["COMPUTED_REL", "INTERIOR_ONLY", "MULTI_METHODS", "computed_points",
+           "distance_spread", "fill_lpca", "fill_lpred", "fill_pca", "fill_pattern",
+           "fill_rigid", "fill_xpred", "kabsch", "lpred_bounds", "rigid_donors"]
 
 
 # --------------------------------------------------------------------------------------
@@ -439,6 +439,19 @@ def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
     return best if best.size >= 3 else np.zeros(0, np.int64)
 
 
+#: multi-marker methods that fill interior gaps only (they learn from the marker's
+#: samples on both sides of the gap)
+INTERIOR_ONLY = ("lpred", "xpred")
+
+
+def _interior_only(method: str, gs: int, ge: int, n: int) -> tuple[None, str] | None:
+    """Why ``method`` (one of INTERIOR_ONLY) leaves the gap ``[gs, ge)`` of a window of
+    ``n`` frames: a leading or trailing gap; None for an interior one."""
+    if gs > 0 and ge < n:
+        return None
+    return None, f"{'leading' if gs == 0 else 'trailing'} gap: {method} fills interior gaps only"
+
+
 def _no_cluster(method: str) -> tuple[None, str]:
     """Why ``method`` (rigid, lpca, lpred) cannot fill: fewer than 3 rigid donors."""
     return None, (f"{method} needs 3 donor markers visible throughout the gap and with "
@@ -800,6 +813,9 @@ def lpred_bounds(n_frames: int, start: int, stop: int, rate: float) -> tuple[int
 
 
 def _lpred_one(w, vis, m, gs, ge, rate, n_donors: int = 4):
+    edge = _interior_only("lpred", gs, ge, w.shape[0])
+    if edge:
+        return edge
     best = rigid_donors(w, vis, m, gs, ge, n_donors)
     if best.size < 3:
         return _no_cluster("lpred")
@@ -873,6 +889,9 @@ XPRED_EXAMPLES = 2
 
 def _xpred_one(w, vis, m, gs, ge, rate):
     n, length = w.shape[0], ge - gs
+    edge = _interior_only("xpred", gs, ge, n)
+    if edge:
+        return edge
     before, after = side_run(~np.isnan(w[:, m]).any(axis=1), gs, ge, LINPRED_SIDE)
     k = min(before.size, after.size)
     if k >= LINPRED_MIN_SIDE:
