@@ -217,7 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-error", type=float, metavar="MM",
                    help="leave gaps whose estimated RMSE is larger")
     s.add_argument("--extrapolate", action="store_true",
-                   help="also fill leading/trailing gaps (multi-marker methods but lpred, xpred)")
+                   help="also fill leading/trailing gaps (methods that use other markers, except "
+                        "lpred and xpred)")
     s.add_argument("--report", metavar="R.json", help="write one JSON record per gap")
     s.add_argument("--plot", metavar="P.png", help="picture of what was filled")
     s.add_argument("--force", action="store_true", help="replace existing outputs")
