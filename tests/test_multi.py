@@ -216,6 +216,27 @@ def test_kabsch_recovers_any_rotation(angle, axis, n):
     np.testing.assert_allclose((a - ca) @ rot.T + cb, a @ r.T + [1.0, 2.0, 3.0], atol=1e-9)
 
 
+def _svd_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The textbook least-squares proper rotation (SVD with the determinant correction),
+    to check the quaternion solution against."""
+    u, _s, vt = np.linalg.svd((a - a.mean(axis=0)).T @ (b - b.mean(axis=0)))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-3.1, 3.1), st.lists(st.floats(-1, 1), min_size=3, max_size=3),
+       st.integers(3, 8), st.floats(0.0, 0.5), st.integers(0, 10_000))
+def test_kabsch_is_the_least_squares_rotation_for_noisy_sets(angle, axis, n, noise, seed):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, 3)) * 50.0 + 400.0  # far from the origin, as markers are
+    r = rotations(np.array([angle]), np.asarray(axis) + [0.0, 0.0, 1.5])[0]
+    b = (a @ r.T + [900.0, -300.0, 1000.0])[None] + rng.normal(size=(4, n, 3)) * 50.0 * noise
+    rot, _ca, _cb = kabsch(a, b)
+    for t in range(4):
+        np.testing.assert_allclose(rot[t], _svd_rotation(a, b[t]), atol=1e-9)
+
+
 def _residual_case(residual: np.ndarray, gs: int, ge: int):
     """A window where the reconstruction is zero and the marker is ``residual``."""
     w = residual[:, None, :].copy()
