@@ -58,6 +58,30 @@ def test_validation_starts_are_valid_and_disjoint_either_way(seed, length, k, ma
     assert all(abs(a - b) >= length for i, a in enumerate(starts) for b in starts[i + 1:])
 
 
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 10_000), length=st.integers(1, 60), k=st.integers(1, 6),
+       margin=st.integers(1, 8), span=st.sampled_from([0, 20, 200, 700]),
+       alike=st.booleans(), holes=st.sampled_from([0.01, 0.2, 0.6, 0.97]),
+       where=st.floats(0.0, 1.0))
+def test_validation_starts_searched_near_the_gap_equal_the_whole_search(
+        seed, length, k, margin, span, alike, holes, where):
+    # long trajectories (the search near the gap is a shortcut), sparse or dense
+    # visibility, gaps near either end: the picks must be exactly the whole search's
+    rng = np.random.default_rng(seed)
+    n = 4000
+    v = rng.random(n) > holes
+    v[(rng.integers(0, n, 3)[:, None] + np.arange(400)) % n] = False  # long holes too
+    start = int(margin + 1 + where * (n - length - 2 * margin - 2))
+    v[start - margin:start] = True
+    v[start + length:start + length + margin] = True
+    v[start:start + length] = False
+    y = np.cumsum(rng.normal(size=(n, 3)), axis=0)
+    like = y if alike else None
+    got = A.validation_starts(v, start, start + length, k, margin=margin, like=like, span=span)
+    whole = A._starts_within(v, start, start + length, k, length, margin, like, span, 0, n)
+    assert got.tolist() == whole.tolist()
+
+
 def test_validation_starts_none_when_no_room():
     v = np.zeros(50, bool)
     v[:10] = True

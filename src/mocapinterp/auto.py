@@ -179,29 +179,61 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
     """
     n = valid.size
     length = int(stop - start if length is None else length)
-    width = length + 2 * margin
-    if width > n:
+    if length + 2 * margin > n:
         return np.zeros(0, np.int64)
-    c = np.concatenate([[0], np.cumsum(valid.astype(np.int64))])
-    ok = np.flatnonzero((c[width:] - c[:-width]) == width) + margin
+    args = (valid, start, stop, k, length, margin, like, span)
+    # first only near the gap (the whole trajectory is long; the picks are near): exact
+    # when every candidate the choice looked at is nearer than what the search covered
+    reach = max(2 * span, _STARTS_REACH) + length + 2 * margin
+    lo, hi = max(0, start - reach), min(n, stop + reach)
+    if lo > 0 or hi < n:
+        picked = _starts_within(*args, lo, hi)
+        if picked is not None:
+            return picked
+    return _starts_within(*args, 0, n)
+
+
+#: frames on each side of a gap that ``validation_starts`` searches first
+_STARTS_REACH = 600
+
+
+def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
+    """``validation_starts`` over the candidates inside frames ``[lo, hi)``, or None if
+    the result could differ from a search of the whole trajectory."""
+    n = valid.size
+    width = length + 2 * margin
+    # candidates at most this far from the gap are all inside [lo, hi) (n: all of them)
+    complete = min(start - lo - width if lo > 0 else n, hi - stop - width if hi < n else n)
+    c = np.concatenate([[0], np.cumsum(valid[lo:hi].astype(np.int64))])
+    ok = np.flatnonzero((c[width:] - c[:-width]) == width) + margin + lo
     if ok.size == 0:
-        return ok
+        return ok if complete >= n else None
     dist = np.where(ok < start, start - (ok + length), ok - stop)
     order = np.argsort(dist, kind="stable")
     if (like is not None and start >= margin and stop + margin <= n
             and valid[start - margin:start].all() and valid[stop:stop + margin].all()):
+        if span > complete:
+            return None
         inside = order[dist[order] <= span]
-        pool = inside if inside.size >= k else order[: max(20 * k, 50)]
+        if inside.size >= k:
+            pool = inside
+        else:
+            pool = order[: max(20 * k, 50)]
+            if (pool.size < max(20 * k, 50) and complete < n) or dist[pool[-1]] > complete:
+                return None
         sides = np.concatenate([np.arange(-margin, 0), np.arange(length, length + margin)])
 
         def neighbours(at: np.ndarray) -> np.ndarray:
             ref = 0.5 * (like[at - 1] + like[at + length])
-            return (like[at[:, None] + sides] - ref[:, None]).reshape(at.size, -1)
+            return (np.take(like, at[:, None] + sides, axis=0) - ref[:, None]).reshape(at.size, -1)
 
         d2 = ((neighbours(ok[pool]) - neighbours(np.array([start]))) ** 2).sum(axis=1)
         order = pool[np.argsort(d2, kind="stable")]
+        whole = True  # the pool is the whole search's
     else:
-        order = order[: max(50 * k, 200)]
+        cap = max(50 * k, 200)
+        order = order[:cap]
+        whole = order.size == cap or complete >= n
     picked: list[int] = []
     for idx in order:
         s = int(ok[idx])
@@ -209,6 +241,13 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
             picked.append(s)
             if len(picked) == k:
                 break
+    if not whole:
+        # the whole search could have more candidates after these: the same picks only
+        # if k were found among candidates it would have ranked first
+        if len(picked) < k or dist[idx] > complete:
+            return None
+    elif like is None and dist[order[-1] if len(picked) < k else idx] > complete:
+        return None
     return np.array(picked, np.int64)
 
 
@@ -356,7 +395,7 @@ def _wide_case(points, miss_real, m, sv, length, rate, donors=False, fill=None):
                                   exclude=miss_real.any(axis=0))
         if fill is not None and fill[0] not in keep:  # missing over the gap, so left out
             keep = np.append(keep, fill[0])
-    y = points[a:b, keep]  # fancy indexing: a copy
+    y = np.take(points[a:b], keep, axis=1)  # a copy (take: faster than fancy indexing)
     y[g0:g0 + length, 0] = np.nan
     if donors and fill is not None:
         y[g0:g0 + length, int(np.flatnonzero(keep == fill[0])[0])] = fill[1]

@@ -659,7 +659,9 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         if 3 * pos.size < 4 * 2 * k:
             return ("linpred: too little of the marker's own trajectory near the gap to "
                     f"learn from ({pos.size} whole windows of {span} frames)")
-        rows = np.swapaxes(z[pos[:, None] + np.arange(span)], 1, 2).reshape(-1, span)
+        # (np.take: 3-4 x faster than fancy indexing for this index array)
+        rows = np.swapaxes(np.take(z, pos[:, None] + np.arange(span), axis=0), 1, 2
+                           ).reshape(-1, span)
         ref = 0.5 * (rows[:, k - 1] + rows[:, k + length])[:, None]
         x = np.concatenate([rows[:, :k], rows[:, k + length:]], axis=1) - ref
         nb = np.concatenate([col[s - k:s], col[e:e + k]])  # 2k x 3

@@ -410,7 +410,7 @@ def _nearest_subset(w, m, gs, ge):
     """The window of :func:`nearest_candidates`, their visibility, and ``m``'s index
     there. Visibility is first looked at over the gap and its boundary samples only, so
     a window of many markers is scanned once for the few that can be donors."""
-    sub = w[:, nearest_candidates(w, m, gs, ge)]
+    sub = np.take(w, nearest_candidates(w, m, gs, ge), axis=1)  # (faster than w[:, idx])
     return sub, ~np.isnan(sub).any(axis=2), 0
 
 
@@ -1024,8 +1024,10 @@ def _xpred_one(w, vis, m, gs, ge, rate):
             # (window, axis)
             sub = w[:, cols]
             fr = np.concatenate([pos, [gs - k]])[:, None] + np.arange(span)
-            zm = sub[fr, 0]  # P x span x 3
-            zd = sub[fr[:, k - pad:k + length + pad], 1:]  # P x (L + 2 pad) x D x 3
+            # (np.take: 3-4 x faster than fancy indexing for these index arrays)
+            zm = np.take(sub[:, 0], fr, axis=0)  # P x span x 3
+            # P x (L + 2 pad) x D x 3
+            zd = np.take(sub[:, 1:], fr[:, k - pad:k + length + pad], axis=0)
             zm = zm - 0.5 * (zm[:, k - 1] + zm[:, k + length])[:, None]
             zd = zd - 0.5 * (zd[:, pad - 1] + zd[:, pad + length])[:, None]
             rows = zm.shape[0] * 3
