@@ -297,9 +297,17 @@ def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
     dist[~np.isfinite(dist)] = np.inf
     order = idx[np.argsort(dist, kind="stable")]
     need = max(keep * train.sum(), min(min_rows, train.sum()))
-    rows = train.copy()
-    chosen = []
-    for j in order:
+    # the nearest that keep enough frames together are taken at once (one cumulative
+    # AND); from the first that would not, one at a time
+    cap = order.size if max_donors is None else min(max_donors, order.size)
+    together = np.logical_and.accumulate(vis[:, order[:cap]] & train[:, None], axis=1)
+    short = np.flatnonzero(together.sum(axis=0) < need)
+    first = int(short[0]) if short.size else cap
+    chosen = order[:first].tolist()
+    rows = together[:, first - 1].copy() if first else train.copy()
+    if first == cap:
+        return np.array(chosen, np.int64), rows
+    for j in order[first + 1:]:  # order[first] is skipped
         new = rows & vis[:, j]
         if new.sum() >= need:
             rows = new
@@ -675,8 +683,9 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     scale = max(float(median0(dist)), 1e-9)
     wt = (scale / np.maximum(dist, 1e-3 * scale)) ** power
     flat = xr.reshape(xr.shape[0], -1)
-    mu = flat[tr].mean(axis=0)
-    sd = flat[tr].std(axis=0)
+    flat_tr = flat[tr]
+    mu = flat_tr.mean(axis=0)
+    sd = flat_tr.std(axis=0)
     sd = np.where(sd > 1e-9 * max(float(sd.max()), 1e-12), sd, np.inf)
     z = (flat - mu) / sd * np.repeat(wt, 3)[None, :]
     # the principal axes from the eigendecomposition of the (3 D x 3 D) scatter matrix,
