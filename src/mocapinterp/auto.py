@@ -223,9 +223,12 @@ def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
                 return None
         sides = np.concatenate([np.arange(-margin, 0), np.arange(length, length + margin)])
 
+        near = np.ascontiguousarray(like[lo:hi])  # (np.take copies a strided array whole)
+
         def neighbours(at: np.ndarray) -> np.ndarray:
-            ref = 0.5 * (like[at - 1] + like[at + length])
-            return (np.take(like, at[:, None] + sides, axis=0) - ref[:, None]).reshape(at.size, -1)
+            at = at - lo
+            ref = 0.5 * (near[at - 1] + near[at + length])
+            return (np.take(near, at[:, None] + sides, axis=0) - ref[:, None]).reshape(at.size, -1)
 
         d2 = ((neighbours(ok[pool]) - neighbours(np.array([start]))) ** 2).sum(axis=1)
         order = pool[np.argsort(d2, kind="stable")]
