@@ -72,7 +72,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
-from .gaps import GapSet
+from .gaps import GapSet, missing3
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
 from .multi._core import INTERIOR_ONLY, computed_points, nearest_candidates
@@ -376,7 +376,7 @@ def _sibling_window(points, m, k, s, e, kind, rate):
     w, g0 = _validation_window(points, np.zeros((e - s, points.shape[1]), bool), k, s, e,
                                s, kind, rate)
     if SIB_MASK:
-        w[np.isnan(w[:, m]).any(axis=1), k] = np.nan
+        w[missing3(w[:, m]), k] = np.nan
     return w, g0
 
 
@@ -718,7 +718,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
     est = np.full(len(gaps), np.nan)
     how: list[str | None] = []
     used: list[str | None] = []
-    valid_all = ~np.isnan(points).any(axis=2)
+    valid_all = ~missing3(points)
     # where a hidden truth may lie (validation gaps, siblings): measured samples only
     truth_ok = valid_all if measured is None else valid_all & np.asarray(measured, bool)
     kinds = gaps.kind

@@ -121,6 +121,20 @@ class GapSet:
         return frames, self.marker[gap], gap
 
 
+def missing3(v: np.ndarray) -> np.ndarray:
+    """Whether any coordinate is NaN, over the last axis of ``(..., 3)`` arrays: the same as
+    ``numpy.isnan(v).any(axis=-1)``, an order of magnitude faster for the small windows
+    the fillers scan (a reduction over an axis of 3 is slow in numpy).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> missing3(np.array([[0.0, np.nan, 1.0], [1.0, 2.0, 3.0]])).tolist()
+    [True, False]
+    """
+    return np.isnan(v[..., 0]) | np.isnan(v[..., 1]) | np.isnan(v[..., 2])
+
+
 def find_gaps(points_or_mask: np.ndarray) -> GapSet:
     """Find every gap of every marker.
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..gaps import GapSet
+from ..gaps import GapSet, missing3
 
 __all__ = [
     "SINGLE_METHODS",
@@ -175,7 +175,7 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
             m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
             lo, hi = max(0, s - width), min(points.shape[0], e + width)
             valid = np.zeros(points.shape[0], bool)  # only the frames side_run looks at
-            valid[lo:hi] = ~np.isnan(points[lo:hi, m]).any(axis=1)
+            valid[lo:hi] = ~missing3(points[lo:hi, m])
             before, after = side_run(valid, s, e, width)
             if before.size < need:
                 reason = f"needs {need} valid samples before the gap, has {before.size}"
@@ -647,7 +647,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         k = min(int((t < s).sum()), int((t >= e).sum()))
         a, b = linpred_bounds(n, s, e, rate)
         z = col[a:b]
-        seen = np.concatenate([[0], np.cumsum(~np.isnan(z).any(axis=1))])
+        seen = np.concatenate([[0], np.cumsum(~missing3(z))])
         # fewer neighbours where the marker shows too few whole windows of 2k + L frames
         # (at least 4 examples per weight)
         while True:

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..gaps import GapSet
+from ..gaps import GapSet, missing3
 from ..interp._single import (
     LINPRED_MIN_SIDE,
     LINPRED_SIDE,
@@ -398,7 +398,7 @@ def nearest_candidates(w: np.ndarray, m: int, gs: int, ge: int,
     where ``exclude`` is True are left out."""
     n = w.shape[0]
     lo, hi = max(gs - 1, 0), min(ge + 1, n)
-    near = ~np.isnan(w[lo:hi]).any(axis=2)
+    near = ~missing3(w[lo:hi])
     cand = near.all(axis=0)
     cand[m] = False
     if exclude is not None:
@@ -419,7 +419,7 @@ def _nearest_subset(w, m, gs, ge):
     there. Visibility is first looked at over the gap and its boundary samples only, so
     a window of many markers is scanned once for the few that can be donors."""
     sub = np.take(w, nearest_candidates(w, m, gs, ge), axis=1)  # (faster than w[:, idx])
-    return sub, ~np.isnan(sub).any(axis=2), 0
+    return sub, ~missing3(sub), 0
 
 
 def _per_gap(points: np.ndarray, gaps: GapSet, rate: float, one,
@@ -1004,11 +1004,11 @@ def _xpred_one(w, vis, m, gs, ge, rate):
     edge = _interior_only("xpred", gs, ge, n)
     if edge:
         return edge
-    before, after = side_run(~np.isnan(w[:, m]).any(axis=1), gs, ge, LINPRED_SIDE)
+    before, after = side_run(~missing3(w[:, m]), gs, ge, LINPRED_SIDE)
     k = min(before.size, after.size)
     if k >= LINPRED_MIN_SIDE:
         span = 2 * k + length
-        cand = (~np.isnan(w[gs - k:ge + k]).any(axis=2)).all(axis=0)
+        cand = (~missing3(w[gs - k:ge + k])).all(axis=0)
         cand[m] = False
         idx = np.flatnonzero(cand)
         if idx.size > 1:  # nearest first: the farthest are dropped first
@@ -1017,7 +1017,7 @@ def _xpred_one(w, vis, m, gs, ge, rate):
         pad = XPRED_PAD
         # as many donors as the window shows whole examples for (XPRED_EXAMPLES per
         # weight, three axes an example each)
-        seen = ~np.isnan(w[:, np.concatenate([[m], idx])]).any(axis=2)
+        seen = ~missing3(w[:, np.concatenate([[m], idx])])
         for n_d in range(idx.size, 0, -1):
             cols = np.concatenate([[m], idx[:n_d]])
             pos = whole_windows(np.concatenate([[0], np.cumsum(seen[:, :n_d + 1].all(axis=1))]),
