@@ -62,15 +62,15 @@ def test_validation_starts_are_valid_and_disjoint_either_way(seed, length, k, ma
 @given(seed=st.integers(0, 10_000), length=st.integers(1, 60), k=st.integers(1, 6),
        margin=st.integers(1, 8), span=st.sampled_from([0, 20, 200, 700]),
        alike=st.booleans(), holes=st.sampled_from([0.01, 0.2, 0.6, 0.97]),
-       where=st.floats(0.0, 1.0))
+       where=st.floats(0.0, 1.0), n=st.sampled_from([150, 600, 4000]))
 def test_validation_starts_searched_near_the_gap_equal_the_whole_search(
-        seed, length, k, margin, span, alike, holes, where):
-    # long trajectories (the search near the gap is a shortcut), sparse or dense
-    # visibility, gaps near either end: the picks must be exactly the whole search's
+        seed, length, k, margin, span, alike, holes, where, n):
+    # long trajectories (the search near the gap is a shortcut) and short ones (shorter
+    # than the similarity span), sparse or dense visibility, gaps near either end: the
+    # picks must be exactly the whole search's
     rng = np.random.default_rng(seed)
-    n = 4000
     v = rng.random(n) > holes
-    v[(rng.integers(0, n, 3)[:, None] + np.arange(400)) % n] = False  # long holes too
+    v[(rng.integers(0, n, 3)[:, None] + np.arange(n // 10)) % n] = False  # long holes too
     start = int(margin + 1 + where * (n - length - 2 * margin - 2))
     v[start - margin:start] = True
     v[start + length:start + length + margin] = True
@@ -79,7 +79,7 @@ def test_validation_starts_searched_near_the_gap_equal_the_whole_search(
     like = y if alike else None
     got = A.validation_starts(v, start, start + length, k, margin=margin, like=like, span=span)
     whole = A._starts_within(v, start, start + length, k, length, margin, like, span, 0, n)
-    assert got.tolist() == whole.tolist()
+    assert whole is not None and got.tolist() == whole.tolist()
 
 
 def test_validation_starts_none_when_no_room():

@@ -202,8 +202,9 @@ def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
     the result could differ from a search of the whole trajectory."""
     n = valid.size
     width = length + 2 * margin
-    # candidates at most this far from the gap are all inside [lo, hi) (n: all of them)
-    complete = min(start - lo - width if lo > 0 else n, hi - stop - width if hi < n else n)
+    # candidates at most this far from the gap are all inside [lo, hi) (inf: all of them)
+    complete = min(start - lo - width if lo > 0 else np.inf,
+                   hi - stop - width if hi < n else np.inf)
     c = np.concatenate([[0], np.cumsum(valid[lo:hi].astype(np.int64))])
     ok = np.flatnonzero((c[width:] - c[:-width]) == width) + margin + lo
     if ok.size == 0:
