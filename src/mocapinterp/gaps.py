@@ -29,8 +29,7 @@ def missing_mask(points: np.ndarray) -> np.ndarray:
     points = np.asarray(points)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
-    # x + y + z is NaN when any coordinate is (a product with ones runs as one pass)
-    return np.isnan(points @ np.ones(3))
+    return missing3(points)
 
 
 @dataclass(frozen=True)
@@ -122,9 +121,14 @@ class GapSet:
 
 
 def missing3(v: np.ndarray) -> np.ndarray:
-    """Whether any coordinate is NaN, over the last axis of ``(..., 3)`` arrays: the same as
-    ``numpy.isnan(v).any(axis=-1)``, an order of magnitude faster for the small windows
-    the fillers scan (a reduction over an axis of 3 is slow in numpy).
+    """Whether any coordinate is NaN, over the last axis of ``(..., 3)`` arrays (as
+    :func:`missing_mask`, for any leading shape and without its checks: the fillers'
+    windows).
+
+    ``x + y + z`` is NaN when any coordinate is (and for a sample holding both +inf and
+    -inf, which is no measurement either). The sum as a product with ones runs as one
+    pass: 6-12 times faster than ``numpy.isnan(v).any(axis=-1)``, whose reduction over an
+    axis of 3 is slow.
 
     Examples
     --------
@@ -132,7 +136,7 @@ def missing3(v: np.ndarray) -> np.ndarray:
     >>> missing3(np.array([[0.0, np.nan, 1.0], [1.0, 2.0, 3.0]])).tolist()
     [True, False]
     """
-    return np.isnan(v[..., 0]) | np.isnan(v[..., 1]) | np.isnan(v[..., 2])
+    return np.isnan(v @ np.ones(3))
 
 
 def find_gaps(points_or_mask: np.ndarray) -> GapSet:

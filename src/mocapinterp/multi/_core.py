@@ -107,8 +107,7 @@ def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     rot, ok = _quaternion_rotations(s9, float((a0 * a0).sum())
                                     + np.einsum("...ij,...ij->...", b0, b0).reshape(-1))
     if not ok.all():
-        ht = np.swapaxes(h.reshape(-1, 3, 3)[~ok], -1, -2)
-        u, _s, vt = np.linalg.svd(np.swapaxes(ht, -1, -2))
+        u, _s, vt = np.linalg.svd(h.reshape(-1, 3, 3)[~ok])
         d = np.sign(_det3(np.matmul(u, vt)))
         d = np.where(d == 0, 1.0, d)
         vt[..., 2, :] *= d[..., None]
@@ -192,9 +191,9 @@ _QUAT_GAP = 1e-4
 
 
 def _quaternion_rotations(s9: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotations (frames x 3 x 3) from cross-covariances ``s9`` (9 x frames), with ``g``
-    the sum of both sets' squared distances to their centroids per frame (twice an upper
-    bound on the largest eigenvalue); and which frames are reliable."""
+    """Rotations (frames x 3 x 3) from cross-covariances ``s9`` (9 x frames), and which
+    frames are reliable. ``g`` is the sum of both point sets' squared distances to their
+    centroids, per frame: half of it bounds the largest eigenvalue from above."""
     t = _QT
     k = t["horn"] @ s9  # Horn's symmetric 4 x 4 matrix, 16 x frames
 
