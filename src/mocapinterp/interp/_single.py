@@ -472,12 +472,15 @@ def gcv_smooth(t: np.ndarray, y: np.ndarray, tg: np.ndarray, *, banded: bool = F
     tr = f.sum(axis=1)
     g = m * rss / np.maximum(m - tr, 1e-9)[:, None] ** 2
     best = np.argmin(g, axis=0)
-    if not banded and un.size and steps.max(initial=0) <= 21 and np.isin(tg - t0, un).all():
+    # where the wanted frames are among the unobserved ones (un is sorted)
+    at = np.minimum(np.searchsorted(un, tg - t0), max(un.size - 1, 0))
+    if (not banded and un.size and steps.max(initial=0) <= 21
+            and (un[at] == tg - t0).all()):
         # nothing was shortened: the compact problem is the full one. Its fit on the
         # observed frames is vec f vec' y, and the unobserved frames follow from it
         # (they minimise the penalty alone: z_u = -P_uu^-1 P_ut z_t)
         fit_t = vec @ (f[best].T * c)
-        return -elim[np.searchsorted(un, tg - t0)] @ fit_t
+        return -elim[at] @ fit_t
     # the full problem, one banded solve per coordinate
     n = int(t.max()) - t0 + 1
     wf = np.zeros(n)
@@ -564,8 +567,11 @@ def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | Non
         # inputs, against the nearest of the gap's three axes) weigh more
         dq = np.diff(q[:, :own], axis=1)
         dx = np.diff(x[:, :own], axis=1)
-        d2 = np.maximum((np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
-                         + np.einsum("ij,ij->i", dq, dq)[None]).min(axis=1), 0.0)
+        d2 = (np.einsum("ij,ij->i", dx, dx)[:, None] - 2.0 * dx @ dq.T
+              + np.einsum("ij,ij->i", dq, dq)[None])
+        # the nearest of the few axes, column by column (numpy's min over an axis of 3
+        # is slow)
+        d2 = np.maximum(functools.reduce(np.minimum, d2.T), 0.0)
         xw = x * similarity_weights(d2, LINPRED_SIMILARITY)[:, None]
     else:
         xw = x
