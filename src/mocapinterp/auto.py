@@ -202,13 +202,14 @@ def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
     the result could differ from a search of the whole trajectory."""
     n = valid.size
     width = length + 2 * margin
-    # candidates at most this far from the gap are all inside [lo, hi) (inf: all of them)
+    everything = lo == 0 and hi == n  # the whole search itself
+    # candidates at most this far from the gap are all inside [lo, hi)
     complete = min(start - lo - width if lo > 0 else np.inf,
                    hi - stop - width if hi < n else np.inf)
     c = np.concatenate([[0], np.cumsum(valid[lo:hi].astype(np.int64))])
     ok = np.flatnonzero((c[width:] - c[:-width]) == width) + margin + lo
     if ok.size == 0:
-        return ok if complete >= n else None
+        return ok if everything else None
     dist = np.where(ok < start, start - (ok + length), ok - stop)
     order = np.argsort(dist, kind="stable")
     if (like is not None and start >= margin and stop + margin <= n
@@ -220,7 +221,7 @@ def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
             pool = inside
         else:
             pool = order[: max(20 * k, 50)]
-            if (pool.size < max(20 * k, 50) and complete < n) or dist[pool[-1]] > complete:
+            if (pool.size < max(20 * k, 50) and not everything) or dist[pool[-1]] > complete:
                 return None
         sides = np.concatenate([np.arange(-margin, 0), np.arange(length, length + margin)])
 
@@ -237,7 +238,7 @@ def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
     else:
         cap = max(50 * k, 200)
         order = order[:cap]
-        whole = order.size == cap or complete >= n
+        whole = order.size == cap or everything
     picked: list[int] = []
     for idx in order:
         s = int(ok[idx])
@@ -571,7 +572,7 @@ def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -
             continue
         vals = _real_fills([c], cache, funcs, points, one, rate, labels, [])
         if vals is not None:
-            dist.append(float(np.sqrt(np.mean(np.sum((vals[0] - fill) ** 2, axis=1)))))
+            dist.append(_rmse(vals[0], fill))
     return min(dist, default=0.0)
 
 
