@@ -69,6 +69,37 @@ def test_rigid_with_donors_missing_during_the_gap():
     np.testing.assert_allclose(res.values, truth[100:150, 0], atol=1e-6)
 
 
+@pytest.mark.parametrize("fill", [fill_rigid, fill_lpca])
+def test_a_cluster_seen_with_the_marker_in_few_frames_still_fills_exactly(fill):
+    # the marker is seen in 60 frames outside a 200-frame gap, and its donors are missing
+    # in most of them (a short trial whose foot markers drop out together): none is
+    # seen in half of the marker's frames, but a rigid cluster needs only its shape at
+    # the gap's boundary samples, where every donor is seen
+    truth = rigid_cluster(n_markers=5)
+    p = truth.copy()
+    p[:50, 0] = np.nan
+    p[80:280, 0] = np.nan
+    p[:76, 1:] = np.nan   # the donors: seen with the marker in 4 frames before the gap
+    p[284:, 1:] = np.nan  # ... and 4 after
+    g = find_gaps(p)
+    res = fill(p, g.select((g.marker == 0) & (g.start == 80)), rate=100.0)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values, truth[80:280, 0], atol=1e-6)
+
+
+def test_rigid_donors_must_be_seen_with_the_marker():
+    # ... but in at least RIGID_MIN_SEEN frames, where their distances can be measured
+    truth = rigid_cluster(n_markers=5)
+    p = truth.copy()
+    p[:50, 0] = np.nan
+    p[80:280, 0] = np.nan
+    p[:79, 1:] = np.nan  # seen with the marker at the boundary samples only
+    p[281:, 1:] = np.nan
+    g = find_gaps(p)
+    res = fill_rigid(p, g.select((g.marker == 0) & (g.start == 80)), rate=100.0)
+    assert "3 donor" in res.reasons[0]
+
+
 def test_rigid_needs_three_donors():
     truth = rigid_cluster(n_markers=3)
     p = truth.copy()

@@ -523,24 +523,43 @@ def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners:
     return out
 
 
+#: a rigid cluster's donors must be seen with the marker (outside the gap) in this many
+#: frames, where their distances to it are measured. They are looked for first among
+#: the markers seen in half of the marker's frames; where fewer than three are (a
+#: marker seen briefly, beside donors missing where it is seen: Walking_Hybrid_1_1's
+#: feet, 2.8 s long, around 2 s gaps), among all that are seen with it this often. A
+#: rigid fill needs the cluster's shape at the gap's boundary samples only, where every
+#: donor is seen by definition. Measured (twelfth session, ``auto``): seven gait trials
+#: at 2 s, 9 of 180 gaps changed (all Walking_Hybrid_1_1's, 1.6-5.7 x better), estimates
+#: within x2 79 -> 81 % (seed 0), 82 -> 86 % (seed 1), 76 -> 78 % (seed 2), 0.05-1 s
+#: unchanged but for 1-2 gaps at 1 s; ten other trials unchanged (no gap affected)
+RIGID_MIN_SEEN = 3
+
+
 def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
                  n_donors: int = 4) -> np.ndarray:
     """The (up to ``n_donors``) donors whose distances to marker ``m`` vary least.
 
     Candidates are visible throughout the gap ``[gs, ge)`` and its boundary samples and in
     half of ``m``'s visible frames; the spread (standard deviation) of each one's distance
-    to ``m`` is measured where both are visible. Fewer than three: an empty array.
+    to ``m`` is measured where both are visible (in at least RIGID_MIN_SEEN frames). When
+    fewer than three candidates are seen in half of ``m``'s frames, every candidate seen
+    with ``m`` in RIGID_MIN_SEEN frames is ranked instead (see there). Fewer than three:
+    an empty array.
     """
-    donors, _rows = choose_donors(vis, m, gs, ge, min_cover=0.5)
-    if donors.size < 3:
-        return np.zeros(0, np.int64)
-    both = vis[:, m][:, None] & vis[:, donors]
-    both[gs:ge] = False
-    _mean, spread, cnt = distance_spread(w, m, donors, both)
-    spread[cnt < 3] = np.inf
-    order = np.argsort(spread, kind="stable")[:n_donors]
-    best = donors[order][np.isfinite(spread[order])]
-    return best if best.size >= 3 else np.zeros(0, np.int64)
+    for cover in (0.5, 0.0):
+        donors, _rows = choose_donors(vis, m, gs, ge, min_cover=cover)
+        if donors.size < 3:
+            continue
+        both = vis[:, m][:, None] & vis[:, donors]
+        both[gs:ge] = False
+        _mean, spread, cnt = distance_spread(w, m, donors, both)
+        spread[cnt < RIGID_MIN_SEEN] = np.inf
+        order = np.argsort(spread, kind="stable")[:n_donors]
+        best = donors[order][np.isfinite(spread[order])]
+        if best.size >= 3:
+            return best
+    return np.zeros(0, np.int64)
 
 
 #: multi-marker methods that fill interior gaps only (they learn from the marker's
