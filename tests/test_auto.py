@@ -183,6 +183,21 @@ def test_edge_gaps_use_only_multi_marker_methods():
     np.testing.assert_allclose(res.values[:40], truth[:40, 2], atol=1e-4)
 
 
+def test_a_short_edge_gap_tries_every_method_that_extrapolates():
+    # a 6-frame trailing gap where two of the cluster's markers drop out too: lpca and
+    # rigid have no cluster of three, and the length bounds that leave pca and pattern
+    # out of short interior gaps (lpca does what they do there) must not leave the gap
+    # unfilled
+    truth = cluster()
+    p = truth.copy()
+    p[394:, [0, 1, 3]] = np.nan
+    g = find_gaps(p)
+    res = A.fill_auto(p, g.select(g.marker == 3), rate=100.0)
+    assert res.reasons == [None]
+    assert set(res.used[0].split("+")) <= {"pca", "pattern"}
+    np.testing.assert_allclose(res.values, truth[394:, 3], atol=1e-4)
+
+
 def test_single_marker_only_candidates_leave_edge_gaps():
     p = cluster()
     p[:40, 2] = np.nan

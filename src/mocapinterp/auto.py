@@ -733,8 +733,11 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             how.append(None)
             used.append(None)
             continue
+        # (LENGTHS was measured on interior gaps; a leading or trailing gap, extrapolated
+        # on request, tries every candidate that extrapolates: where lpca has no cluster
+        # of three, pca and pattern may still fill a short one)
         cset = [c for c in cands if (kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
-                and (candidates is not None or _tried(c, length, rate))]
+                and (candidates is not None or kind != "interior" or _tried(c, length, rate))]
         if not cset:
             reasons.append(f"{kind} gap: no candidate that uses other markers")
             how.append(None)
