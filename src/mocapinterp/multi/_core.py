@@ -547,19 +547,18 @@ def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
     with ``m`` in RIGID_MIN_SEEN frames is ranked instead (see there). Fewer than three:
     an empty array.
     """
-    for cover in (0.5, 0.0):
-        donors, _rows = choose_donors(vis, m, gs, ge, min_cover=cover)
-        if donors.size < 3:
-            continue
-        both = vis[:, m][:, None] & vis[:, donors]
-        both[gs:ge] = False
-        _mean, spread, cnt = distance_spread(w, m, donors, both)
-        spread[cnt < RIGID_MIN_SEEN] = np.inf
-        order = np.argsort(spread, kind="stable")[:n_donors]
-        best = donors[order][np.isfinite(spread[order])]
-        if best.size >= 3:
-            return best
-    return np.zeros(0, np.int64)
+    donors, _rows = choose_donors(vis, m, gs, ge, min_cover=0.0)
+    both = vis[:, m][:, None] & vis[:, donors]
+    both[gs:ge] = False
+    _mean, spread, cnt = distance_spread(w, m, donors, both)
+    spread[cnt < RIGID_MIN_SEEN] = np.inf
+    # (cnt counts the marker's frames outside the gap where the donor is seen too)
+    half = np.isfinite(spread) & (cnt >= 0.5 * (vis[:, m].sum() - vis[gs:ge, m].sum()))
+    if half.sum() >= 3:
+        spread = np.where(half, spread, np.inf)
+    order = np.argsort(spread, kind="stable")[:n_donors]
+    best = donors[order][np.isfinite(spread[order])]
+    return best if best.size >= 3 else np.zeros(0, np.int64)
 
 
 #: multi-marker methods that fill interior gaps only (they learn from the marker's
