@@ -69,35 +69,35 @@ def test_rigid_with_donors_missing_during_the_gap():
     np.testing.assert_allclose(res.values, truth[100:150, 0], atol=1e-6)
 
 
-@pytest.mark.parametrize("fill", [fill_rigid, fill_lpca])
-def test_a_cluster_seen_with_the_marker_in_few_frames_still_fills_exactly(fill):
-    # the marker is seen in 60 frames outside a 200-frame gap, and its donors are missing
-    # in most of them (a short trial whose foot markers drop out together): none is
-    # seen in half of the marker's frames, but a rigid cluster needs only its shape at
-    # the gap's boundary samples, where every donor is seen
+def fill_marker0_at(fill, p, start):
+    """``fill`` on marker 0's gap that starts at ``start``, the other gaps left alone."""
+    g = find_gaps(p)
+    return fill(p, g.select((g.marker == 0) & (g.start == start)), rate=100.0)
+
+
+# the marker is seen in 60 frames outside a 200-frame gap, and its donors are missing in
+# most of them (a short trial whose foot markers drop out together): none is seen in
+# half of the marker's frames, but a rigid cluster needs only its shape at the gap's
+# boundary samples, where every donor is seen; the donors must still be seen with the
+# marker in RIGID_MIN_SEEN frames, where their distances can be measured
+@pytest.mark.parametrize(("fill", "hidden_until", "hidden_from", "fills"), [
+    (fill_rigid, 76, 284, True),   # seen with the marker in 4 frames before the gap, 4 after
+    (fill_lpca, 76, 284, True),
+    (fill_rigid, 79, 281, False),  # at the boundary samples only
+])
+def test_a_cluster_seen_with_the_marker_in_few_frames(fill, hidden_until, hidden_from, fills):
     truth = rigid_cluster(n_markers=5)
     p = truth.copy()
     p[:50, 0] = np.nan
     p[80:280, 0] = np.nan
-    p[:76, 1:] = np.nan   # the donors: seen with the marker in 4 frames before the gap
-    p[284:, 1:] = np.nan  # ... and 4 after
-    g = find_gaps(p)
-    res = fill(p, g.select((g.marker == 0) & (g.start == 80)), rate=100.0)
-    assert res.reasons == [None]
-    np.testing.assert_allclose(res.values, truth[80:280, 0], atol=1e-6)
-
-
-def test_rigid_donors_must_be_seen_with_the_marker():
-    # ... but in at least RIGID_MIN_SEEN frames, where their distances can be measured
-    truth = rigid_cluster(n_markers=5)
-    p = truth.copy()
-    p[:50, 0] = np.nan
-    p[80:280, 0] = np.nan
-    p[:79, 1:] = np.nan  # seen with the marker at the boundary samples only
-    p[281:, 1:] = np.nan
-    g = find_gaps(p)
-    res = fill_rigid(p, g.select((g.marker == 0) & (g.start == 80)), rate=100.0)
-    assert "3 donor" in res.reasons[0]
+    p[:hidden_until, 1:] = np.nan
+    p[hidden_from:, 1:] = np.nan
+    res = fill_marker0_at(fill, p, 80)
+    if fills:
+        assert res.reasons == [None]
+        np.testing.assert_allclose(res.values, truth[80:280, 0], atol=1e-6)
+    else:
+        assert "3 donor" in res.reasons[0]
 
 
 def test_rigid_needs_three_donors():
@@ -134,8 +134,7 @@ def test_lpca_with_little_training_keeps_the_local_position():
     p[:95, 0] = np.nan
     p[100:250, 0] = np.nan
     p[255:, 0] = np.nan
-    g = find_gaps(p)
-    res = fill_lpca(p, g.select((g.marker == 0) & (g.start == 100)), rate=100.0)
+    res = fill_marker0_at(fill_lpca, p, 100)
     assert res.reasons == [None]
     np.testing.assert_allclose(res.values, truth[100:250, 0], atol=1e-6)
 
