@@ -47,6 +47,18 @@ def test_batch_resample_and_info(tmp_path, sample_path, capsys):
     capsys.readouterr()
 
 
+def test_batch_fill_extrapolates_and_stores_as_asked(tmp_path, sample_path, capsys):
+    # the bundled sample is a 16-bit integer file with 11 leading / trailing gaps
+    out = tmp_path / "out"
+    assert main(["batch", "fill", str(sample_path), "--out-dir", str(out), "--method",
+                 "pattern", "--extrapolate", "--storage", "float", "--jobs", "1"]) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert rows[0]["filled_gaps"] == rows[0]["gaps"] == "12"
+    back = mocapinterp.read(out / sample_path.name)
+    assert back.format.storage == "float" and not back.missing[:, back.labels.index("PV2")].any()
+    capsys.readouterr()
+
+
 def test_a_batch_worker_takes_one_core():
     # in a fresh process, as a pool worker starts: one BLAS thread, and auto stays serial
     code = ("import numpy, threadpoolctl; from mocapinterp import auto, batch; "

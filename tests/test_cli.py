@@ -79,6 +79,35 @@ def test_fill_sums_up_the_model_outputs_it_leaves(capsys, tmp_path):
         "recompute them from the filled markers; --report lists them"]
 
 
+def test_a_fill_past_the_integer_range_needs_storage_float(capsys, tmp_path):
+    # a 16-bit integer file at scale 0.1 holds coordinates up to 3276.7 mm; marker A,
+    # 50 mm beyond B, left that range (so it is missing) and an extrapolated fill
+    # follows it out: the file as it was cannot hold it, --storage float can
+    import numpy as np
+
+    import mocapinterp
+
+    t = np.arange(100.0)[:, None]
+    b = np.hstack([3000 + 2.5 * t, 0 * t + 10, 0 * t + 20])
+    pts = np.stack([b + [50.0, 0, 0], b, b + [0, 30, 0]], 1)
+    pts[91:, 0] = np.nan  # A past 3276.7
+    src = tmp_path / "int.c3d"
+    mocapinterp.write(mocapinterp.Trial(
+        pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0), ["A", "B", "C"], 100.0,
+        format=mocapinterp.C3DFormat("intel", "int", 0.1)), src)
+    out = tmp_path / "f.c3d"
+    argv = ["fill", str(src), "-o", str(out), "--method", "pattern", "--extrapolate"]
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "exceeds what 16-bit integers hold" in err and "--storage float" in err
+    assert not out.exists()
+    code, text, err = run(capsys, *argv, "--storage", "float")
+    assert code == 0 and "filled 1 of 1 gaps (9 samples" in text
+    back = mocapinterp.read(out)
+    assert back.format.storage == "float"
+    np.testing.assert_allclose(back.points[:, 0], b + [50.0, 0, 0], atol=0.06)
+
+
 @pytest.mark.parametrize("argv,needle", [
     (["info", "/nonexistent/x.c3d"], "no such file"),
     (["fill", "{s}", "-o", "{o}", "--method", "nope"], "unknown method 'nope'"),

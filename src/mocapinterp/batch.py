@@ -18,7 +18,7 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from ._validate import check_int
+from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 
 __all__ = ["add_commands", "collect_inputs", "run_batch"]
@@ -60,7 +60,7 @@ def _output_name(src: Path, inputs: list[Path]) -> str:
 
 def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
-    op, src, dst, options, force = task
+    op, src, dst, options, force, storage = task
     from .c3d import read, write
     from .fill import fill
 
@@ -87,7 +87,7 @@ def _one(task: tuple) -> dict:
 
             out = resample(t, **options)
             row.update(frames=out.n_frames)
-        write(out, dst, overwrite=force)
+        write(out, dst, overwrite=force, storage=storage)
         row["output"] = dst
     except (C3DError, ValueError, KeyError, OSError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
@@ -101,7 +101,7 @@ def _one(task: tuple) -> dict:
 
 
 def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs: int = 0,
-              force: bool = False) -> list[dict]:
+              force: bool = False, storage: str | None = None) -> list[dict]:
     """Run ``op`` ("fill", "resample" or "info") on every input; one summary row each.
 
     Parameters
@@ -114,6 +114,10 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         Keyword arguments of :func:`mocapinterp.fill` or :func:`mocapinterp.resample`.
     jobs : int
         Worker processes (0: one per core).
+    force : bool
+        Replace existing outputs.
+    storage : {"int", "float"}, optional
+        How the outputs store coordinates (default: as each input).
 
     Examples
     --------
@@ -125,11 +129,13 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     ('ok', 1)
     """
     jobs = check_int("jobs", jobs, minimum=0)
+    if storage is not None:
+        check_choice("storage", storage, ("int", "float"))
     out_dir.mkdir(parents=True, exist_ok=True)
     tasks = []
     for src in inputs:
         dst = str(out_dir / _output_name(src, inputs)) if op != "info" else ""
-        tasks.append((op, str(src), dst, options, force))
+        tasks.append((op, str(src), dst, options, force, storage))
     workers = jobs or os.cpu_count() or 1
     if workers == 1 or len(tasks) == 1:
         return [_one(t) for t in tasks]
@@ -158,7 +164,7 @@ def _worker_init() -> None:
 
 def _options(args: argparse.Namespace) -> dict:
     """The operation's keyword arguments, checked once, before any file is touched."""
-    from ._validate import check_choice, check_positive_float
+    from ._validate import check_positive_float
     from .fill import available_methods, default_method
 
     check_int("--jobs", args.jobs, minimum=0)
@@ -167,7 +173,8 @@ def _options(args: argparse.Namespace) -> dict:
         check_choice("method", method, available_methods())
         check_int("max_gap", args.max_gap, minimum=1, allow_none=True)
         check_positive_float("max_error", args.max_error, allow_none=True)
-        return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error}
+        return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error,
+                "extrapolate": args.extrapolate}
     if args.op == "resample":
         from .resample import PAPER_METHODS
 
@@ -188,7 +195,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     summary = out_dir / "summary.csv"
     if summary.exists() and not args.force:
         raise C3DError(summary, "exists (use --force to replace the batch's outputs)")
-    rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force)
+    rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force,
+                     storage=args.storage)
     failed = [r for r in rows if r["status"] != "ok"]
     for r in failed:
         sys.stderr.write(f"error: {r['message']}\n")
@@ -224,7 +232,11 @@ def add_commands(subparsers) -> None:
     p.add_argument("--method", default=None, help="fill or resample method")
     p.add_argument("--max-gap", type=int, metavar="N", help="fill: longest gap to fill")
     p.add_argument("--max-error", type=float, metavar="MM", help="fill: largest estimate")
+    p.add_argument("--extrapolate", action="store_true",
+                   help="fill: also leading/trailing gaps (methods that use other markers)")
     p.add_argument("--frames", type=int, metavar="N", help="resample: frame count")
     p.add_argument("--rate", type=float, metavar="HZ", help="resample: new rate")
+    p.add_argument("--storage", choices=["int", "float"], default=None,
+                   help="fill, resample: how outputs store coordinates (default: as each input)")
     p.add_argument("--force", action="store_true", help="replace existing outputs")
     p.set_defaults(func=_cmd_batch)

@@ -139,7 +139,7 @@ def cmd_fill(args: argparse.Namespace) -> int:
     t = _load(args.file)
     out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
                        max_error=args.max_error, extrapolate=args.extrapolate)
-    write(out, args.output, overwrite=args.force)
+    write(out, args.output, overwrite=args.force, storage=args.storage)
     n_filled = sum(r.filled for r in report)
     samples = int(out.filled.sum() - t.filled.sum())
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
@@ -168,7 +168,7 @@ def cmd_resample(args: argparse.Namespace) -> int:
     resample = importlib.import_module(f"{__package__}.resample")
     out = resample.resample(t, frames=args.frames, rate=args.rate, method=args.method,
                             analog=args.analog, boundary=args.boundary)
-    write(out, args.output, overwrite=args.force)
+    write(out, args.output, overwrite=args.force, storage=args.storage)
     print(f"{args.output}: {t.n_frames} frames at {t.rate:g} Hz -> {out.n_frames} frames at "
           f"{out.rate:g} Hz ({args.method}); analog {out.n_analog} channels at "
           f"{out.analog_rate:g} Hz")
@@ -176,6 +176,13 @@ def cmd_resample(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------- parser
+def _storage_option(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--storage", choices=["int", "float"], default=None,
+                   help="how the output stores coordinates (default: as the input); float "
+                        "where a fill or resample reaches past what the input's 16-bit "
+                        "integers at its scale hold")
+
+
 def _positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -221,6 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "lpred and xpred)")
     s.add_argument("--report", metavar="R.json", help="write one JSON record per gap")
     s.add_argument("--plot", metavar="P.png", help="picture of what was filled")
+    _storage_option(s)
     s.add_argument("--force", action="store_true", help="replace existing outputs")
     s.set_defaults(func=cmd_fill)
 
@@ -237,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--boundary", default="linear", metavar="{linear,clamp}",
                    help="outer neighbour of a run's end segments: on the line through the last "
                         "two samples (default), or the end sample repeated (the paper's)")
+    _storage_option(s)
     s.add_argument("--force", action="store_true", help="replace an existing output")
     s.set_defaults(func=cmd_resample)
 

@@ -219,7 +219,8 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     if storage == "int" and peak / scale > 32767:
         if trial.format.storage == "int" and trial._raw_fourth is not None:
             raise ValueError(f"a coordinate ({peak:g}) exceeds what 16-bit integers hold at "
-                             f"scale {scale:g}; write as float (storage='float')")
+                             f"scale {scale:g}; write as float (storage='float'; on the "
+                             "command line --storage float)")
         scale = peak / 32000.0
     stored_scale = -scale if storage == "float" else scale
 
