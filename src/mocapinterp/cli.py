@@ -158,7 +158,7 @@ def cmd_fill(args: argparse.Namespace) -> int:
     if args.plot is not None:
         plot = importlib.import_module(f"{__package__}.plot")
         labels = sorted({r.marker for r in report if r.filled}) or t.labels[:1]
-        plot.plot_fill(t, out, labels[:6], args.plot)
+        plot.plot_fill(t, out, labels[:6], args.plot, report=report)
     return 0
 
 

@@ -172,7 +172,7 @@ def plot_error_curves(counts: np.ndarray, errors: Mapping[str, np.ndarray],
 
 
 def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
-              path: str | os.PathLike) -> Path:
+              path: str | os.PathLike, report: Sequence | None = None) -> Path:
     """Show what was filled: X, Y, Z against time, filled samples highlighted.
 
     Parameters
@@ -183,6 +183,11 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
         Markers to draw (one row each).
     path : path-like
         PNG to write.
+    report : sequence of FillRecord, optional
+        The fill's report (:func:`mocapinterp.fill`). With it, each filled gap is
+        shaded, its method and estimated RMSE are named in the row's title, and the
+        fill carries a band of ± the estimate / √3 on each axis (the per-axis share of
+        the 3-D RMSE, were it spread evenly over the axes).
 
     Returns
     -------
@@ -215,13 +220,27 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
         before = trial_before.points[:, m]
         after = trial_after.points[:, m]
         new = np.isnan(before).any(axis=1) & ~np.isnan(after).any(axis=1)
+        label = trial_after.labels[m]
+        gaps = [r for r in (report or ()) if r.marker == label and r.filled]
         for c, axis_name in enumerate("XYZ"):
             ax = axes[row, c]
             ax.plot(t, after[:, c], color="0.6", lw=0.8)
             ax.plot(t, before[:, c], color="C0", lw=1.2, label="measured")
+            for k, r in enumerate(gaps):
+                ax.axvspan(t[r.start], t[r.stop - 1], color="C3", alpha=0.08, lw=0)
+                if r.estimated_rmse is not None and np.isfinite(r.estimated_rmse):
+                    half = r.estimated_rmse / np.sqrt(3.0)
+                    sl = slice(r.start, r.stop)
+                    ax.fill_between(t[sl], after[sl, c] - half, after[sl, c] + half,
+                                    color="C3", alpha=0.25, lw=0,
+                                    label="estimated error" if k == 0 else None)
             if new.any():
                 ax.plot(t[new], after[new, c], ".", color="C3", ms=3, label="filled")
-            ax.set_title(f"{trial_after.labels[m]} {axis_name}", fontsize=9)
+            if c == 0 and gaps:  # which gaps, by what, how uncertain
+                ax.set_title(f"{label} X: {_gap_summary(gaps, trial_after.units)}",
+                             fontsize=7)
+            else:
+                ax.set_title(f"{label} {axis_name}", fontsize=9)
             if row == len(idx) - 1:
                 ax.set_xlabel("time [s]")
             if c == 0:
@@ -231,3 +250,26 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
     out = _save(fig, path)
     plt.close(fig)
     return out
+
+
+def _gap_summary(gaps: Sequence, units: str, shown: int = 2) -> str:
+    """'343..355 xpred ±0.8 mm; ...' for a marker's filled gaps (the first ``shown``;
+    0-based samples, stop exclusive, as the command line's messages have them).
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84),
+    ...      FillRecord("PV2", 400, 402, 2, "interior", "gcv", True)]
+    >>> _gap_summary(r, "mm")
+    '343..355 xpred ±0.84 mm; 400..402 gcv'
+    >>> _gap_summary(r, "mm", shown=1)
+    '343..355 xpred ±0.84 mm; +1 more'
+    """
+    parts = []
+    for r in gaps[:shown]:
+        est = ("" if r.estimated_rmse is None or not np.isfinite(r.estimated_rmse)
+               else f" ±{r.estimated_rmse:.2g} {units}")
+        parts.append(f"{r.start}..{r.stop} {r.method}{est}")
+    more = f"; +{len(gaps) - shown} more" if len(gaps) > shown else ""
+    return "; ".join(parts) + more
