@@ -410,3 +410,28 @@ def test_interior_only_methods_leave_edge_gaps_and_say_so(method, edge, word):
     res = MULTI_METHODS[method][0](p, find_gaps(p), rate=100.0)
     assert res.reasons[0] == f"{word} gap: {method} fills interior gaps only"
     assert np.isnan(res.values).all() and method in INTERIOR_ONLY
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), holes=st.sampled_from([0.02, 0.3, 0.7]),
+       burst=st.integers(1, 60))
+def test_every_multi_marker_method_copes_with_sparse_visibility(seed, holes, burst):
+    # markers seen in scattered bursts: donors seen with the marker in a frame or two,
+    # or at the boundary samples only; each method fills a gap with finite values or
+    # says why not, one answer per gap
+    rng = np.random.default_rng(seed)
+    p = rigid_cluster(n_frames=160, n_markers=6, seed=seed % 7)
+    for m in range(6):
+        for s0 in rng.integers(0, 160, size=int(holes * 160 / max(burst, 1)) + 1):
+            p[s0:s0 + int(rng.integers(1, burst + 1)), m] = np.nan
+    g = find_gaps(p)
+    g = g.select(g.kind == "interior")
+    for fill in (fill_rigid, fill_pattern, fill_pca, fill_lpca, fill_lpred, fill_xpred):
+        res = fill(p, g, rate=100.0)
+        assert len(res.reasons) == len(g)
+        assert res.values.shape == (int(g.length.sum()), 3)
+        at = np.concatenate([[0], np.cumsum(g.length)])
+        for i, why in enumerate(res.reasons):
+            part = res.values[at[i]:at[i + 1]]
+            assert np.isfinite(part).all() if why is None else np.isnan(part).all()
+
