@@ -20,6 +20,7 @@ from pathlib import Path
 
 from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
+from .c3d._writer import _STORAGES
 
 __all__ = ["add_commands", "collect_inputs", "run_batch"]
 
@@ -130,7 +131,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     """
     jobs = check_int("jobs", jobs, minimum=0)
     if storage is not None:
-        check_choice("storage", storage, ("int", "float"))
+        check_choice("storage", storage, _STORAGES)
     out_dir.mkdir(parents=True, exist_ok=True)
     tasks = []
     for src in inputs:
@@ -236,7 +237,7 @@ def add_commands(subparsers) -> None:
                    help="fill: also leading/trailing gaps (methods that use other markers)")
     p.add_argument("--frames", type=int, metavar="N", help="resample: frame count")
     p.add_argument("--rate", type=float, metavar="HZ", help="resample: new rate")
-    p.add_argument("--storage", choices=["int", "float"], default=None,
+    p.add_argument("--storage", choices=_STORAGES, default=None,
                    help="fill, resample: how outputs store coordinates (default: as each input)")
     p.add_argument("--force", action="store_true", help="replace existing outputs")
     p.set_defaults(func=_cmd_batch)

@@ -20,6 +20,7 @@ import numpy as np
 
 from . import __version__
 from .c3d import C3DError, atomic_write_bytes, read, read_info, write
+from .c3d._writer import _STORAGES
 from .fill import COMPUTED_REASON, available_methods, default_method, fill
 from .gaps import find_gaps
 
@@ -177,7 +178,7 @@ def cmd_resample(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------- parser
 def _storage_option(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--storage", choices=["int", "float"], default=None,
+    s.add_argument("--storage", choices=_STORAGES, default=None,
                    help="how the output stores coordinates (default: as the input); float "
                         "where a fill or resample reaches past what the input's 16-bit "
                         "integers at its scale hold")
