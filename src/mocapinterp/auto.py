@@ -69,6 +69,7 @@ import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -700,6 +701,404 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         used=[r for p in parts for r in p.used])
 
 
+@dataclass(frozen=True)
+class _Setting:
+    """What every gap of one ``fill_auto`` call shares."""
+
+    points: np.ndarray
+    valid: np.ndarray  # frames x markers: seen
+    truth_ok: np.ndarray  # where a hidden truth may lie: seen and measured
+    funcs: dict
+    cands: tuple[str, ...]
+    explicit: bool  # the caller chose the candidates: LENGTHS does not apply
+    rate: float
+    labels: list[str] | None
+    n_validation: int
+    tolerance: float
+    wins: float
+    siblings: int
+
+
+@dataclass(frozen=True)
+class _Gap:
+    """One real gap: marker ``m`` missing over ``[s, e)``; ``one`` is it as a GapSet."""
+
+    m: int
+    s: int
+    e: int
+    kind: str
+    one: GapSet
+
+    @property
+    def length(self) -> int:
+        return self.e - self.s
+
+
+@dataclass(frozen=True)
+class _Cases:
+    """A gap's validation cases, each (marker, start, window, gap start in the window):
+    the first ``n_own`` are the marker's own ``vlen``-frame gaps at ``starts``, the
+    rest its siblings ``sib``, hidden over the real gap's own frames."""
+
+    miss_real: np.ndarray  # the gap's frames x markers: which are missing there too
+    starts: np.ndarray
+    vlen: int
+    sib: np.ndarray
+    cases: list
+    n_own: int
+    lengths: list[int]  # each case's gap length
+
+
+@dataclass
+class _Validation:
+    """Every candidate's validation: ``errs`` and ``echo`` are cases x candidates,
+    ``fills`` and ``truths`` per case; ``real`` caches the real gap's fills by method
+    (made when first needed) and ``fails`` collects why some could not be made."""
+
+    cset: list[str]
+    errs: np.ndarray
+    echo: np.ndarray
+    fills: list
+    truths: list
+    grow: np.ndarray
+    real: dict = field(default_factory=dict)
+    fails: list = field(default_factory=list)
+
+
+#: one gap's outcome: (fill or None, reason or None, estimate, how it was estimated,
+#: the method used)
+_Outcome = tuple
+
+
+def _unfilled(reason: str) -> _Outcome:
+    return None, reason, np.nan, None, None
+
+
+def _candidate_set(st: _Setting, gap: _Gap) -> list[str]:
+    """The candidates tried on ``gap``: ``LENGTHS`` decides for an interior gap (unless
+    the caller chose them); a leading or trailing gap, extrapolated on request, tries
+    every candidate that extrapolates (LENGTHS was measured on interior gaps: where
+    lpca has no cluster of three, pca and pattern may still fill a short one)."""
+    multi = set(MULTI_METHODS)
+    return [c for c in st.cands
+            if (gap.kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
+            and (st.explicit or gap.kind != "interior" or _tried(c, gap.length, st.rate))]
+
+
+def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
+    """The gap's validation cases (see the module's steps 1-3), or why there are none."""
+    points, m, s, e, length = st.points, gap.m, gap.s, gap.e, gap.length
+    own_ok = st.truth_ok[:, m]
+    miss_real = ~st.valid[s:e]
+    vlen = length
+    margin = matched_margin(st.valid[:, m], s, e)
+    like = (points[:, m] if gap.kind == "interior" and length < round(SIMILAR_BELOW_S * st.rate)
+            else None)
+    starts = validation_starts(own_ok, s, e, st.n_validation, margin=margin, like=like,
+                               span=int(SIMILAR_SPAN_S * st.rate))
+    if starts.size < st.n_validation and margin > _MARGIN:  # no room: the usual 3
+        starts = validation_starts(own_ok, s, e, st.n_validation)
+    while starts.size == 0 and vlen > 1:
+        vlen = max(1, vlen // 2)
+        starts = validation_starts(own_ok, s, e, st.n_validation, length=vlen)
+    if starts.size == 0:
+        starts = validation_starts(own_ok, s, e, st.n_validation, length=1, margin=1)
+    # siblings: the nearest other markers, hidden over the real gap's own frames (for
+    # long gaps, and where the marker's own validation gaps are few or short)
+    own_weak = vlen < length or starts.size < WEAK_BELOW
+    sib = (sibling_markers(points, st.valid, m, s, e, st.siblings, truth=st.truth_ok)
+           if st.siblings and (own_weak or length >= round(SIBLINGS_S * st.rate)) else [])
+    if len(sib) and 2 * vlen < length:
+        # own validation gaps under half the real length say little once siblings give
+        # same-length evidence
+        starts = starts[:0]
+        vlen = length
+    if starts.size == 0 and len(sib) == 0:
+        return "auto: no valid stretch of this marker to validate a fill on"
+    # the real gap's pattern of missing markers, over the middle of a shorter case
+    off = (length - vlen) // 2
+    pattern = miss_real[off:off + vlen]
+    cases = []
+    for sv in starts:
+        w, g0 = _validation_window(points, pattern, m, s, s + vlen, int(sv), gap.kind,
+                                   st.rate)
+        cases.append((m, int(sv), w, g0))
+    n_own = len(cases)
+    for k in sib:
+        w, g0 = _sibling_window(points, m, int(k), s, e, gap.kind, st.rate)
+        cases.append((int(k), s, w, g0))
+    return _Cases(miss_real, starts, vlen, np.asarray(sib, np.int64), cases, n_own,
+                  [vlen] * n_own + [length] * len(sib))
+
+
+def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool) -> np.ndarray:
+    """Racing after the first cases ``errs`` (cases so far x candidates): the RACE_KEEP
+    candidates with the lowest mean error go on, and the incumbent (the first in order
+    of preference) unless it is hopeless on a ``short`` gap: RACE_DROP times the
+    leader's mean error and worse than it on every case. Returns the mask of those
+    that go on (all, when no candidate has filled every case)."""
+    part = errs.copy()
+    part[:n_own] *= grow[None, :]
+    mean = np.where(np.isfinite(part).all(axis=0), part.mean(axis=0), np.inf)
+    if not np.isfinite(mean).any():
+        return np.ones(errs.shape[1], bool)
+    rank = np.argsort(np.argsort(mean, kind="stable"), kind="stable")
+    keep = (rank < RACE_KEEP) & np.isfinite(mean)
+    inc = np.flatnonzero(np.isfinite(mean))[0]
+    lead = int(np.argmin(mean))
+    if not (RACE_DROP and short and mean[inc] > RACE_DROP * mean[lead]
+            and (part[:, inc] > part[:, lead]).all()):
+        keep[inc] = True
+    return keep
+
+
+def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validation:
+    """Every candidate on every validation case, with racing (step 4)."""
+    multi = set(MULTI_METHODS)
+    length, vlen, n_own = gap.length, cs.vlen, cs.n_own
+    # shorter validation gaps than the real one: each candidate's errors are scaled by
+    # how its error typically grows with gap length (single-marker ~ L^2, multi-marker ~
+    # L^MULTI_GROWTH), so short validations do not favour splines
+    grow = np.array([(length / vlen) ** (MULTI_GROWTH if c in multi else 2.0)
+                     if vlen < length else 1.0 for c in cset])
+    val = _Validation(cset, np.full((len(cs.cases), len(cset)), np.inf),
+                      np.zeros((len(cs.cases), len(cset)), bool), [], [], grow)
+    with_fill = bool(SIB_WITH_FILL and len(cs.sib)
+                     and length >= round(PLAUSIBLE_S * st.rate))
+    if with_fill:
+        # a sibling's case lacks the marker itself, which the real gap's fill has (the
+        # sibling is its nearest neighbour): each candidate's sibling cases get the
+        # marker filled by that candidate's own fill of the real gap
+        for c in cset:
+            _real_fills([c], val.real, st.funcs, st.points, gap.one, st.rate, st.labels,
+                        val.fails)
+    alive = np.ones(len(cset), bool)
+    for j, (mk, sv, w, g0) in enumerate(cs.cases):
+        if j == RACE_AFTER and len(cs.cases) > RACE_AFTER:
+            # a candidate outside the RACE_KEEP best on the first cases is not tried on
+            # the rest (its score becomes inf: it can no longer be chosen)
+            alive &= _race(val.errs[:j], grow, n_own, length < round(LONG_S * st.rate))
+        n_v = cs.lengths[j]
+        truth = st.points[sv:sv + n_v, mk]
+        val.truths.append(truth)
+        case_gap = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]), w.shape[0])
+        row = []
+        wide: dict = {}  # this case's wide copies, with and without donors
+        for c_i, c in enumerate(cset):
+            if not alive[c_i]:
+                row.append(None)
+                continue
+            w_c, gap_c, filled = w, case_gap, False
+            if c in WIDE:
+                with_donors = c in _WIDE_DONORS
+                if with_donors not in wide:
+                    wide[with_donors] = _wide_case(
+                        st.points, cs.miss_real if j < n_own else np.zeros_like(cs.miss_real),
+                        mk, sv, n_v, st.rate, with_donors)
+                w_c, gap_c = wide[with_donors]
+            elif with_fill and j >= n_own and val.real.get(c) is not None:
+                w_c, filled = w.copy(), True
+                w_c[g0:g0 + n_v, gap.m] = val.real[c]
+            r = st.funcs[c](w_c, gap_c, rate=st.rate, labels=st.labels)
+            v = np.asarray(r.values)
+            if r.reasons[0] is None and np.isfinite(v).all():
+                val.errs[j, c_i] = _rmse(v, truth)
+                val.echo[j, c_i] = filled and _echo(val.errs[j, c_i], truth)
+                row.append(v)
+            else:
+                row.append(None)
+        val.fills.append(row)
+    val.errs[:n_own] = val.errs[:n_own] * grow[None, :]
+    return val
+
+
+def _scores(val: _Validation, cs: _Cases, length: int):
+    """The choices' names, per-case errors and scores (mean validation error): every
+    candidate, and averages of the best three two at a time (and always of the two
+    leading multi-marker methods), scored on the same validation fills."""
+    multi = set(MULTI_METHODS)
+    cset, errs = val.cset, val.errs
+    score = np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
+    names = list(cset)
+    per_gap = [errs[:, c] for c in range(len(cset))]
+    top = [int(c) for c in np.argsort(score)[:3] if np.isfinite(score[c])]
+    pairs = [(top[x], top[y]) for x in range(len(top)) for y in range(x + 1, len(top))]
+    lead = [c for c in range(len(cset)) if cset[c] in multi and np.isfinite(score[c])][:2]
+    if len(lead) == 2 and tuple(lead) not in pairs and tuple(lead[::-1]) not in pairs:
+        pairs.append(tuple(lead))
+    for a_, b_ in pairs:
+        e2 = np.array([_rmse((val.fills[j][a_] + val.fills[j][b_]) / 2, val.truths[j])
+                       for j in range(len(cs.cases))])
+        if cs.vlen < length:
+            e2[:cs.n_own] = e2[:cs.n_own] * max(val.grow[a_], val.grow[b_])
+        names.append(f"{cset[a_]}+{cset[b_]}")
+        per_gap.append(e2)
+        score = np.append(score, e2.mean())
+    return names, per_gap, score
+
+
+def _plausibility(st: _Setting, gap: _Gap, names: list[str], score: np.ndarray,
+                  val: _Validation) -> np.ndarray:
+    """Step 5: each validated choice's lower bound on its error from its fill of the real
+    gap against the marker's distances to its most rigid donors (0 where unknown)."""
+    bound = np.zeros(len(names))
+    ref = _distance_reference(st.points, st.valid, gap.m, gap.s, gap.e, st.rate)
+    for c_i, nm in enumerate(names):
+        if not np.isfinite(score[c_i]) or ref is None:
+            continue
+        vals = _real_fills(nm.split("+"), val.real, st.funcs, st.points, gap.one, st.rate,
+                           st.labels, val.fails)
+        if vals is not None:
+            bound[c_i] = _distance_bound(ref, np.mean(vals, axis=0))
+    return bound
+
+
+def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
+            per_gap: list[np.ndarray]) -> tuple[int, bool]:
+    """Step 6: the chosen choice's index, and whether it is the prior (the first
+    candidate kept outright: a long gap on weak or unrepresentative evidence)."""
+    # evidence with the real gap's length: own same-length gaps and the siblings
+    n_rep = (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib)
+    weak = n_rep < WEAK_BELOW
+    if gap.length >= round(LONG_S * st.rate) and (weak or (len(cs.sib) == 0 and _training_share(
+            st.valid[:, gap.m], gap.s, gap.e, cs.starts, cs.vlen, st.rate) < REPRESENTATIVE)):
+        # the validation gaps are shorter, fewer than WEAK_BELOW, or have less of the
+        # marker around them to learn from than the real gap: keep the prior (lpca, the
+        # strongest long-gap method); measured, the validation's challengers lose to it
+        # more often than not there
+        return _select(score, per_gap, np.inf, 1.0), True
+    if weak:
+        # a challenger must beat the incumbent on every validation gap and by WEAK_TOL
+        return _select(score, per_gap, WEAK_TOL, 1.0), False
+    return _select(score, per_gap, st.tolerance, st.wins), False
+
+
+def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
+                       fill: np.ndarray) -> tuple[list[float], int]:
+    """Estimate-only sibling cases (``EST_SIBLINGS``): up to that many siblings hidden
+    over the real gap's frames, filled by the choice alone; their errors, and how many
+    were echoes of the sibling's own truth (left out)."""
+    extra, n_echo = [], 0
+    s, e, m, length = gap.s, gap.e, gap.m, gap.length
+    for k in sibling_markers(st.points, st.valid, m, s, e, EST_SIBLINGS, truth=st.truth_ok):
+        k = int(k)
+        w, g0 = _sibling_window(st.points, m, k, s, e, gap.kind, st.rate)
+        if EST_WITH_FILL:  # the marker as the real fill has it (see SIB_WITH_FILL)
+            w[g0:g0 + length, m] = fill
+        one_k = GapSet(np.array([k]), np.array([g0]), np.array([g0 + length]), w.shape[0])
+        fk = [_real_fill(st.funcs[p_], *((w, one_k) if p_ not in WIDE else _wide_case(
+                  st.points, np.zeros_like(cs.miss_real), k, s, length, st.rate,
+                  p_ in _WIDE_DONORS, (m, fill) if EST_WITH_FILL else None)),
+                         st.rate, st.labels)[0]
+              for p_ in choice.split("+")]
+        if all(f_ is not None for f_ in fk):
+            err_k = _rmse(np.mean(fk, axis=0), st.points[s:e, k])
+            if EST_WITH_FILL and _echo(err_k, st.points[s:e, k]):
+                n_echo += 1
+            else:
+                extra.append(err_k)
+    return extra, n_echo
+
+
+def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str,
+              e_val: np.ndarray, fill: np.ndarray, prior: bool) -> tuple[float, str]:
+    """Step 6's estimate of the chosen ``fill``'s RMSE from its validation errors
+    ``e_val``, and how it was made."""
+    m, s, length = gap.m, gap.s, gap.length
+    fed_back = val.echo[:, [val.cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
+    n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
+    if n_echo:
+        e_val = e_val[~fed_back]
+    n_est_sib = 0
+    if (EST_SIBLINGS and len(cs.sib) == 0 and st.siblings
+            and length >= round(EST_SIBLINGS_S * st.rate)):
+        # the choice was made on the marker's own cases; the estimate also hears from
+        # siblings hidden over the real gap's frames (filled by the choice only)
+        extra, echoes = _sibling_estimates(st, gap, cs, choice, fill)
+        n_echo += echoes
+        if extra:
+            e_val = np.concatenate([e_val, extra])
+            n_est_sib = len(extra)
+    est = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
+    note = "" if cs.vlen == length else (f" (only {cs.vlen}-frame gaps fit; scaled to the "
+                                         "gap's length: uncertain)")
+    if prior:
+        note += ("; long gap on weak or unrepresentative validation: the first "
+                 "candidate kept, estimate likely pessimistic")
+    if n_echo:
+        note += (f"; {n_echo} sibling case{'s' if n_echo > 1 else ''} left out: the "
+                 "sibling's own truth came back through the marker's fill")
+    seen_out = int(st.valid[:, m].sum())
+    if seen_out < length:
+        # (measured: Walking_Hybrid_1_1's 2 s gaps, the marker seen 36-184 frames of 672
+        # outside a 480-frame gap, had estimates mostly 3-8 x too low)
+        note += (f"; the marker is seen in only {seen_out} frames outside this "
+                 f"{length}-frame gap: what was learnt from them, and the estimate, "
+                 "may be far off")
+        if UNCERTAIN_SPREAD and length >= round(LONG_S * st.rate):
+            spread = _fill_spread(fill, choice.split("+"),
+                                  [c for c in val.cset if c in MULTI_METHODS], val.real,
+                                  st.funcs, st.points, gap.one, st.rate, st.labels)
+            if spread > est:
+                note += (f"; raised from {est:.3g} towards {spread:.3g}, the "
+                         "distance to the nearest other method's fill")
+                est = float(np.sqrt(est * spread))
+    parts_how = []
+    if cs.n_own:
+        parts_how.append(f"{cs.n_own} hidden {cs.vlen}-frame gaps of this marker within "
+                         f"{int(np.max(np.abs(cs.starts - s)))} frames")
+    if len(cs.sib):
+        parts_how.append(f"{len(cs.sib)} nearest markers hidden over the same frames")
+    elif n_est_sib:
+        parts_how.append(f"{n_est_sib} nearest markers hidden over the same frames "
+                         "(estimate only)")
+    return est, (f"validation: {' and '.join(parts_how)}, {ESTIMATOR} x {CALIBRATION}"
+                 f"{note}")
+
+
+def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
+    """``auto`` on one gap: the module's steps 1-6."""
+    if gap.kind == "never":
+        return _unfilled("the marker is never visible")
+    cset = _candidate_set(st, gap)
+    if not cset:
+        return _unfilled(f"{gap.kind} gap: no candidate that uses other markers")
+    cs = _validation_cases(st, gap)
+    if isinstance(cs, str):
+        return _unfilled(cs)
+    val = _validate(st, gap, cset, cs)
+    names, per_gap, score = _scores(val, cs, gap.length)
+    raw = per_gap
+    if PLAUSIBLE and gap.length >= round(PLAUSIBLE_S * st.rate):
+        # a fill that breaks the marker's rigid distances has at least that much error
+        bound = _plausibility(st, gap, names, score, val)
+        score = np.maximum(score, bound)
+        per_gap = [np.maximum(pg, b_) for pg, b_ in zip(per_gap, bound, strict=True)]
+    best, prior = _choose(st, gap, cs, score, per_gap)
+    if not np.isfinite(score[best]):
+        return _unfilled("auto: no candidate could fill the validation gaps")
+    # the real gap can have poorer surroundings than its validation gaps (one valid
+    # sample between two gaps): if the choice cannot fill it, take the next validated
+    # candidate by validation score
+    order = [best] + [int(c) for c in np.argsort(score, kind="stable")
+                      if c != best and np.isfinite(score[c])]
+    vals = None
+    for cand in order:
+        vals = _real_fills(names[cand].split("+"), val.real, st.funcs, st.points, gap.one,
+                           st.rate, st.labels, val.fails)
+        if vals is not None:
+            best = cand
+            break
+    if vals is None:
+        return _unfilled("auto: no validated candidate could fill this gap "
+                         f"({val.fails[0] if val.fails else 'no reason given'})")
+    fill = np.mean(vals, axis=0)
+    prior = prior and best == int(np.flatnonzero(np.isfinite(score))[0])
+    # the validation errors themselves (the plausibility bound is for choosing)
+    est, how = _estimate(st, gap, cs, val, names[best], raw[best], fill, prior)
+    return fill, None, est, how, names[best]
+
+
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                       candidates, n_validation: int, tolerance: float, wins: float,
                       siblings: int = 0, measured: np.ndarray | None = None
@@ -712,300 +1111,26 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
     for c in cands:
         if c not in funcs:
             raise ValueError(f"unknown candidate {c!r}; choose from: {', '.join(funcs)}")
-    multi = set(MULTI_METHODS)
-    lengths = gaps.length
-    offsets = np.concatenate([[0], np.cumsum(lengths)])
-    out = np.full((int(lengths.sum()), 3), np.nan)
-    reasons: list[str | None] = []
+    valid = ~missing3(points)
+    # where a hidden truth may lie (validation gaps, siblings): measured samples only
+    truth_ok = valid if measured is None else valid & np.asarray(measured, bool)
+    st = _Setting(points, valid, truth_ok, funcs, cands, candidates is not None, rate,
+                  labels, n_validation, tolerance, wins, siblings)
+    offsets = np.concatenate([[0], np.cumsum(gaps.length)])
+    out = np.full((int(offsets[-1]), 3), np.nan)
     est = np.full(len(gaps), np.nan)
+    reasons: list[str | None] = []
     how: list[str | None] = []
     used: list[str | None] = []
-    valid_all = ~missing3(points)
-    # where a hidden truth may lie (validation gaps, siblings): measured samples only
-    truth_ok = valid_all if measured is None else valid_all & np.asarray(measured, bool)
-    kinds = gaps.kind
-    for i in range(len(gaps)):
-        m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
-        length = e - s
-        kind = str(kinds[i])
-        if kind == "never":
-            reasons.append("the marker is never visible")
-            how.append(None)
-            used.append(None)
-            continue
-        # (LENGTHS was measured on interior gaps; a leading or trailing gap, extrapolated
-        # on request, tries every candidate that extrapolates: where lpca has no cluster
-        # of three, pca and pattern may still fill a short one)
-        cset = [c for c in cands if (kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
-                and (candidates is not None or kind != "interior" or _tried(c, length, rate))]
-        if not cset:
-            reasons.append(f"{kind} gap: no candidate that uses other markers")
-            how.append(None)
-            used.append(None)
-            continue
-        miss_real = ~valid_all[s:e]
-        vlen = length
-        margin = matched_margin(valid_all[:, m], s, e)
-        like = (points[:, m] if kind == "interior" and length < round(SIMILAR_BELOW_S * rate)
-                else None)
-        starts = validation_starts(truth_ok[:, m], s, e, n_validation, margin=margin,
-                                   like=like, span=int(SIMILAR_SPAN_S * rate))
-        if starts.size < n_validation and margin > _MARGIN:  # no room: the usual 3
-            starts = validation_starts(truth_ok[:, m], s, e, n_validation)
-        while starts.size == 0 and vlen > 1:
-            vlen = max(1, vlen // 2)
-            starts = validation_starts(truth_ok[:, m], s, e, n_validation, length=vlen)
-        if starts.size == 0:
-            starts = validation_starts(truth_ok[:, m], s, e, n_validation, length=1,
-                                       margin=1)
-        # siblings: the nearest other markers, hidden over the real gap's own frames
-        # (for long gaps, and where the marker's own validation gaps are few or short)
-        own_weak = vlen < length or starts.size < WEAK_BELOW
-        sib = (sibling_markers(points, valid_all, m, s, e, siblings, truth=truth_ok)
-               if siblings and (own_weak or length >= round(SIBLINGS_S * rate)) else [])
-        if len(sib) and 2 * vlen < length:
-            # own validation gaps under half the real length say little once siblings
-            # give same-length evidence
-            starts = starts[:0]
-            vlen = length
-        if starts.size == 0 and len(sib) == 0:
-            reasons.append("auto: no valid stretch of this marker to validate a fill on")
-            how.append(None)
-            used.append(None)
-            continue
-        # validation cases: (marker, start, window, gap start in the window)
-        cases = []
-        for sv in starts:
-            sv = int(sv)
-            w, g0 = _validation_window(points, miss_real[:vlen] if vlen == length else
-                                       miss_real[(length - vlen) // 2:(length - vlen) // 2 + vlen],
-                                       m, s, e if vlen == length else s + vlen, sv, kind,
-                                       rate)
-            cases.append((m, sv, w, g0))
-        n_own = len(cases)
-        for k in sib:
-            w, g0 = _sibling_window(points, m, int(k), s, e, kind, rate)
-            cases.append((int(k), s, w, g0))
-        vl = [vlen] * n_own + [length] * len(sib)
-        # validation: every candidate on every validation gap
-        errs = np.full((len(cases), len(cset)), np.inf)
-        echo = np.zeros((len(cases), len(cset)), bool)  # see ECHO_REL
-        fills: list[list[np.ndarray | None]] = []
-        truths = []
-        # shorter validation gaps than the real one: each candidate's errors are scaled
-        # by how its error typically grows with gap length (single-marker ~ L^2,
-        # multi-marker ~ L^MULTI_GROWTH), so short validations do not favour splines
-        grow = np.array([(length / vlen) ** (MULTI_GROWTH if c in multi else 2.0) if vlen < length
-                         else 1.0 for c in cset])
-        alive = np.ones(len(cset), bool)
-        # the real gap's fills, by method, made when first needed
-        real_fill: dict[str, np.ndarray | None] = {}
-        fails: list[str] = []
-        one = gaps.select([i])
-        with_fill = bool(SIB_WITH_FILL and len(sib) and length >= round(PLAUSIBLE_S * rate))
-        if with_fill:
-            # a sibling's case lacks the marker itself, which the real gap's fill has
-            # (the sibling is its nearest neighbour): each candidate's sibling cases get
-            # the marker filled by that candidate's own fill of the real gap
-            for c in cset:
-                _real_fills([c], real_fill, funcs, points, one, rate, labels, fails)
-        for j, (mk, sv, w, g0) in enumerate(cases):
-            if j == RACE_AFTER and len(cases) > RACE_AFTER:
-                # racing: a candidate outside the RACE_KEEP best on the first cases is not
-                # tried on the rest (its score becomes inf: it can no longer be chosen)
-                part = errs[:j].copy()
-                part[:n_own] *= grow[None, :]
-                mean = np.where(np.isfinite(part).all(axis=0), part.mean(axis=0), np.inf)
-                if np.isfinite(mean).any():
-                    rank = np.argsort(np.argsort(mean, kind="stable"), kind="stable")
-                    keep = (rank < RACE_KEEP) & np.isfinite(mean)
-                    inc = np.flatnonzero(np.isfinite(mean))[0]
-                    lead = int(np.argmin(mean))
-                    # the incumbent stays, unless it is hopeless on a short gap: RACE_DROP
-                    # times the leader's mean error and worse than it on every case
-                    if not (RACE_DROP and length < round(LONG_S * rate)
-                            and mean[inc] > RACE_DROP * mean[lead]
-                            and (part[:, inc] > part[:, lead]).all()):
-                        keep[inc] = True
-                    alive &= keep
-            n_v = vl[j]
-            truth = points[sv:sv + n_v, mk]
-            truths.append(truth)
-            case_gap = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]),
-                              w.shape[0])
-            row = []
-            wide: dict = {}  # this case's wide copies, with and without donors
-            for c_i, c in enumerate(cset):
-                if not alive[c_i]:
-                    row.append(None)
-                    continue
-                w_c, gap_c, filled = w, case_gap, False
-                if c in WIDE:
-                    with_donors = c in _WIDE_DONORS
-                    if with_donors not in wide:
-                        wide[with_donors] = _wide_case(
-                            points, miss_real if j < n_own else np.zeros_like(miss_real),
-                            mk, sv, n_v, rate, with_donors)
-                    w_c, gap_c = wide[with_donors]
-                elif with_fill and j >= n_own and real_fill.get(c) is not None:
-                    w_c, filled = w.copy(), True
-                    w_c[g0:g0 + n_v, m] = real_fill[c]
-                r = funcs[c](w_c, gap_c, rate=rate, labels=labels)
-                v = np.asarray(r.values)
-                if r.reasons[0] is None and np.isfinite(v).all():
-                    errs[j, c_i] = _rmse(v, truth)
-                    echo[j, c_i] = filled and _echo(errs[j, c_i], truth)
-                    row.append(v)
-                else:
-                    row.append(None)
-            fills.append(row)
-        errs[:n_own] = errs[:n_own] * grow[None, :]
-        score = np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
-        names = list(cset)
-        per_gap = [errs[:, c] for c in range(len(cset))]
-        # averages of the best three, two at a time, scored on the same validation fills
-        # (and always of the two leading multi-marker methods)
-        top = [int(c) for c in np.argsort(score)[:3] if np.isfinite(score[c])]
-        pairs = [(top[x], top[y]) for x in range(len(top)) for y in range(x + 1, len(top))]
-        lead = [c for c in range(len(cset)) if cset[c] in multi and np.isfinite(score[c])][:2]
-        if len(lead) == 2 and tuple(lead) not in pairs and tuple(lead[::-1]) not in pairs:
-            pairs.append(tuple(lead))
-        for a_, b_ in pairs:
-            e2 = np.array([_rmse((fills[j][a_] + fills[j][b_]) / 2, truths[j])
-                           for j in range(len(cases))])
-            if vlen < length:
-                e2[:n_own] = e2[:n_own] * max(grow[a_], grow[b_])
-            names.append(f"{cset[a_]}+{cset[b_]}")
-            per_gap.append(e2)
-            score = np.append(score, e2.mean())
-        bound = np.zeros(len(names))
-        raw = per_gap
-        if PLAUSIBLE and length >= round(PLAUSIBLE_S * rate):
-            # the real gap's own fills checked against the marker's distances to its
-            # most rigid donors: a fill that breaks them has at least that much error
-            ref = _distance_reference(points, valid_all, m, s, e, rate)
-            for c_i, nm in enumerate(names):
-                if not np.isfinite(score[c_i]) or ref is None:
-                    continue
-                vals = _real_fills(nm.split("+"), real_fill, funcs, points, one, rate,
-                                   labels, fails)
-                if vals is not None:
-                    bound[c_i] = _distance_bound(ref, np.mean(vals, axis=0))
-            score = np.maximum(score, bound)
-            per_gap = [np.maximum(pg, b_) for pg, b_ in zip(per_gap, bound, strict=True)]
-        # evidence with the real gap's length: own same-length gaps and the siblings
-        n_rep = (n_own if vlen == length else 0) + len(sib)
-        weak = n_rep < WEAK_BELOW
-        prior = False
-        if length >= round(LONG_S * rate) and (weak or (len(sib) == 0 and _training_share(
-                valid_all[:, m], s, e, starts, vlen, rate) < REPRESENTATIVE)):
-            # a long gap on weak or unrepresentative evidence (the validation gaps are
-            # shorter, fewer than WEAK_BELOW, or have less of the marker around them to
-            # learn from than the real gap): keep the prior, the first candidate in
-            # order of preference (lpca, the strongest long-gap method); measured, the
-            # validation's challengers lose to it more often than not there
-            best = _select(score, per_gap, np.inf, 1.0)
-            prior = True
-        elif weak:
-            # weak evidence (shorter or fewer than WEAK_BELOW validation gaps): a
-            # challenger must beat the incumbent on every validation gap and by WEAK_TOL
-            best = _select(score, per_gap, WEAK_TOL, 1.0)
-        else:
-            best = _select(score, per_gap, tolerance, wins)
-        if not np.isfinite(score[best]):
-            reasons.append("auto: no candidate could fill the validation gaps")
-            how.append(None)
-            used.append(None)
-            continue
-        # the real gap can have poorer surroundings than its validation gaps (one valid
-        # sample between two gaps): if the choice cannot fill it, take the next validated
-        # candidate by validation score
-        order = [best] + [int(c) for c in np.argsort(score, kind="stable")
-                          if c != best and np.isfinite(score[c])]
-        vals = None
-        for cand in order:
-            vals = _real_fills(names[cand].split("+"), real_fill, funcs, points, one, rate,
-                               labels, fails)
-            if vals is not None:
-                best = cand
-                break
-        choice = names[best]
-        if vals is None:
-            reasons.append("auto: no validated candidate could fill this gap "
-                           f"({fails[0] if fails else 'no reason given'})")
-            how.append(None)
-            used.append(None)
-            continue
-        out[offsets[i]:offsets[i + 1]] = np.mean(vals, axis=0)
-        e_val = raw[best]  # the validation errors themselves (the bound is for choosing)
-        fed_back = echo[:, [cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
-        n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
-        if n_echo:
-            e_val = e_val[~fed_back]
-        n_est_sib = 0
-        if (EST_SIBLINGS and len(sib) == 0 and siblings
-                and length >= round(EST_SIBLINGS_S * rate)):
-            # the choice was made on the marker's own cases; the estimate also hears
-            # from siblings hidden over the real gap's frames (filled by the choice only)
-            extra = []
-            for k in sibling_markers(points, valid_all, m, s, e, EST_SIBLINGS,
-                                     truth=truth_ok):
-                w, g0 = _sibling_window(points, m, int(k), s, e, kind, rate)
-                if EST_WITH_FILL:  # the marker as the real fill has it (see SIB_WITH_FILL)
-                    w[g0:g0 + length, m] = out[offsets[i]:offsets[i + 1]]
-                one_k = GapSet(np.array([int(k)]), np.array([g0]), np.array([g0 + length]),
-                               w.shape[0])
-                fk = [_real_fill(funcs[p_], *((w, one_k) if p_ not in WIDE else _wide_case(
-                                     points, np.zeros_like(miss_real), int(k), s, length,
-                                     rate, p_ in _WIDE_DONORS,
-                                     (m, out[offsets[i]:offsets[i + 1]]) if EST_WITH_FILL
-                                     else None)), rate, labels)[0]
-                      for p_ in names[best].split("+")]
-                if all(f_ is not None for f_ in fk):
-                    err_k = _rmse(np.mean(fk, axis=0), points[s:e, int(k)])
-                    if EST_WITH_FILL and _echo(err_k, points[s:e, int(k)]):
-                        n_echo += 1
-                    else:
-                        extra.append(err_k)
-            if extra:
-                e_val = np.concatenate([e_val, extra])
-                n_est_sib = len(extra)
-        est[i] = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
-        note = "" if vlen == length else (f" (only {vlen}-frame gaps fit; scaled to the "
-                                          "gap's length: uncertain)")
-        if prior and best == int(np.flatnonzero(np.isfinite(score))[0]):
-            note += ("; long gap on weak or unrepresentative validation: the first "
-                     "candidate kept, estimate likely pessimistic")
-        if n_echo:
-            note += (f"; {n_echo} sibling case{'s' if n_echo > 1 else ''} left out: the "
-                     "sibling's own truth came back through the marker's fill")
-        seen_out = int(valid_all[:, m].sum())
-        if seen_out < length:
-            # (measured: Walking_Hybrid_1_1's 2 s gaps, the marker seen 36-184 frames of
-            # 672 outside a 480-frame gap, had estimates mostly 3-8 x too low)
-            note += (f"; the marker is seen in only {seen_out} frames outside this "
-                     f"{length}-frame gap: what was learnt from them, and the estimate, "
-                     "may be far off")
-            if UNCERTAIN_SPREAD and length >= round(LONG_S * rate):
-                spread = _fill_spread(out[offsets[i]:offsets[i + 1]], choice.split("+"),
-                                      [c for c in cset if c in multi], real_fill, funcs,
-                                      points, one, rate, labels)
-                if spread > est[i]:
-                    note += (f"; raised from {est[i]:.3g} towards {spread:.3g}, the "
-                             "distance to the nearest other method's fill")
-                    est[i] = np.sqrt(est[i] * spread)
-        parts_how = []
-        if n_own:
-            parts_how.append(f"{n_own} hidden {vlen}-frame gaps of this marker within "
-                             f"{int(np.max(np.abs(starts - s)))} frames")
-        if len(sib):
-            parts_how.append(f"{len(sib)} nearest markers hidden over the same frames")
-        elif n_est_sib:
-            parts_how.append(f"{n_est_sib} nearest markers hidden over the same frames "
-                             "(estimate only)")
-        how.append(f"validation: {' and '.join(parts_how)}, {ESTIMATOR} x {CALIBRATION}{note}")
-        used.append(choice)
-        reasons.append(None)
+    for i, kind in enumerate(gaps.kind):
+        gap = _Gap(int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i]), str(kind),
+                   gaps.select([i]))
+        fill, reason, est[i], h, u = _fill_one(st, gap)
+        if fill is not None:
+            out[offsets[i]:offsets[i + 1]] = fill
+        reasons.append(reason)
+        how.append(h)
+        used.append(u)
     return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used)
 
 
