@@ -19,7 +19,8 @@ from mocapinterp.multi import (
     fill_xpred,
     kabsch,
 )
-from mocapinterp.multi._core import INTERIOR_ONLY, choose_donors
+from mocapinterp.multi._common import INTERIOR_ONLY
+from mocapinterp.multi._donors import choose_donors
 
 
 def rotations(angles: np.ndarray, axis: np.ndarray) -> np.ndarray:
@@ -275,7 +276,7 @@ def _residual_case(residual: np.ndarray, gs: int, ge: int):
 
 
 def test_bridge_pin_is_the_straight_pin_for_a_slow_residual():
-    from mocapinterp.multi._core import _bridge_pin, _pin
+    from mocapinterp.multi._common import _bridge_pin, _pin
 
     t = np.arange(600.0)
     res = np.stack([np.sin(t / 900), np.cos(t / 700), t / 300], 1) * 5.0  # memory >> gap
@@ -285,7 +286,7 @@ def test_bridge_pin_is_the_straight_pin_for_a_slow_residual():
 
 
 def test_bridge_pin_fades_a_memoryless_residual_to_its_mean():
-    from mocapinterp.multi._core import _bridge_pin
+    from mocapinterp.multi._common import _bridge_pin
 
     rng = np.random.default_rng(0)
     res = rng.normal(size=(600, 3)) + [3.0, -2.0, 1.0]
@@ -298,7 +299,7 @@ def test_bridge_pin_fades_a_memoryless_residual_to_its_mean():
 
 
 def test_bridge_pin_keeps_a_constant_offset():
-    from mocapinterp.multi._core import _bridge_pin
+    from mocapinterp.multi._common import _bridge_pin
 
     res = np.broadcast_to([1.0, 2.0, 3.0], (300, 3)).copy()
     pred, w = _residual_case(res, 100, 200)
@@ -308,7 +309,7 @@ def test_bridge_pin_keeps_a_constant_offset():
 def test_pca_local_regression_follows_a_nonlinear_relation():
     # the marker turns twice as fast as its donor: no single linear map of the donor
     # gives it, a local one per chunk of the gap comes closer
-    from mocapinterp.multi._core import pca_reconstruct
+    from mocapinterp.multi._pca import pca_reconstruct
 
     t = np.arange(600)
     th = 2 * np.pi * t / 150

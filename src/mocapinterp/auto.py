@@ -76,7 +76,8 @@ import numpy as np
 from .gaps import GapSet, missing3
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
-from .multi._core import INTERIOR_ONLY, computed_points, nearest_candidates
+from .multi._common import INTERIOR_ONLY
+from .multi._donors import computed_points, nearest_candidates
 
 __all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
            "validation_starts"]
@@ -341,7 +342,7 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
 
 def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     """A copy of the data around validation gap ``[sv, sv + L)`` with the real gap's pattern."""
-    from .multi._core import window_bounds
+    from .multi._donors import window_bounds
 
     n = points.shape[0]
     length = e - s
@@ -436,7 +437,7 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
     """How much of the marker a multi-marker fill could learn from around the least
     favoured validation gap, as a share of what it has around the real gap ``[start,
     stop)``: visible frames of the marker in each gap's window (``window_bounds``)."""
-    from .multi._core import window_bounds
+    from .multi._donors import window_bounds
 
     n = valid_m.size
     a, b = window_bounds(n, start, stop, rate)
@@ -580,7 +581,7 @@ def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -
 def _distance_reference(points, valid_all, m, s, e, rate):
     """The gap's frames of the marker's (up to five) most rigid donors, and the mean and
     spread of the marker's distance to each where both are seen near the gap."""
-    from .multi._core import distance_spread, rigid_donors, window_bounds
+    from .multi._donors import distance_spread, rigid_donors, window_bounds
 
     n = points.shape[0]
     a, b = window_bounds(n, s, e, rate)

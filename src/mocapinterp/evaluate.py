@@ -75,7 +75,7 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     Computed points are left out, as targets and as donors: those the file lists as
     model outputs (:attr:`Trial.computed <mocapinterp.Trial.computed>`: angles, forces,
     joint centres ...) and those exactly rigid with another point
-    (:func:`~mocapinterp.multi._core.computed_points`: segment axes, or a marker and its
+    (:func:`~mocapinterp.multi._donors.computed_points`: segment axes, or a marker and its
     virtual copy, of which the harness cannot tell the measured one), and markers with
     residual 0 (interpolated) wherever they are seen, in a file whose other samples
     carry residuals (virtual markers). They are computed from the markers, so while a
@@ -96,7 +96,7 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     ((450, 26, 3), 50.0, [])
     """
     from . import read
-    from .multi._core import computed_points
+    from .multi._donors import computed_points
 
     path = Path(path)
     trial = read(path)
