@@ -560,3 +560,36 @@ def test_a_sibling_case_that_echoes_its_own_truth_is_left_out_of_the_estimate(mo
     else:
         assert "left out" not in res.estimate_how[0]
         assert (e_val < 1e-9).sum() == 1
+
+
+def two_hands(n_frames: int) -> np.ndarray:
+    """Two markers that move independently (a robot's two hands): one slow and smooth,
+    the other far off and faster, so neither's shape says where the other went."""
+    t = np.arange(n_frames)[:, None] / 100.0
+    slow = np.hstack([100 * np.sin(0.5 * t), 50 * np.cos(0.3 * t), 0 * t])
+    fast = np.hstack([300 + 80 * np.sin(2.1 * t + 1), 200 * np.cos(1.7 * t),
+                      50 * np.sin(3.0 * t)])
+    return np.stack([slow, fast], axis=1)
+
+
+@pytest.mark.parametrize(("n_frames", "evidence"), [
+    (600, "own cases and the sibling"),   # enough evidence: the usual rule
+    (350, "one own case and the sibling"),  # weak evidence: a prior would be kept
+])
+def test_a_lone_donor_that_moves_on_its_own_is_not_kept_for_a_long_gap(n_frames, evidence):
+    """Where the marker has no rigid cluster (no ``lpca``), ``pca`` with one donor that
+    moves on its own is no prior to keep, and its sibling case, which refills the donor
+    from the marker's fill of it, is an echo, not evidence: the marker's own validation
+    gaps choose a single-marker method (BKINtechnologies' hands at 1 s)."""
+    truth = two_hands(n_frames)
+    p = truth.copy()
+    p[150:250, 0] = np.nan  # 1 s
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    err = np.sqrt(np.mean(np.sum((res.values - truth[150:250, 0]) ** 2, axis=1)))
+    pca = A._funcs()["pca"](p, find_gaps(p), rate=100.0)
+    err_pca = np.sqrt(np.mean(np.sum((pca.values - truth[150:250, 0]) ** 2, axis=1)))
+    assert "pca" not in res.used[0] and "pattern" not in res.used[0], (evidence, res.used)
+    assert err < 0.1 * err_pca, (evidence, err, err_pca)
+    # the estimate, from the same cases, is the fill's, not the fast hand's; and says so
+    assert 0.5 * err <= res.estimate[0] <= 2 * err, (evidence, err, res.estimate)
+    assert "1 sibling case left out" in res.estimate_how[0]

@@ -961,12 +961,19 @@ def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
     # evidence with the real gap's length: own same-length gaps and the siblings
     n_rep = (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib)
     weak = n_rep < WEAK_BELOW
-    if gap.length >= round(LONG_S * st.rate) and (weak or (len(cs.sib) == 0 and _training_share(
-            st.valid[:, gap.m], gap.s, gap.e, cs.starts, cs.vlen, st.rate) < REPRESENTATIVE)):
+    # the prior is the first candidate in order of preference (lpca, the strongest
+    # long-gap method where the marker has a rigid cluster); one that comes first only
+    # because those before it could not fill has no such record (BKINtechnologies' two
+    # hands: pca, with the other hand as its one donor, was kept at 1 s, 260 mm off
+    # where linear is 1.6 mm)
+    first = np.flatnonzero(np.isfinite(score))
+    if (gap.length >= round(LONG_S * st.rate) and first.size and first[0] == 0
+            and (weak or (len(cs.sib) == 0 and _training_share(
+                st.valid[:, gap.m], gap.s, gap.e, cs.starts, cs.vlen, st.rate)
+                < REPRESENTATIVE))):
         # the validation gaps are shorter, fewer than WEAK_BELOW, or have less of the
-        # marker around them to learn from than the real gap: keep the prior (lpca, the
-        # strongest long-gap method); measured, the validation's challengers lose to it
-        # more often than not there
+        # marker around them to learn from than the real gap: keep the prior; measured,
+        # the validation's challengers lose to it more often than not there
         return _select(score, per_gap, np.inf, 1.0), True
     if weak:
         # a challenger must beat the incumbent on every validation gap and by WEAK_TOL
@@ -1002,14 +1009,21 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
 
 
 def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str,
-              e_val: np.ndarray, fill: np.ndarray, prior: bool) -> tuple[float, str]:
+              e_val: np.ndarray, fill: np.ndarray, prior: bool,
+              only: np.ndarray | None = None) -> tuple[float, str]:
     """Step 6's estimate of the chosen ``fill``'s RMSE from its validation errors
-    ``e_val``, and how it was made."""
+    ``e_val`` (on the cases ``only``, when the choice was made on those), and how it
+    was made."""
     m, s, length = gap.m, gap.s, gap.length
     fed_back = val.echo[:, [val.cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
     n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
-    if n_echo:
-        e_val = e_val[~fed_back]
+    drop = fed_back if n_echo else np.zeros_like(fed_back)
+    n_foreign = 0
+    if only is not None:
+        n_foreign = int((~only & ~drop).sum())
+        drop = drop | ~only
+    if drop.any():
+        e_val = e_val[~drop]
     n_est_sib = 0
     if (EST_SIBLINGS and len(cs.sib) == 0 and st.siblings
             and length >= round(EST_SIBLINGS_S * st.rate)):
@@ -1029,6 +1043,10 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     if n_echo:
         note += (f"; {n_echo} sibling case{'s' if n_echo > 1 else ''} left out: the "
                  "sibling's own truth came back through the marker's fill")
+    if n_foreign:
+        note += (f"; {n_foreign} sibling case{'s' if n_foreign > 1 else ''} left out: "
+                 "another method refilled the sibling exactly from the marker, its one "
+                 "donor (no rigid cluster), so the sibling says little of this marker")
     seen_out = int(st.valid[:, m].sum())
     if seen_out < length:
         # (measured: Walking_Hybrid_1_1's 2 s gaps, the marker seen 36-184 frames of 672
@@ -1075,7 +1093,24 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
         bound = _plausibility(st, gap, names, score, val)
         score = np.maximum(score, bound)
         per_gap = [np.maximum(pg, b_) for pg, b_ in zip(per_gap, bound, strict=True)]
-    best, prior = _choose(st, gap, cs, score, per_gap)
+    # without the first candidate (lpca: the marker has no rigid cluster of three), a
+    # sibling case that gave a candidate its own truth back (``ECHO_REL``: pattern or
+    # pca with the sibling as their one donor) is no evidence of how well it fills,
+    # and the choice is made on the other cases, where there are any. (With a cluster
+    # such echoes stay in the choice: measured there, leaving them out made 31 of the
+    # seven gait trials' 180 fills at 2 s change, x 1.032 per gap, estimates within x2
+    # 81 -> 77 %.)
+    clean = ~val.echo.any(axis=1)
+    only = None
+    if not np.isfinite(score[0]) and clean.any() and not clean.all():
+        only = clean  # the estimate too is made on these cases
+        pg_c = [pg[clean] for pg in per_gap]
+        sc_c = np.array([pg.mean() if np.isfinite(sc) else np.inf
+                         for pg, sc in zip(pg_c, score, strict=True)])
+        best, prior = _choose(st, gap, cs, sc_c, pg_c)
+        best = best if np.isfinite(score[best]) else int(np.argmin(score))
+    else:
+        best, prior = _choose(st, gap, cs, score, per_gap)
     if not np.isfinite(score[best]):
         return _unfilled("auto: no candidate could fill the validation gaps")
     # the real gap can have poorer surroundings than its validation gaps (one valid
@@ -1096,7 +1131,7 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     fill = np.mean(vals, axis=0)
     prior = prior and best == int(np.flatnonzero(np.isfinite(score))[0])
     # the validation errors themselves (the plausibility bound is for choosing)
-    est, how = _estimate(st, gap, cs, val, names[best], raw[best], fill, prior)
+    est, how = _estimate(st, gap, cs, val, names[best], raw[best], fill, prior, only)
     return fill, None, est, how, names[best]
 
 
