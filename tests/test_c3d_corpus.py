@@ -21,12 +21,14 @@ EZC3D_FILES = [
     "BTS.c3d", "Basketball.c3d", "Eb015pi.c3d", "Eb015pr.c3d", "Eb015vi.c3d", "Eb015vr.c3d",
     "Gait_with_EMG.c3d", "Optotrak.c3d", "Qualisys.c3d", "TESTBPI.c3d", "TESTDPI.c3d",
     "Walk1.c3d", "Walking_Hybrid_1_1.c3d", "codamotion_gaitwands_19970212.c3d", "dec_int.c3d",
-    "dec_real.c3d", "gait-raw.c3d", "golf.c3d", "kyowadengyo.c3d", "newwalk.c3d",
+    "dec_real.c3d", "gait-raw.c3d", "golf.c3d", "newwalk.c3d",
     "parameterOverflow.c3d", "pc_int.c3d", "pc_real.c3d",
     "pyCGM2_lower_limb_CGM24_Walking01.c3d", "test1.c3d",
 ]
 # ezc3d refuses these (MIPS processor, non-integer ANALOG:OFFSET, undocumented parameters)
-# or misreads them (dynamic.C3D: it ignores the header's analog words, see docs/c3d.md).
+# or misreads them (dynamic.C3D: it ignores the header's analog words; kyowadengyo.c3d,
+# which neither reads right: ezc3d takes POINT:USED's 12 points, python-c3d refuses the
+# disagreement; see docs/c3d.md and test_malformed.py).
 PYC3D_FILES = [
     "BKINtechnologies.c3d", "Dance.c3d", "Eb015si.c3d", "Eb015sr.c3d", "dynamic.C3D",
     "sgi_int.c3d", "sgi_real.c3d", "BTS.c3d", "Eb015pi.c3d", "Walking_Hybrid_1_1.c3d",

@@ -506,9 +506,14 @@ TARGETED = {
         lambda b, lay: (struct.pack_into("<H", b, 8, 60000),
                         struct.pack_into("<H", b, _param(lay, "POINT", "FRAMES").data_pos, 60000)),
         "trial", "data section holds only 451 complete frames of the 60000 declared"),
+    "POINT:USED the data cannot hold, the header's count it can": (
+        _rec16(lambda lay: _param(lay, "POINT", "USED").data_pos, 30000), "trial",
+        "header says 26 points, POINT:USED says 30000; with 30000 the data section holds "
+        "only 0 of the 450 frames, with the header's 26 all of them: used the header's"),
     "point count the data cannot hold": (
-        _rec16(lambda lay: _param(lay, "POINT", "USED").data_pos, 30000), "C3DError",
-        "file is truncated: 450 frames of 240128 bytes need 108057600 bytes"),
+        lambda b, lay: (struct.pack_into("<H", b, 2, 30000),
+                        struct.pack_into("<H", b, _param(lay, "POINT", "USED").data_pos, 30000)),
+        "C3DError", "file is truncated: 450 frames of 240128 bytes need 108057600 bytes"),
     "analog count that does not divide": (
         _w16(4, 65535), "trial", "header says 65535 analog samples per frame, which 16 "
         "channels (ANALOG:USED) cannot share; used ANALOG:USED x ANALOG:RATE/POINT rate = 64"),

@@ -38,9 +38,10 @@ READS = {
                     ["parameter LABELS has no description byte; read it as empty"]),
     "Optotrak.c3d": (29, 54, 0, 29, 30.0, "intel", "float", 59, 1,
                      ["data section holds only 29 complete frames of the 1149 declared"]),
-    "kyowadengyo.c3d": (145, 12, 24, 145, 60.0, "dec", "int", 33, 33,
-                        ["header says 11 points, POINT:USED says 12; used POINT:USED",
-                         "data section holds only 145 complete frames of the 152 declared"]),
+    "kyowadengyo.c3d": (152, 11, 24, 152, 60.0, "dec", "int", 26, 33,
+                        ["header says 11 points, POINT:USED says 12; with 12 the data "
+                         "section holds only 145 of the 152 frames, with the header's 11 "
+                         "all of them: used the header's"]),
     "parameterOverflow.c3d": (101, 142, 36, 101, 100.0, "dec", "float", 11996, 1, []),
     "phasespace_sample.c3d": (701, 40, 0, 701, 30.0, "intel", "float", 1281, 1,
                               ["the parameter section is empty"]),
@@ -55,7 +56,7 @@ REFUSED = {
     "badParameterOffset.c3d": "corrupt parameter section: parameter UNITS claims 128 bytes of "
                               "data (dimensions [4, 32]), past the next record",
 }
-# python-c3d 0.6 reads these (and agrees with us); kyowadengyo only ezc3d reads.
+# python-c3d 0.6 reads these (and agrees with us); kyowadengyo it refuses (see below).
 PY_C3D = ["Optotrak.c3d", "parameterOverflow.c3d", "phasespace_sample.c3d", "Dance.c3d",
           "golf.c3d", "BKINtechnologies.c3d", "dynamic.C3D"]
 
@@ -92,8 +93,9 @@ def test_odd_file_is_refused_with_its_reason(name):
 
 def test_kyowadengyo_labels_and_frame_numbers():
     t = mocapinterp.read(corpus_file("kyowadengyo.c3d"))
-    assert t.labels[:5] == ["LSHO", "RSHO", "PELR", "LTRO", "RTRO"] and t.labels[11] == "M12"
-    assert t.first_frame == 33
+    assert t.labels == ["LSHO", "RSHO", "PELR", "LTRO", "RTRO", "LKNE", "RKNE", "LANK",
+                        "RANK", "LMT5", "RMT5"]  # POINT:LABELS has 11: the header's count
+    assert t.first_frame == 33 and t.n_frames == 184 - 33 + 1  # the header's frames, all
 
 
 def test_dynamic_duplicate_labels_are_kept():
@@ -122,17 +124,22 @@ def test_odd_file_values_agree_with_python_c3d(name):
 
 
 @pytest.mark.corpus
-def test_kyowadengyo_values_agree_with_ezc3d():
-    ezc3d = pytest.importorskip("ezc3d")
+def test_kyowadengyo_has_the_header_s_11_points_not_point_used_s_12():
+    """The header says 11 points, POINT:USED 12. With 11 (136-byte frames) the 152
+    declared frames fill the data section to its last block; with 12 (144 bytes) only
+    145 fit, and they are noise: ezc3d, which takes 12, reads markers that jump by
+    hundreds of millimetres between frames (python-c3d refuses the file)."""
     path = corpus_file("kyowadengyo.c3d")
     t = mocapinterp.read(path)
-    c = ezc3d.c3d(str(path))
-    pts = c["data"]["points"][:3].transpose(2, 1, 0)
-    res = c["data"]["meta_points"]["residuals"][0].T
-    theirs_missing = np.isnan(pts).any(2) | (res < 0) | (pts == 0).all(2)
-    assert np.array_equal(theirs_missing, t.missing)
-    np.testing.assert_allclose(t.points[~t.missing], pts[~t.missing], rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(t.analog, c["data"]["analogs"][0], rtol=1e-6, atol=1e-9)
+    data = path.stat().st_size - (t.parameters.get("POINT", "DATA_START").value[0] - 1) * 512
+    frame = (4 * 11 + 24) * 2  # 11 points and 24 analog words of 16 bits
+    assert data - 512 < t.n_frames * frame <= data
+    ours = np.nanmedian(np.linalg.norm(np.diff(t.points, 2, axis=0), axis=2))
+    assert ours < 3.0  # mm per frame^2 at 60 Hz: walking
+    ezc3d = pytest.importorskip("ezc3d")
+    theirs = ezc3d.c3d(str(path))["data"]["points"][:3].transpose(2, 1, 0)
+    assert theirs.shape[1] == 12
+    assert np.nanmedian(np.linalg.norm(np.diff(theirs, 2, axis=0), axis=2)) > 100 * ours
 
 
 # -------------------------------------------------- part 2: the error contract

@@ -397,7 +397,7 @@ def test_fill_keeps_valid_samples_bit_for_bit_generated(tmp_path, processor, sto
 BIT_FILES = ["Eb015pi.c3d", "Eb015pr.c3d", "Eb015vi.c3d", "Eb015vr.c3d", "Eb015si.c3d",
              "Eb015sr.c3d", "pc_int.c3d", "dec_real.c3d", "sgi_int.c3d", "gait-raw.c3d",
              "codamotion_gaitwands_19970212.c3d", "Walking_Hybrid_1_1.c3d", "BTS.c3d",
-             "pyCGM2_lower_limb_CGM24_Walking01.c3d", "kyowadengyo.c3d", "TESTDPI.c3d"]
+             "pyCGM2_lower_limb_CGM24_Walking01.c3d", "TESTDPI.c3d"]
 
 
 @pytest.mark.corpus

@@ -48,7 +48,10 @@ For each gap of length ``L`` of marker ``m``:
    real length) it must be better by 30 % and on every one. A long gap (``LONG_S``,
    0.5 s, or more) on weak evidence, or, without siblings, on unrepresentative
    evidence (a validation gap has less than ``REPRESENTATIVE``, 80 %, of the real
-   gap's training frames), keeps the first candidate outright.
+   gap's training frames), keeps the first candidate outright, if that is the first
+   in order of preference (lpca: the marker has a rigid cluster). Without one, a
+   sibling case that gave some candidate its own truth back (``ECHO_REL``) is left
+   out of the choice and the estimate.
    The chosen candidate fills the real gap; its estimated RMSE is the median of its
    validation RMSEs (times ``CALIBRATION``, 1.0).
 

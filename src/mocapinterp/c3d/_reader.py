@@ -133,7 +133,9 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
     # --- points
     used = _int_param(tree, "POINT", "USED", unsigned=True)
     n_points = used if used is not None else h.n_points
+    used_warning = None
     if used is not None and used != h.n_points:
+        used_warning = len(warn)  # reworded below if the header's count is the one
         warn.append(f"header says {h.n_points} points, POINT:USED says {used}; used POINT:USED")
     # --- analog
     a_used = _int_param(tree, "ANALOG", "USED", unsigned=True)
@@ -252,6 +254,19 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
                             f"{alt} fits them all; used that")
                 per_frame, ratio, n_analog, bpf = alt, alt_ratio, a_used, alt_bpf
                 fits = (size - data_start) // bpf
+    if n_frames > fits and bpf and used_warning is not None:
+        # The declared frames do not fit. If POINT:USED is the odd one out, the header's
+        # point count may describe frames that do (kyowadengyo.c3d: 11 points fill the
+        # data section with its 152 frames; with POINT:USED's 12 the frames would hold
+        # 145 frames of noise).
+        alt_bpf = (4 * h.n_points + per_frame) * word
+        if alt_bpf and (size - data_start) // alt_bpf >= n_frames:
+            warn[used_warning] = (
+                f"header says {h.n_points} points, POINT:USED says {used}; with {used} the "
+                f"data section holds only {fits} of the {n_frames} frames, with the "
+                f"header's {h.n_points} all of them: used the header's")
+            n_points, bpf = h.n_points, alt_bpf
+            fits = (size - data_start) // bpf
     if n_frames > fits and bpf:
         have = max(size - data_start, 0)
         if fits == 0:
