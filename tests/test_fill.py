@@ -134,3 +134,23 @@ def test_valid_samples_are_untouched_by_every_method(sample):
         out, _ = fill(sample, name)
         np.testing.assert_array_equal(out.points[ok], sample.points[ok], err_msg=name)
         assert (out.filled == (out.filled & sample.missing)).all()
+
+
+def test_estimates_and_max_error_are_in_mm_whatever_the_units():
+    """A trial in metres: the report's estimate is the filler's times 1000, and
+    ``max_error`` is read in mm (BKINtechnologies and test1 store metres)."""
+    t = np.linspace(0, 4, 400)[:, None]
+    p = np.stack([np.hstack([np.sin(t) + i, np.cos(t), 0.3 * t]) for i in range(4)], 1)
+    p[200:230, 0] = np.nan
+    metres = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 0.001), [f"M{i}" for i in range(4)],
+                   rate=100.0, units="m")
+    _, report = fill(metres, "auto")
+    from mocapinterp.auto import fill_auto
+    from mocapinterp.gaps import find_gaps
+    raw = fill_auto(p, find_gaps(p), rate=100.0, jobs=1).estimate[0]  # in metres
+    assert report[0].filled and report[0].estimated_rmse == pytest.approx(1000 * raw)
+    mm = report[0].estimated_rmse
+    _, kept = fill(metres, "auto", max_error=2 * mm)
+    _, left = fill(metres, "auto", max_error=mm / 2)
+    assert kept[0].filled and not left[0].filled
+    assert left[0].reason == f"estimated error {mm:.3g} mm exceeds max_error {mm / 2:g} mm"

@@ -223,7 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="longest gap to fill, in frames")
     s.add_argument("--markers", nargs="+", metavar="LABEL", help="only these markers")
     s.add_argument("--max-error", type=float, metavar="MM",
-                   help="leave gaps whose estimated RMSE is larger")
+                   help="leave gaps whose estimated RMSE (in mm, whatever the file's "
+                        "units) is larger")
     s.add_argument("--extrapolate", action="store_true",
                    help="also fill leading/trailing gaps (methods that use other markers, except "
                         "lpred and xpred)")

@@ -37,6 +37,7 @@ import numpy as np
 from ._validate import check_int, check_positive_float
 from .fill import accepts_measured, measured_samples
 from .gaps import GapSet
+from .trial import mm_per_unit
 
 __all__ = [
     "DEFAULT_LENGTHS",
@@ -115,11 +116,6 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
                                          if not k],
                             "interpolated": int((valid & ~measured)[:, keep].sum())},
                      measured=measured[:, keep])
-
-
-def _scale_to_mm(units: str) -> float:
-    u = units.strip().lower()
-    return {"m": 1000.0, "cm": 10.0, "mm": 1.0}.get(u, 1.0)
 
 
 def hide_positions(valid: np.ndarray, length: int, n: int, margin: int, rng: np.random.Generator,
@@ -216,7 +212,7 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     valid = ~np.isnan(points).any(axis=2)
     if trial.measured is not None:
         valid &= np.asarray(trial.measured, bool)
-    scale = _scale_to_mm(trial.units)
+    scale = mm_per_unit(trial.units)
     # the measured samples, for the methods that validate on them (auto)
     extra = {name: ({"measured": trial.measured}
                     if trial.measured is not None and accepts_measured(func) else {})

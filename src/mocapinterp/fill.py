@@ -18,7 +18,7 @@ import numpy as np
 
 from ._validate import check_choice, check_int, check_labels, check_positive_float
 from .gaps import GapSet, find_gaps
-from .trial import Trial
+from .trial import Trial, mm_per_unit
 
 __all__ = [
     "FillRecord",
@@ -129,7 +129,8 @@ def default_method() -> str:
 
 @dataclass
 class FillRecord:
-    """One row of the fill report: what happened to one gap."""
+    """One row of the fill report: what happened to one gap (``estimated_rmse`` in
+    millimetres, whatever the trial's units)."""
 
     marker: str
     start: int
@@ -175,9 +176,9 @@ def fill(
     markers : list of str, optional
         Only fill these markers (default: all).
     max_error : float, optional
-        Leave a gap unfilled when the method's own error estimate (in the
-        trial's units) is larger. Gaps without an estimate are left unfilled
-        too: the option asks for evidence.
+        Leave a gap unfilled when the method's own error estimate is larger, in
+        millimetres whatever the trial's units. Gaps without an estimate are left
+        unfilled too: the option asks for evidence.
     extrapolate : bool
         Also fill leading and trailing gaps. Only multi-marker methods can do
         this; the filled samples are flagged like any other.
@@ -275,12 +276,14 @@ def fill(
         frames, mk, g = batch.sample_index()
         why = np.array(res.reasons, dtype=object)
         ok = np.equal(why, None)
-        est = (np.asarray(res.estimate, dtype=np.float64) if res.estimate is not None
-               else np.full(len(batch), np.nan))
+        # the estimates in millimetres (the report's and max_error's unit), whatever the
+        # trial's units
+        est = (np.asarray(res.estimate, dtype=np.float64) * mm_per_unit(trial.units)
+               if res.estimate is not None else np.full(len(batch), np.nan))
         if max_error is not None:
             worse = ok & ~(est <= max_error)
             for j in np.flatnonzero(worse):
-                why[j] = (f"estimated error {est[j]:.3g} exceeds max_error {max_error:g}"
+                why[j] = (f"estimated error {est[j]:.3g} mm exceeds max_error {max_error:g} mm"
                           if np.isfinite(est[j]) else "no error estimate (max_error asks for one)")
             ok &= ~worse
         # A filler must not claim a gap it left with NaN in it.

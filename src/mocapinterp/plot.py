@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .trial import mm_per_unit
+
 __all__ = ["plot_error_curves", "plot_fill", "plot_trajectories"]
 
 
@@ -229,7 +231,8 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
             for k, r in enumerate(gaps):
                 ax.axvspan(t[r.start], t[r.stop - 1], color="C3", alpha=0.08, lw=0)
                 if r.estimated_rmse is not None and np.isfinite(r.estimated_rmse):
-                    half = r.estimated_rmse / np.sqrt(3.0)
+                    # the report's mm back in the trial's units
+                    half = r.estimated_rmse / mm_per_unit(trial_after.units) / np.sqrt(3.0)
                     sl = slice(r.start, r.stop)
                     ax.fill_between(t[sl], after[sl, c] - half, after[sl, c] + half,
                                     color="C3", alpha=0.25, lw=0,
@@ -237,7 +240,7 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
             if new.any():
                 ax.plot(t[new], after[new, c], ".", color="C3", ms=3, label="filled")
             if c == 0 and gaps:  # which gaps, by what, how uncertain
-                ax.set_title(f"{label} X: {_gap_summary(gaps, trial_after.units)}",
+                ax.set_title(f"{label} X: {_gap_summary(gaps)}",
                              fontsize=7)
             else:
                 ax.set_title(f"{label} {axis_name}", fontsize=9)
@@ -252,24 +255,25 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
     return out
 
 
-def _gap_summary(gaps: Sequence, units: str, shown: int = 2) -> str:
+def _gap_summary(gaps: Sequence, shown: int = 2) -> str:
     """'343..355 xpred ±0.8 mm; ...' for a marker's filled gaps (the first ``shown``;
-    0-based samples, stop exclusive, as the command line's messages have them).
+    0-based samples, stop exclusive, as the command line's messages have them; the
+    report's estimates are in mm).
 
     Examples
     --------
     >>> from mocapinterp.fill import FillRecord
     >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84),
     ...      FillRecord("PV2", 400, 402, 2, "interior", "gcv", True)]
-    >>> _gap_summary(r, "mm")
+    >>> _gap_summary(r)
     '343..355 xpred ±0.84 mm; 400..402 gcv'
-    >>> _gap_summary(r, "mm", shown=1)
+    >>> _gap_summary(r, shown=1)
     '343..355 xpred ±0.84 mm; +1 more'
     """
     parts = []
     for r in gaps[:shown]:
         est = ("" if r.estimated_rmse is None or not np.isfinite(r.estimated_rmse)
-               else f" ±{r.estimated_rmse:.2g} {units}")
+               else f" ±{r.estimated_rmse:.2g} mm")
         parts.append(f"{r.start}..{r.stop} {r.method}{est}")
     more = f"; +{len(gaps) - shown} more" if len(gaps) > shown else ""
     return "; ".join(parts) + more

@@ -14,13 +14,29 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Trial", "C3DFormat", "COMPUTED_GROUPS"]
+__all__ = ["Trial", "C3DFormat", "COMPUTED_GROUPS", "mm_per_unit"]
 
 #: ``POINT`` parameters that list computed points (model outputs stored as points):
 #: their labels name angles, forces, moments, powers, scalars, reactions and modelled
 #: markers (joint centres, segment axes), not measured markers
 COMPUTED_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS",
                    "MODELED_MARKERS")
+
+
+#: millimetres per unit, for the ``POINT:UNITS`` a trial may carry
+_MM_PER_UNIT = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
+
+
+def mm_per_unit(units: str) -> float:
+    """Millimetres per unit of a trial's ``units`` (``POINT:UNITS``): 1000 for ``"m"``,
+    10 for ``"cm"``, 1 for ``"mm"`` and for anything else (the C3D default is mm).
+
+    Examples
+    --------
+    >>> mm_per_unit("m"), mm_per_unit(" MM "), mm_per_unit("")
+    (1000.0, 1.0, 1.0)
+    """
+    return _MM_PER_UNIT.get(str(units).strip().lower(), 1.0)
 
 
 @dataclass(frozen=True)
