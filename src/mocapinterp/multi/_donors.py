@@ -23,6 +23,17 @@ def window_bounds(n_frames: int, start: int, stop: int, rate: float,
     return max(0, start - half), min(n_frames, stop + half)
 
 
+def _gap_candidates(vis: np.ndarray, m: int, gs: int, ge: int) -> tuple[np.ndarray, np.ndarray]:
+    """The markers that could be donors for marker ``m``'s gap ``[gs, ge)`` (visible over
+    it and its boundary samples; ``m`` itself not), and ``m``'s frames outside the gap."""
+    lo, hi = max(gs - 1, 0), min(ge + 1, vis.shape[0])
+    cand = vis[lo:hi].all(axis=0)
+    cand[m] = False
+    train = vis[:, m].copy()
+    train[gs:ge] = False
+    return cand, train
+
+
 def choose_donors(vis: np.ndarray, m: int, gs: int, ge: int, *, min_cover: float = 0.9
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Donors for marker ``m``'s gap ``[gs, ge)`` in a window's visibility ``vis``.
@@ -32,11 +43,7 @@ def choose_donors(vis: np.ndarray, m: int, gs: int, ge: int, *, min_cover: float
     the training frames (``m`` and every donor visible).
     """
     n = vis.shape[0]
-    lo, hi = max(gs - 1, 0), min(ge + 1, n)
-    cand = vis[lo:hi].all(axis=0)
-    cand[m] = False
-    train = vis[:, m].copy()
-    train[gs:ge] = False
+    cand, train = _gap_candidates(vis, m, gs, ge)
     if not train.any() or not cand.any():
         return np.zeros(0, np.int64), np.zeros(n, bool)
     cover = vis[train][:, cand].mean(axis=0)
@@ -56,11 +63,7 @@ def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
     chosen donor visible. Returns the donors and those training frames.
     """
     n = vis.shape[0]
-    lo, hi = max(gs - 1, 0), min(ge + 1, n)
-    cand = vis[lo:hi].all(axis=0)
-    cand[m] = False
-    train = vis[:, m].copy()
-    train[gs:ge] = False
+    cand, train = _gap_candidates(vis, m, gs, ge)
     idx = np.flatnonzero(cand)
     if not train.any() or idx.size == 0:
         return np.zeros(0, np.int64), np.zeros(n, bool)
