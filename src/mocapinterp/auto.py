@@ -76,7 +76,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .gaps import GapSet, missing3
+from .gaps import Gap, GapSet, missing3
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
 from .multi._common import INTERIOR_ONLY
@@ -724,18 +724,11 @@ class _Setting:
 
 
 @dataclass(frozen=True)
-class _Gap:
-    """One real gap: marker ``m`` missing over ``[s, e)``; ``one`` is it as a GapSet."""
+class _Gap(Gap):
+    """One real gap (:class:`~mocapinterp.gaps.Gap`), with ``one``: it as a GapSet, as
+    the fillers take it."""
 
-    m: int
-    s: int
-    e: int
-    kind: str
-    one: GapSet
-
-    @property
-    def length(self) -> int:
-        return self.e - self.s
+    one: GapSet | None = None
 
 
 @dataclass(frozen=True)
@@ -791,7 +784,7 @@ def _candidate_set(st: _Setting, gap: _Gap) -> list[str]:
 
 def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
     """The gap's validation cases (see the module's steps 1-3), or why there are none."""
-    points, m, s, e, length = st.points, gap.m, gap.s, gap.e, gap.length
+    points, m, s, e, length = st.points, gap.marker, gap.start, gap.stop, gap.length
     own_ok = st.truth_ok[:, m]
     miss_real = ~st.valid[s:e]
     vlen = length
@@ -902,7 +895,7 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
                 w_c, gap_c = wide[with_donors]
             elif with_fill and j >= n_own and val.real.get(c) is not None:
                 w_c, filled = w.copy(), True
-                w_c[g0:g0 + n_v, gap.m] = val.real[c]
+                w_c[g0:g0 + n_v, gap.marker] = val.real[c]
             r = st.funcs[c](w_c, gap_c, rate=st.rate, labels=st.labels)
             v = np.asarray(r.values)
             if r.reasons[0] is None and np.isfinite(v).all():
@@ -946,7 +939,7 @@ def _plausibility(st: _Setting, gap: _Gap, names: list[str], score: np.ndarray,
     """Step 5: each validated choice's lower bound on its error from its fill of the real
     gap against the marker's distances to its most rigid donors (0 where unknown)."""
     bound = np.zeros(len(names))
-    ref = _distance_reference(st.points, st.valid, gap.m, gap.s, gap.e, st.rate)
+    ref = _distance_reference(st.points, st.valid, gap.marker, gap.start, gap.stop, st.rate)
     for c_i, nm in enumerate(names):
         if not np.isfinite(score[c_i]) or ref is None:
             continue
@@ -972,7 +965,7 @@ def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
     first = np.flatnonzero(np.isfinite(score))
     if (gap.length >= round(LONG_S * st.rate) and first.size and first[0] == 0
             and (weak or (len(cs.sib) == 0 and _training_share(
-                st.valid[:, gap.m], gap.s, gap.e, cs.starts, cs.vlen, st.rate)
+                st.valid[:, gap.marker], gap.start, gap.stop, cs.starts, cs.vlen, st.rate)
                 < REPRESENTATIVE))):
         # the validation gaps are shorter, fewer than WEAK_BELOW, or have less of the
         # marker around them to learn from than the real gap: keep the prior; measured,
@@ -990,7 +983,7 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
     over the real gap's frames, filled by the choice alone; their errors, and how many
     were echoes of the sibling's own truth (left out)."""
     extra, n_echo = [], 0
-    s, e, m, length = gap.s, gap.e, gap.m, gap.length
+    s, e, m, length = gap.start, gap.stop, gap.marker, gap.length
     for k in sibling_markers(st.points, st.valid, m, s, e, EST_SIBLINGS, truth=st.truth_ok):
         k = int(k)
         w, g0 = _sibling_window(st.points, m, k, s, e, gap.kind, st.rate)
@@ -1017,7 +1010,7 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     """Step 6's estimate of the chosen ``fill``'s RMSE from its validation errors
     ``e_val`` (on the cases ``only``, when the choice was made on those), and how it
     was made."""
-    m, s, length = gap.m, gap.s, gap.length
+    m, s, length = gap.marker, gap.start, gap.length
     fed_back = val.echo[:, [val.cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
     n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
     drop = fed_back if n_echo else np.zeros_like(fed_back)
@@ -1162,8 +1155,9 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
     how: list[str | None] = []
     used: list[str | None] = []
     for i, kind in enumerate(gaps.kind):
-        gap = _Gap(int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i]), str(kind),
-                   gaps.select([i]))
+        m = int(gaps.marker[i])
+        gap = _Gap(m, labels[m] if labels else str(m), int(gaps.start[i]), int(gaps.stop[i]),
+                   str(kind), gaps.select([i]))
         fill, reason, est[i], h, u = _fill_one(st, gap)
         if fill is not None:
             out[offsets[i]:offsets[i + 1]] = fill
