@@ -160,6 +160,34 @@ def test_cli_json_csv_table_and_plot(tmp_path, capsys):
         args.func(args)
 
 
+def test_a_file_without_room_for_a_gap_is_named_with_why(tmp_path, capsys):
+    """No silent empty table: where no artificial gap could be hidden, ``evaluate`` says
+    which file, which lengths and why, on stderr, and the other files' results stand."""
+    import mocapinterp
+
+    t = np.linspace(0, 1, 60)[:, None]
+    walk = np.stack([np.hstack([np.sin((3 + i) * t), np.cos((2 + i) * t), i * t * t])
+                     for i in range(3)], axis=1) * 100  # three markers moving on their own
+    path = tmp_path / "short.c3d"
+    mocapinterp.write(mocapinterp.Trial(walk, np.ones((60, 3)), ["A", "B", "C"], 100.0), path)
+    args = _parser().parse_args(["evaluate", str(SAMPLE), str(path), "--lengths", "0.1", "1",
+                                 "--methods", "linear", "--per-length", "2", "--json"])
+    assert args.func(args) == 0
+    cap = capsys.readouterr()
+    assert cap.err.splitlines() == [
+        "note: short.c3d: no 1 s gap fits in measured data with 3 valid samples on each side"]
+    out = json.loads(cap.out)
+    assert out["notes"] == [cap.err.splitlines()[0][len("note: "):]]
+    assert {(r["file"], r["length"]) for r in out["per_file"]} == {
+        ("Eb015pi.c3d", 0.1), ("Eb015pi.c3d", 1.0), ("short.c3d", 0.1)}
+    copies = tmp_path / "copies.c3d"  # every point exactly rigid with another
+    mocapinterp.write(mocapinterp.Trial(np.concatenate([walk, walk + 5.0], axis=1),
+                                        np.ones((60, 6)), list("ABCDEF"), 100.0), copies)
+    assert E.evaluate([copies], lengths=[0.05], methods=["linear"])["notes"] == [
+        "copies.c3d: no measured marker to hide a gap in (6 points left out: computed from "
+        "others, virtual copies, or interpolated wherever seen)"]
+
+
 def test_cli_json_and_csv_exclude_each_other():
     with pytest.raises(SystemExit):
         _parser().parse_args(["evaluate", "x.c3d", "--json", "--csv"])

@@ -296,11 +296,13 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None) 
 def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | None = None,
              frames: Sequence[int] | None = None, methods: Sequence[str] | None = None,
              per_length: int = 30, seed: int = 0, margin: int = 3) -> dict:
-    """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records"}``.
+    """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records",
+    "notes"}``.
 
     ``lengths`` are in seconds (converted per file with its rate, at least one frame);
     ``frames`` gives lengths in frames instead. The ``length`` key of every result is
-    the length in seconds (or in frames when ``frames`` was given).
+    the length in seconds (or in frames when ``frames`` was given). ``notes`` says, per
+    file, where no artificial gap could be hidden, and why (see :func:`_no_gap_note`).
 
     Examples
     --------
@@ -328,6 +330,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
             raise ValueError(f"unknown method {name!r}; choose one of: {', '.join(reg)}")
     chosen = {name: reg[name] for name in methods}
     records: list[dict] = []
+    notes: list[str] = []
     for f in files:
         trial = load_trial(f)
         if frames is not None:
@@ -342,10 +345,46 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
         for x in recs:
             x["length_key"] = key_of[x["length"]]
         records.extend(recs)
+        note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
+                                    if all(x["length"] != f_ for x in recs)],
+                            out_unit="frames" if frames is not None else "s", margin=margin)
+        if note:
+            notes.append(note)
     out = summarise(records)
     out["records"] = records
+    out["notes"] = notes
     out["unit"] = "frames" if frames is not None else "s"
     return out
+
+
+def _no_gap_note(trial: EvalTrial, missing: Sequence, *, out_unit: str, margin: int
+                 ) -> str | None:
+    """Why no artificial gap of the lengths ``missing`` could be hidden in ``trial`` (None
+    when every length got its gaps).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = EvalTrial("t.c3d", np.zeros((20, 0, 3)), 100.0, [], np.ones(0, bool),
+    ...               extra={"computed": ["A", "B"]})
+    >>> print(_no_gap_note(t, [0.05], out_unit="s", margin=3))  # doctest: +NORMALIZE_WHITESPACE
+    t.c3d: no measured marker to hide a gap in (2 points left out: computed from others,
+    virtual copies, or interpolated wherever seen)
+    >>> t = EvalTrial("t.c3d", np.zeros((20, 1, 3)), 100.0, ["A"], np.ones(1, bool))
+    >>> _no_gap_note(t, [0.5, 1.0], out_unit="s", margin=3)
+    't.c3d: no 0.5 s or 1 s gap fits in measured data with 3 valid samples on each side'
+    """
+    if not missing:
+        return None
+    if trial.points.shape[1] == 0:
+        left = len(trial.extra.get("computed", []))
+        return (f"{trial.name}: no measured marker to hide a gap in ({left} points left out: "
+                "computed from others, virtual copies, or interpolated wherever seen)")
+    if np.isnan(trial.points).any(axis=2).all():
+        return f"{trial.name}: no marker is ever seen"
+    what = " or ".join(f"{k:g} {out_unit}" for k in missing)
+    return (f"{trial.name}: no {what} gap fits in measured data with {margin} valid samples "
+            "on each side")
 
 
 # --------------------------------------------------------------------------------------
@@ -438,6 +477,8 @@ def _handler(args: argparse.Namespace) -> int:
     res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
                    frames=args.frames, methods=args.methods, per_length=args.per_length,
                    seed=args.seed, margin=args.margin)
+    for note in res["notes"]:  # not an error: the other files' results stand
+        print(f"note: {note}", file=sys.stderr)
     if args.plot:
         plot(res, args.plot, force=args.force)
     if args.json:
