@@ -376,12 +376,13 @@ def _no_gap_note(trial: EvalTrial, missing: Sequence, *, out_unit: str, margin: 
     """
     if not missing:
         return None
+    left = len(trial.extra.get("computed", []))
+    why = (f" ({left} points left out: computed from others, virtual copies, or "
+           "interpolated wherever seen)" if left else "")
     if trial.points.shape[1] == 0:
-        left = len(trial.extra.get("computed", []))
-        return (f"{trial.name}: no measured marker to hide a gap in ({left} points left out: "
-                "computed from others, virtual copies, or interpolated wherever seen)")
+        return f"{trial.name}: no measured marker to hide a gap in{why}"
     if np.isnan(trial.points).any(axis=2).all():
-        return f"{trial.name}: no marker is ever seen"
+        return f"{trial.name}: no measured marker is ever seen{why}"
     what = " or ".join(f"{k:g} {out_unit}" for k in missing)
     return (f"{trial.name}: no {what} gap fits in measured data with {margin} valid samples "
             "on each side")
