@@ -82,6 +82,22 @@ def test_computed_points_are_left_out(tmp_path):
     assert on_m1 and all(s_ + 5 + 3 <= 50 or s_ - 3 >= 60 for s_ in on_m1)
 
 
+def test_a_midpoint_and_its_ends_are_left_out(tmp_path):
+    """A virtual midpoint carries either end's true position while that end is hidden
+    (the end is twice the midpoint less the other end): the midpoint and both ends are
+    no targets and no donors (Walk1's VMID = (LSHO + RSHO) / 2)."""
+    import mocapinterp
+
+    rng = np.random.default_rng(1)
+    walk = np.cumsum(rng.normal(size=(200, 4, 3)), axis=0) * 5 + 500.0
+    pts = np.concatenate([walk, (walk[:, :1] + walk[:, 1:2]) / 2], axis=1)
+    path = tmp_path / "virtual.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.ones((200, 5)),
+                                        ["L", "R", "A", "B", "VMID"], 100.0), path)
+    t = E.load_trial(path)
+    assert t.labels == ["A", "B"] and sorted(t.extra["computed"]) == ["L", "R", "VMID"]
+
+
 def test_too_long_gives_no_positions():
     assert len(E.hide_positions(np.ones((10, 2), bool), 9, 5, 2, np.random.default_rng(0))) == 0
 

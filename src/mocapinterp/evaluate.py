@@ -77,7 +77,10 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     model outputs (:attr:`Trial.computed <mocapinterp.Trial.computed>`: angles, forces,
     joint centres ...) and those exactly rigid with another point
     (:func:`~mocapinterp.multi._donors.computed_points`: segment axes, or a marker and its
-    virtual copy, of which the harness cannot tell the measured one), and markers with
+    virtual copy, of which the harness cannot tell the measured one), points that are a
+    fixed affine combination of others, and those others
+    (:func:`~mocapinterp.multi._donors.affine_points`: a midpoint and its two ends, the
+    markers of a noise-free rigid-body solution), and markers with
     residual 0 (interpolated) wherever they are seen, in a file whose other samples
     carry residuals (virtual markers). They are computed from the markers, so while a
     marker is hidden they would still carry its true position. ``extra["computed"]``
@@ -97,7 +100,7 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     ((450, 26, 3), 50.0, [])
     """
     from . import read
-    from .multi._donors import computed_points
+    from .multi._donors import affine_points, computed_points
 
     path = Path(path)
     trial = read(path)
@@ -108,6 +111,8 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     idx = np.flatnonzero(keep)
     keep[idx[computed_points(points[:, idx], valid[:, idx], np.arange(idx.size),
                              partners=1)]] = False
+    idx = np.flatnonzero(keep)
+    keep[idx[affine_points(points[:, idx], valid[:, idx])]] = False
     labels = [str(s).strip() for s in trial.labels]
     return EvalTrial(path.name, points[:, keep], float(trial.rate),
                      [lab for lab, k in zip(labels, keep, strict=True) if k],

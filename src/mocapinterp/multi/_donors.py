@@ -200,6 +200,58 @@ def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners:
     return out
 
 
+#: a point that is a fixed affine combination of its AFFINE_NEAR nearest other points,
+#: to AFFINE_REL of its own motion (the RMS residual of the least-squares combination over
+#: the spread of its coordinates), is computed from them or they from it: midpoints and
+#: other virtual markers, and the markers of a noise-free rigid-body solution. Measured
+#: over the corpus: such points 7.5e-7 at most (Walk1's VMID = (LSHO + RSHO) / 2, VRHA,
+#: VRHI ...; 13 of phasespace_sample's markers), measured markers 1.0e-4 at least
+AFFINE_REL = 1e-5
+AFFINE_NEAR = 8
+
+
+def affine_points(w: np.ndarray, vis: np.ndarray) -> np.ndarray:
+    """Per point: is it a fixed affine combination of its nearest others (``AFFINE_REL``)?
+
+    Such a point and the points it combines determine each other exactly (a midpoint
+    and either end: the other end is twice the midpoint less it), so while one of them
+    is hidden the others still carry its true position. Each point is fitted, over the
+    frames where it and its ``AFFINE_NEAR`` nearest others are all seen (at least 20),
+    by one set of weights for all three axes. A point that does not move cannot tell.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> w = np.cumsum(rng.normal(size=(100, 4, 3)), axis=0) * 10
+    >>> w = np.concatenate([w, (w[:, :1] + w[:, 1:2]) / 2], axis=1)  # a midpoint of 0, 1
+    >>> affine_points(w, np.ones((100, 5), bool)).tolist()
+    [True, True, False, False, True]
+    """
+    n_frames, n = vis.shape
+    out = np.zeros(n, bool)
+    for i in range(n):  # a loop over points, each one vectorised least-squares fit
+        others = np.delete(np.arange(n), i)
+        both = vis[:, i][:, None] & vis[:, others]
+        d = np.where(both, norm3(w[:, others] - w[:, i][:, None]), 0.0).sum(axis=0)
+        cnt = both.sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            d = np.where(cnt > 0, d / cnt, np.inf)
+        near = others[np.argsort(d, kind="stable")[:AFFINE_NEAR]]
+        near = near[np.isfinite(np.sort(d)[:near.size])]
+        rows = vis[:, i] & vis[:, near].all(axis=1)
+        if near.size == 0 or rows.sum() < 20:
+            continue
+        y = w[rows, i]
+        scale = float(np.std(y, axis=0).mean())
+        if scale <= 0:
+            continue
+        x = w[rows][:, near].transpose(0, 2, 1).reshape(-1, near.size)
+        coef, *_ = np.linalg.lstsq(x, y.reshape(-1), rcond=None)
+        out[i] = np.sqrt(np.mean((y.reshape(-1) - x @ coef) ** 2)) < AFFINE_REL * scale
+    return out
+
+
 #: a rigid cluster's donors must be seen with the marker (outside the gap) in this many
 #: frames, where their distances to it are measured. They are looked for first among
 #: the markers seen in half of the marker's frames; where fewer than three are (a
