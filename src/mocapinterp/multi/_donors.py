@@ -208,6 +208,8 @@ def computed_points(w: np.ndarray, vis: np.ndarray, which: np.ndarray, partners:
 #: VRHI ...; 13 of phasespace_sample's markers), measured markers 1.0e-4 at least
 AFFINE_REL = 1e-5
 AFFINE_NEAR = 8
+#: frames ``affine_points`` looks at, at most (every k-th of a longer trial)
+_AFFINE_FRAMES = 2000
 
 
 def affine_points(w: np.ndarray, vis: np.ndarray) -> np.ndarray:
@@ -218,6 +220,8 @@ def affine_points(w: np.ndarray, vis: np.ndarray) -> np.ndarray:
     is hidden the others still carry its true position. Each point is fitted, over the
     frames where it and its ``AFFINE_NEAR`` nearest others are all seen (at least 20),
     by one set of weights for all three axes. A point that does not move cannot tell.
+    Long trials are looked at on every k-th frame (at most ``_AFFINE_FRAMES`` of them):
+    an exact combination is exact on any frames.
 
     Examples
     --------
@@ -228,7 +232,9 @@ def affine_points(w: np.ndarray, vis: np.ndarray) -> np.ndarray:
     >>> affine_points(w, np.ones((100, 5), bool)).tolist()
     [True, True, False, False, True]
     """
-    n_frames, n = vis.shape
+    step = max(1, vis.shape[0] // _AFFINE_FRAMES)
+    w, vis = w[::step], vis[::step]
+    n = vis.shape[1]
     out = np.zeros(n, bool)
     for i in range(n):  # a loop over points, each one vectorised least-squares fit
         others = np.delete(np.arange(n), i)
