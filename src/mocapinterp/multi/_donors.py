@@ -238,13 +238,9 @@ def affine_points(w: np.ndarray, vis: np.ndarray) -> np.ndarray:
     out = np.zeros(n, bool)
     for i in range(n):  # a loop over points, each one vectorised least-squares fit
         others = np.delete(np.arange(n), i)
-        both = vis[:, i][:, None] & vis[:, others]
-        d = np.where(both, norm3(w[:, others] - w[:, i][:, None]), 0.0).sum(axis=0)
-        cnt = both.sum(axis=0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            d = np.where(cnt > 0, d / cnt, np.inf)
-        near = others[np.argsort(d, kind="stable")[:AFFINE_NEAR]]
-        near = near[np.isfinite(np.sort(d)[:near.size])]
+        mean, _sd, cnt = distance_spread(w, i, others, vis[:, i][:, None] & vis[:, others])
+        order = np.argsort(np.where(cnt > 0, mean, np.inf), kind="stable")[:AFFINE_NEAR]
+        near = others[order[cnt[order] > 0]]  # the nearest, by mean distance where both seen
         rows = vis[:, i] & vis[:, near].all(axis=1)
         if near.size == 0 or rows.sum() < 20:
             continue
