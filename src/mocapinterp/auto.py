@@ -728,7 +728,7 @@ class _Gap(Gap):
     """One real gap (:class:`~mocapinterp.gaps.Gap`), with ``one``: it as a GapSet, as
     the fillers take it."""
 
-    one: GapSet | None = None
+    one: GapSet
 
 
 @dataclass(frozen=True)
@@ -743,7 +743,6 @@ class _Cases:
     sib: np.ndarray
     cases: list
     n_own: int
-    lengths: list[int]  # each case's gap length
 
 
 @dataclass
@@ -824,8 +823,7 @@ def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
     for k in sib:
         w, g0 = _sibling_window(points, m, int(k), s, e, gap.kind, st.rate)
         cases.append((int(k), s, w, g0))
-    return _Cases(miss_real, starts, vlen, np.asarray(sib, np.int64), cases, n_own,
-                  [vlen] * n_own + [length] * len(sib))
+    return _Cases(miss_real, starts, vlen, np.asarray(sib, np.int64), cases, n_own)
 
 
 def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool) -> np.ndarray:
@@ -875,7 +873,7 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
             # a candidate outside the RACE_KEEP best on the first cases is not tried on
             # the rest (its score becomes inf: it can no longer be chosen)
             alive &= _race(val.errs[:j], grow, n_own, length < round(LONG_S * st.rate))
-        n_v = cs.lengths[j]
+        n_v = vlen if j < n_own else length  # own cases, then siblings
         truth = st.points[sv:sv + n_v, mk]
         val.truths.append(truth)
         case_gap = GapSet(np.array([mk]), np.array([g0]), np.array([g0 + n_v]), w.shape[0])
