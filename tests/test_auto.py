@@ -143,7 +143,11 @@ def test_rigid_cluster_is_filled_exactly():
     assert res.estimate[0] < 1e-4
 
 
-def test_never_picks_a_method_it_did_not_validate(monkeypatch):
+@pytest.mark.parametrize(("gap", "cands"), [
+    (5, ("linear", "hermite")),  # 0.05 s: one choice
+    (20, ("linear", "hermite", "spline")),  # 0.2 s: a blend of what validated
+])
+def test_never_picks_a_method_it_did_not_validate(monkeypatch, gap, cands):
     """A candidate that fails every validation but would happily fill must never be used."""
     calls: list[tuple[str, bool]] = []
     funcs = A._funcs()
@@ -162,9 +166,9 @@ def test_never_picks_a_method_it_did_not_validate(monkeypatch):
     monkeypatch.setattr(A, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
     t = np.arange(200.0)[:, None]
     p = np.stack([np.hstack([t, 0 * t, 0 * t + k]) for k in range(4)], 1)
-    p[80:85, 0] = np.nan
+    p[80:80 + gap, 0] = np.nan
     real["points"] = p
-    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("linear", "hermite"), jobs=1)
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=cands, jobs=1)
     validated = {n for n, v in calls if v and n != "linear"}
     for u in res.used:
         assert set(u.split("+")) <= validated
@@ -593,3 +597,44 @@ def test_a_lone_donor_that_moves_on_its_own_is_not_kept_for_a_long_gap(n_frames,
     # the estimate, from the same cases, is the fill's, not the fast hand's; and says so
     assert 0.5 * err <= res.estimate[0] <= 2 * err, (evidence, err, res.estimate)
     assert "1 sibling case left out" in res.estimate_how[0]
+
+
+@pytest.mark.parametrize(("score", "expected"), [
+    ([1.0, 1.1, 3.0, np.inf], [0.594, 0.406, 0.0, 0.0]),  # (1/1.1)^4 = 0.68; 3: < 5 %
+    ([2.0, 2.0], [0.5, 0.5]),
+    ([1.0, np.inf], [1.0, 0.0]),
+    ([0.0, 0.0, 2.0], [0.5, 0.5, 0.0]),  # exact candidates share the weight
+    ([1.0, 1.5], [0.835, 0.165]),
+    ([np.inf, np.inf], [0.0, 0.0]),
+])
+def test_blend_weights(score, expected):
+    np.testing.assert_allclose(A.blend_weights(np.array(score)), expected, atol=5e-4)
+
+
+def test_a_short_gap_blends_the_candidates_by_their_validation(monkeypatch):
+    """From 0.1 s to under 0.5 s the fill is a blend of the validated candidates,
+    weighted by (best / own mean validation RMSE) ** 4: the fill is that blend of
+    their fills of the real gap, and estimate_how names the weights."""
+    rng = np.random.default_rng(5)
+    t = np.arange(800.0)[:, None]
+    p = np.stack([np.hstack([t, np.sin(t / 25) * 60, 0 * t + k]) for k in range(4)], 1)
+    p += rng.normal(scale=0.3, size=p.shape)
+    p[400:420, 0] = np.nan  # 0.2 s at 100 Hz
+    gaps = find_gaps(p)
+    cands = ("spline", "hermite", "linear")
+    res = A.fill_auto(p, gaps, rate=100.0, candidates=cands, jobs=1)
+    parts = res.used[0].split("+")
+    assert len(parts) >= 2 and set(parts) <= set(cands)
+    how = res.estimate_how[0]
+    listed = how.split("a blend weighted by validation error: ")[1].split("; ")[0]
+    weights = dict((name, float(w)) for name, w in (x.split() for x in listed.split(", ")))
+    assert list(weights) == parts and abs(sum(weights.values()) - 1) < 0.02
+    fills = {c: A._funcs()[c](p, gaps, rate=100.0).values for c in parts}
+    # (the weights are printed to two decimals: renormalised, they are within 0.01)
+    blend = sum(weights[c] * fills[c] for c in parts) / sum(weights.values())
+    spread = max(np.abs(fills[a] - fills[b]).max() for a in parts for b in parts)
+    assert np.abs(res.values - blend).max() <= 0.01 * spread + 1e-9
+    # without the blend: one of them, or the average of two
+    monkeypatch.setattr(A, "BLEND", False)
+    one = A.fill_auto(p, gaps, rate=100.0, candidates=cands, jobs=1)
+    assert "blend" not in one.estimate_how[0] and len(one.used[0].split("+")) <= 2

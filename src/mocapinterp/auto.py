@@ -54,6 +54,14 @@ For each gap of length ``L`` of marker ``m``:
    out of the choice and the estimate.
    The chosen candidate fills the real gap; its estimated RMSE is the median of its
    validation RMSEs (times ``CALIBRATION``, 1.0).
+7. An interior gap from ``BLEND_FROM_S`` (0.1 s) to under ``BLEND_BELOW_S`` (0.5 s),
+   validated on three or more cases of its length, is filled instead by a *blend* of
+   the validated candidates, each weighted by (the best mean validation RMSE / its
+   own) ** 4, those under 5 % of the weight left out (``blend_weights``): where the
+   candidates' validation errors differ by little more than their noise, choosing one
+   carries that noise into the fill. ``used`` names the parts (``"xpred+lpca+gcv"``),
+   ``estimate_how`` their weights; the estimate is the median of the blend's own
+   validation errors, each case's blend weighted by the other cases' errors.
 
 When there is no room for a same-length validation gap, shorter ones are tried, and
 their errors are scaled up to the real length by how each kind of method's error
@@ -532,6 +540,28 @@ ECHO_REL = 1e-9
 EST_SIBLINGS = 3
 EST_WITH_FILL = True
 EST_SIBLINGS_S = 0.05
+#: interior gaps from BLEND_FROM_S to under BLEND_BELOW_S seconds, on the usual
+#: evidence (three or more cases of the real length), are filled not by the single
+#: best candidate but by a blend of the validated ones, each weighted by (best mean
+#: validation RMSE / its own) ** BLEND_POWER, those under BLEND_MIN of the total left
+#: out: where the candidates' validation errors differ by little more than their noise,
+#: picking one takes that noise into the fill; weighing them by their evidence does
+#: not, and a candidate that is clearly best still gets nearly all the weight.
+#: Measured against the choice (geometric mean of the per-gap RMSE ratios at 0.1 /
+#: 0.25 s): seven gait trials, seeds 0-2, x 0.953 / 0.953, 0.962 / 0.969, 0.950 / 0.919;
+#: ten other trials, seeds 1-3, x 0.951 / 0.938, 0.951 / 0.989, 0.966 / 0.994. At 0.05 s
+#: the fills gained nothing on average (x 0.996 / 0.953 on the seven, 0.964 / 1.005 on
+#: the ten) and estimates within x2 lost 2-5 points; at 1-2 s it lost x 1.15-1.45 on the
+#: ten (the long-gap rules: the prior, the plausibility bound). Powers 3 and 6 and a
+#: blend that includes the pairs did no better (docs/methods.md)
+BLEND = True
+BLEND_FROM_S = 0.1
+BLEND_BELOW_S = 0.5
+BLEND_POWER = 4.0
+BLEND_MIN = 0.05
+#: the blend's validation errors, for its estimate: each case's blend weighted by the
+#: other cases' errors (out of sample), not by all of them
+BLEND_LOO = True
 #: a multi-marker method's error is taken to grow as L ** MULTI_GROWTH with the gap's
 #: length L when shorter validation gaps stand in for it (lpca's median on the seven
 #: gait trials grows as L ** 0.06-0.36 from 0.25 to 1 s; with 0.5, estimates at 1 s
@@ -670,8 +700,10 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     >>> p = np.stack([np.hstack([t, 0 * t, 0 * t]) + [i, 0, 0] for i in range(4)], 1)
     >>> p[100:110, 0] = np.nan
     >>> r = fill_auto(p, find_gaps(p), rate=50)
-    >>> bool(np.allclose(r.values[:, 0], t[100:110, 0])), r.used[0] in CANDIDATES
-    (True, True)
+    >>> bool(np.allclose(r.values[:, 0], t[100:110, 0]))
+    True
+    >>> set(r.used[0].split("+")) <= set(CANDIDATES)  # one method, or a blend of several
+    True
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
               tolerance=tolerance, wins=wins, siblings=siblings, measured=measured)
@@ -976,10 +1008,12 @@ def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
 
 
 def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
-                       fill: np.ndarray) -> tuple[list[float], int]:
+                       fill: np.ndarray, weights: np.ndarray | None = None
+                       ) -> tuple[list[float], int]:
     """Estimate-only sibling cases (``EST_SIBLINGS``): up to that many siblings hidden
-    over the real gap's frames, filled by the choice alone; their errors, and how many
-    were echoes of the sibling's own truth (left out)."""
+    over the real gap's frames, filled by the choice alone (its parts averaged, or
+    blended with ``weights``); their errors, and how many were echoes of the sibling's
+    own truth (left out)."""
     extra, n_echo = [], 0
     s, e, m, length = gap.start, gap.stop, gap.marker, gap.length
     for k in sibling_markers(st.points, st.valid, m, s, e, EST_SIBLINGS, truth=st.truth_ok):
@@ -988,13 +1022,22 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
         if EST_WITH_FILL:  # the marker as the real fill has it (see SIB_WITH_FILL)
             w[g0:g0 + length, m] = fill
         one_k = GapSet(np.array([k]), np.array([g0]), np.array([g0 + length]), w.shape[0])
-        fk = [_real_fill(st.funcs[p_], *((w, one_k) if p_ not in WIDE else _wide_case(
-                  st.points, np.zeros_like(cs.miss_real), k, s, length, st.rate,
-                  p_ in _WIDE_DONORS, (m, fill) if EST_WITH_FILL else None)),
-                         st.rate, st.labels)[0]
-              for p_ in choice.split("+")]
+        wide: dict = {}  # this sibling's wide copies, with and without donors (shared)
+        fk = []
+        for p_ in choice.split("+"):
+            case = (w, one_k)
+            if p_ in WIDE:
+                with_donors = p_ in _WIDE_DONORS
+                if with_donors not in wide:
+                    wide[with_donors] = _wide_case(
+                        st.points, np.zeros_like(cs.miss_real), k, s, length, st.rate,
+                        with_donors, (m, fill) if EST_WITH_FILL else None)
+                case = wide[with_donors]
+            fk.append(_real_fill(st.funcs[p_], *case, st.rate, st.labels)[0])
         if all(f_ is not None for f_ in fk):
-            err_k = _rmse(np.mean(fk, axis=0), st.points[s:e, k])
+            err_k = _rmse(np.mean(fk, axis=0) if weights is None else
+                          sum(wt * f_ for wt, f_ in zip(weights, fk, strict=True)),
+                          st.points[s:e, k])
             if EST_WITH_FILL and _echo(err_k, st.points[s:e, k]):
                 n_echo += 1
             else:
@@ -1004,7 +1047,8 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
 
 def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str,
               e_val: np.ndarray, fill: np.ndarray, prior: bool,
-              only: np.ndarray | None = None) -> tuple[float, str]:
+              only: np.ndarray | None = None,
+              weights: np.ndarray | None = None) -> tuple[float, str]:
     """Step 6's estimate of the chosen ``fill``'s RMSE from its validation errors
     ``e_val`` (on the cases ``only``, when the choice was made on those), and how it
     was made."""
@@ -1023,7 +1067,7 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
             and length >= round(EST_SIBLINGS_S * st.rate)):
         # the choice was made on the marker's own cases; the estimate also hears from
         # siblings hidden over the real gap's frames (filled by the choice only)
-        extra, echoes = _sibling_estimates(st, gap, cs, choice, fill)
+        extra, echoes = _sibling_estimates(st, gap, cs, choice, fill, weights)
         n_echo += echoes
         if extra:
             e_val = np.concatenate([e_val, extra])
@@ -1065,8 +1109,90 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     elif n_est_sib:
         parts_how.append(f"{n_est_sib} nearest markers hidden over the same frames "
                          "(estimate only)")
+    if weights is not None:
+        note += ("; a blend weighted by validation error: " + ", ".join(
+            f"{p_} {wt:.2f}" for p_, wt in zip(choice.split("+"), weights, strict=True)))
     return est, (f"validation: {' and '.join(parts_how)}, {ESTIMATOR} x {CALIBRATION}"
                  f"{note}")
+
+
+def blend_weights(score: np.ndarray, power: float = BLEND_POWER,
+                  least: float = BLEND_MIN) -> np.ndarray:
+    """Weights of a blend from the candidates' validation scores (inf: not validated):
+    ``(best / score) ** power``, normalised, those under ``least`` dropped (and the rest
+    normalised again). Candidates with a score of 0 share the weight when the best is 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.round(blend_weights(np.array([1.0, 1.1, 3.0, np.inf])), 3).tolist()
+    [0.594, 0.406, 0.0, 0.0]
+    >>> blend_weights(np.array([0.0, 0.0, 2.0])).tolist()
+    [0.5, 0.5, 0.0]
+    """
+    score = np.asarray(score, dtype=float)
+    ok = np.isfinite(score)
+    w = np.zeros(score.shape)
+    if not ok.any():
+        return w
+    best = float(score[ok].min())
+    if best <= 0.0:
+        w[ok & (score <= 0.0)] = 1.0
+    else:
+        w[ok] = (best / score[ok]) ** power
+        w /= w.sum()
+        w[w < least] = 0.0
+    return w / w.sum()
+
+
+def _blend(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, score: np.ndarray):
+    """A short gap's blend of its validated candidates (``BLEND``): (names, weights, the
+    fills of the real gap), or None where it does not apply (one candidate, or none
+    that fills the real gap: the usual choice is then made)."""
+    n_c = len(val.cset)
+    w = blend_weights(score[:n_c])
+    fills = {}
+    while True:
+        members = [int(c) for c in np.argsort(-w, kind="stable") if w[c] > 0]
+        if len(members) < 2:
+            return None
+        for c in members:
+            if c not in fills:
+                got = _real_fills([val.cset[c]], val.real, st.funcs, st.points, gap.one,
+                                  st.rate, st.labels, val.fails)
+                fills[c] = None if got is None else got[0]
+        failed = [c for c in members if fills[c] is None]
+        if not failed:
+            return ([val.cset[c] for c in members], w[members],
+                    [fills[c] for c in members])
+        sc = score[:n_c].copy()  # without those that cannot fill the real gap
+        sc[failed] = np.inf
+        for c in failed:
+            fills.pop(c)
+        w = blend_weights(sc)
+
+
+def _blend_case_errors(val: _Validation, cs: _Cases, length: int, parts: list[str],
+                       weights: np.ndarray) -> np.ndarray:
+    """The blend's error on every validation case (scaled to the real length as the
+    pairs' are, where the cases are shorter)."""
+    idx = [val.cset.index(p_) for p_ in parts]
+    n = len(cs.cases)
+    if BLEND_LOO and n > 2:
+        # each case's blend weighted by the other cases' errors (out of sample)
+        errs = val.errs[:, idx]
+        e = np.empty(n)
+        for j in range(n):
+            wj = blend_weights(np.delete(errs, j, axis=0).mean(axis=0), least=0.0)
+            e[j] = _rmse(sum(wt * val.fills[j][c] for wt, c in zip(wj, idx, strict=True)),
+                         val.truths[j])
+    else:
+        e = np.array([_rmse(sum(wt * val.fills[j][c] for wt, c in zip(weights, idx,
+                                                                         strict=True)),
+                            val.truths[j]) for j in range(n)])
+    if cs.vlen < length:
+        e[:cs.n_own] = e[:cs.n_own] * max(val.grow[c] for c in idx)
+    return e
 
 
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
@@ -1096,6 +1222,18 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     # 81 -> 77 %.)
     clean = ~val.echo.any(axis=1)
     only = None
+    n_rep = (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib)
+    if (BLEND and gap.kind == "interior" and n_rep >= WEAK_BELOW and clean.all()
+            and round(BLEND_FROM_S * st.rate) <= gap.length < round(BLEND_BELOW_S * st.rate)):
+        got = _blend(st, gap, cs, val, score)
+        if got is not None:
+            parts, weights, fills = got
+            fill = sum(wt * f for wt, f in zip(weights, fills, strict=True))
+            choice = "+".join(parts)
+            e_val = _blend_case_errors(val, cs, gap.length, parts, weights)
+            est, how = _estimate(st, gap, cs, val, choice, e_val, fill, False,
+                                 weights=weights)
+            return fill, None, est, how, choice
     if not np.isfinite(score[0]) and clean.any() and not clean.all():
         only = clean  # the estimate too is made on these cases
         pg_c = [pg[clean] for pg in per_gap]
