@@ -171,7 +171,7 @@ def test_never_picks_a_method_it_did_not_validate(monkeypatch, gap, cands):
     res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=cands, jobs=1)
     validated = {n for n, v in calls if v and n != "linear"}
     for u in res.used:
-        assert set(u.split("+")) <= validated
+        assert set(A.used_parts(u)) <= validated
     real_calls = {n for n, v in calls if not v}
     assert real_calls <= validated
 
@@ -623,7 +623,8 @@ def test_a_short_gap_blends_the_candidates_by_their_validation(monkeypatch):
     gaps = find_gaps(p)
     cands = ("spline", "hermite", "linear")
     res = A.fill_auto(p, gaps, rate=100.0, candidates=cands, jobs=1)
-    parts = res.used[0].split("+")
+    assert res.used[0].startswith("blend:")
+    parts = A.used_parts(res.used[0])
     assert len(parts) >= 2 and set(parts) <= set(cands)
     how = res.estimate_how[0]
     listed = how.split("a blend weighted by validation error: ")[1].split("; ")[0]
@@ -637,4 +638,4 @@ def test_a_short_gap_blends_the_candidates_by_their_validation(monkeypatch):
     # without the blend: one of them, or the average of two
     monkeypatch.setattr(A, "BLEND", False)
     one = A.fill_auto(p, gaps, rate=100.0, candidates=cands, jobs=1)
-    assert "blend" not in one.estimate_how[0] and len(one.used[0].split("+")) <= 2
+    assert "blend" not in one.estimate_how[0] and len(A.used_parts(one.used[0])) <= 2

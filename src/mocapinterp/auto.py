@@ -59,9 +59,10 @@ For each gap of length ``L`` of marker ``m``:
    the validated candidates, each weighted by (the best mean validation RMSE / its
    own) ** 4, those under 5 % of the weight left out (``blend_weights``): where the
    candidates' validation errors differ by little more than their noise, choosing one
-   carries that noise into the fill. ``used`` names the parts (``"xpred+lpca+gcv"``),
-   ``estimate_how`` their weights; the estimate is the median of the blend's own
-   validation errors, each case's blend weighted by the other cases' errors.
+   carries that noise into the fill. ``used`` names the parts, heaviest first
+   (``"blend:xpred+lpca+gcv"``; see ``used_parts``), ``estimate_how`` their weights;
+   the estimate is the median of the blend's own validation errors, each case's blend
+   weighted by the other cases' errors.
 
 When there is no room for a same-length validation gap, shorter ones are tried, and
 their errors are scaled up to the real length by how each kind of method's error
@@ -90,8 +91,8 @@ from .multi import MULTI_METHODS
 from .multi._common import INTERIOR_ONLY
 from .multi._donors import computed_points, nearest_candidates
 
-__all__ = ["CANDIDATES", "CALIBRATION", "fill_auto", "matched_margin", "sibling_markers",
-           "validation_starts"]
+__all__ = ["CANDIDATES", "CALIBRATION", "blend_weights", "fill_auto", "matched_margin",
+           "sibling_markers", "used_parts", "validation_starts"]
 
 #: candidate methods, in order of preference on ties
 CANDIDATES = ("lpca", "pca", "rigid", "pattern", "lpred", "xpred", "gcv", "hermite",
@@ -555,6 +556,9 @@ EST_SIBLINGS_S = 0.05
 #: ten (the long-gap rules: the prior, the plausibility bound). Powers 3 and 6 and a
 #: blend that includes the pairs did no better (docs/methods.md)
 BLEND = True
+#: how ``used`` names a blend: the prefix and its parts, heaviest first
+#: (``"blend:xpred+lpred+gcv"``; ``"xpred+lpred"`` is the plain average of the two)
+BLEND_PREFIX = "blend:"
 BLEND_FROM_S = 0.1
 BLEND_BELOW_S = 0.5
 BLEND_POWER = 4.0
@@ -702,7 +706,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     >>> r = fill_auto(p, find_gaps(p), rate=50)
     >>> bool(np.allclose(r.values[:, 0], t[100:110, 0]))
     True
-    >>> set(r.used[0].split("+")) <= set(CANDIDATES)  # one method, or a blend of several
+    >>> set(used_parts(r.used[0])) <= set(CANDIDATES)  # one method, or a blend of several
     True
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
@@ -1116,6 +1120,18 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
                  f"{note}")
 
 
+def used_parts(used: str) -> list[str]:
+    """The methods behind a ``used`` name: one method, the average of two (``"a+b"``) or a
+    blend (``"blend:a+b+c"``).
+
+    Examples
+    --------
+    >>> used_parts("lpca"), used_parts("gcv+xpred"), used_parts("blend:xpred+lpred+gcv")
+    (['lpca'], ['gcv', 'xpred'], ['xpred', 'lpred', 'gcv'])
+    """
+    return used.removeprefix(BLEND_PREFIX).split("+")
+
+
 def blend_weights(score: np.ndarray, power: float = BLEND_POWER,
                   least: float = BLEND_MIN) -> np.ndarray:
     """Weights of a blend from the candidates' validation scores (inf: not validated):
@@ -1233,7 +1249,7 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
             e_val = _blend_case_errors(val, cs, gap.length, parts, weights)
             est, how = _estimate(st, gap, cs, val, choice, e_val, fill, False,
                                  weights=weights)
-            return fill, None, est, how, choice
+            return fill, None, est, how, BLEND_PREFIX + choice
     if not np.isfinite(score[0]) and clean.any() and not clean.all():
         only = clean  # the estimate too is made on these cases
         pg_c = [pg[clean] for pg in per_gap]

@@ -293,7 +293,10 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None) 
     for x in records:
         if x["used"]:
             d = used.setdefault((x["method"], x.get("length_key", x["length"])), {})
-            d[x["used"]] = d.get(x["used"], 0) + 1
+            # a blend counts by its heaviest part (its parts vary from gap to gap)
+            key = (x["used"] if not x["used"].startswith("blend:")
+                   else x["used"].split("+")[0] + "+...")
+            d[key] = d.get(key, 0) + 1
     return dict(pooled=pooled, per_file=files,
                 chosen=[dict(method=k[0], length=k[1], counts=v) for k, v in used.items()])
 
