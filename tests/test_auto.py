@@ -639,3 +639,23 @@ def test_a_short_gap_blends_the_candidates_by_their_validation(monkeypatch):
     monkeypatch.setattr(A, "BLEND", False)
     one = A.fill_auto(p, gaps, rate=100.0, candidates=cands, jobs=1)
     assert "blend" not in one.estimate_how[0] and len(A.used_parts(one.used[0])) <= 2
+
+
+@settings(max_examples=200, deadline=None)
+@given(score=st.lists(st.one_of(st.just(0.0), st.floats(1e-100, 1e6), st.just(float("inf"))),
+                      min_size=1, max_size=8),
+       scale=st.floats(1e-3, 1e3))
+def test_blend_weights_properties(score, scale):
+    """Weights are a distribution over the validated candidates (none where none is),
+    the best holds the most, and they do not depend on the errors' unit."""
+    s = np.array(score)
+    w = A.blend_weights(s)
+    assert (w >= 0).all() and (w[~np.isfinite(s)] == 0).all()
+    if not np.isfinite(s).any():
+        assert (w == 0).all()
+        return
+    assert abs(w.sum() - 1) < 1e-12
+    best = np.nanargmin(np.where(np.isfinite(s), s, np.nan))
+    assert w[best] == w.max()
+    assert (w[(w > 0)] >= A.BLEND_MIN - 1e-12).all() or w.max() == 1.0
+    np.testing.assert_allclose(A.blend_weights(s * scale), w, atol=1e-9)
