@@ -659,3 +659,26 @@ def test_blend_weights_properties(score, scale):
     assert w[best] == w.max()
     assert (w[(w > 0)] >= A.BLEND_MIN - 1e-12).all() or w.max() == 1.0
     np.testing.assert_allclose(A.blend_weights(s * scale), w, atol=1e-9)
+
+
+def test_a_blend_leaves_out_every_part_that_cannot_fill_the_real_gap(monkeypatch):
+    """Parts that cannot fill the real gap leave the blend, one round after another, and
+    stay out (a part that came in once another left may fail too)."""
+    from types import SimpleNamespace
+
+    cannot = {"a", "d"}
+    tried = []
+
+    def real_fills(parts, *args, **kwargs):
+        tried.append(parts[0])
+        return None if parts[0] in cannot else [np.full((2, 3), float(ord(parts[0])))]
+
+    monkeypatch.setattr(A, "_real_fills", real_fills)
+    val = SimpleNamespace(cset=["a", "b", "c", "d"], real={}, fails=[])
+    st_ = SimpleNamespace(funcs={}, points=None, rate=100.0, labels=None)
+    # "a" leads; "d" (2.2 x the best error) is under 5 % of the weight until "a" has left
+    score = np.array([1.0, 1.6, 1.6, 2.2])
+    assert A.blend_weights(score)[3] == 0 and A.blend_weights(score[1:])[2] > 0
+    parts, weights, fills = A._blend(st_, SimpleNamespace(one=None), None, val, score)
+    assert parts == ["b", "c"] and np.allclose(weights, 0.5)
+    assert sorted(set(tried)) == ["a", "b", "c", "d"] and tried.count("a") == 1

@@ -1165,10 +1165,10 @@ def _blend(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, score: np.ndar
     """A short gap's blend of its validated candidates (``BLEND``): (names, weights, the
     fills of the real gap), or None where it does not apply (one candidate, or none
     that fills the real gap: the usual choice is then made)."""
-    n_c = len(val.cset)
-    w = blend_weights(score[:n_c])
+    sc = np.array(score[:len(val.cset)], dtype=float)
     fills = {}
-    while True:
+    while True:  # each round leaves out at least one candidate, or returns
+        w = blend_weights(sc)
         members = [int(c) for c in np.argsort(-w, kind="stable") if w[c] > 0]
         if len(members) < 2:
             return None
@@ -1181,11 +1181,7 @@ def _blend(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, score: np.ndar
         if not failed:
             return ([val.cset[c] for c in members], w[members],
                     [fills[c] for c in members])
-        sc = score[:n_c].copy()  # without those that cannot fill the real gap
-        sc[failed] = np.inf
-        for c in failed:
-            fills.pop(c)
-        w = blend_weights(sc)
+        sc[failed] = np.inf  # without those that cannot fill the real gap
 
 
 def _blend_case_errors(val: _Validation, cs: _Cases, length: int, parts: list[str],
