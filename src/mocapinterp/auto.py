@@ -1191,7 +1191,8 @@ def _blend_case_errors(val: _Validation, cs: _Cases, length: int, parts: list[st
     idx = [val.cset.index(p_) for p_ in parts]
     n = len(cs.cases)
     if BLEND_LOO and n > 2:
-        # each case's blend weighted by the other cases' errors (out of sample)
+        # each case's blend weighted by the other cases' errors (out of sample), over the
+        # blend's parts (those the fill keeps)
         errs = val.errs[:, idx]
         e = np.empty(n)
         for j in range(n):
@@ -1208,7 +1209,7 @@ def _blend_case_errors(val: _Validation, cs: _Cases, length: int, parts: list[st
 
 
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
-    """``auto`` on one gap: the module's steps 1-6."""
+    """``auto`` on one gap: the module's steps 1-7."""
     if gap.kind == "never":
         return _unfilled("the marker is never visible")
     cset = _candidate_set(st, gap)

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ._validate import check_int, check_positive_float
+from .auto import BLEND_PREFIX
 from .fill import accepts_measured, measured_samples
 from .gaps import GapSet
 from .trial import mm_per_unit
@@ -294,7 +295,7 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None) 
         if x["used"]:
             d = used.setdefault((x["method"], x.get("length_key", x["length"])), {})
             # a blend counts by its heaviest part (its parts vary from gap to gap)
-            key = (x["used"] if not x["used"].startswith("blend:")
+            key = (x["used"] if not x["used"].startswith(BLEND_PREFIX)
                    else x["used"].split("+")[0] + "+...")
             d[key] = d.get(key, 0) + 1
     return dict(pooled=pooled, per_file=files,
