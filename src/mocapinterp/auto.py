@@ -563,6 +563,14 @@ BLEND_FROM_S = 0.1
 BLEND_BELOW_S = 0.5
 BLEND_POWER = 4.0
 BLEND_MIN = 0.05
+#: racing on a gap that will be blended: a candidate whose mean error after RACE_AFTER
+#: cases is more than BLEND_RACE times the leader's does not go on (its weight would be
+#: under (1 / 2.5) ** 4, 2.6 %, of the leader's, below BLEND_MIN, unless the other cases
+#: turned it round). Measured against racing as for a choice, per gap at 0.1 / 0.25 s:
+#: seven gait trials x 1.000 / 1.005, 1.001 / 1.002 (seeds 0, 1), ten other trials
+#: x 0.998 / 0.991, 0.996 / 1.014 (seeds 1, 2), estimates within x2 within 1 point;
+#: 10-13 % less time on those gaps of the benchmark
+BLEND_RACE = 2.5
 #: the blend's validation errors, for its estimate: each case's blend weighted by the
 #: other cases' errors (out of sample), not by all of them
 BLEND_LOO = True
@@ -862,12 +870,15 @@ def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
     return _Cases(miss_real, starts, vlen, np.asarray(sib, np.int64), cases, n_own)
 
 
-def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool) -> np.ndarray:
+def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool,
+          blend_race: float = 0.0) -> np.ndarray:
     """Racing after the first cases ``errs`` (cases so far x candidates): the RACE_KEEP
     candidates with the lowest mean error go on, and the incumbent (the first in order
     of preference) unless it is hopeless on a ``short`` gap: RACE_DROP times the
-    leader's mean error and worse than it on every case. Returns the mask of those
-    that go on (all, when no candidate has filled every case)."""
+    leader's mean error and worse than it on every case. With ``blend_race`` (a gap
+    that will be blended), none whose mean error is more than that many times the
+    leader's goes on. Returns the mask of those that go on (all, when no candidate has
+    filled every case)."""
     part = errs.copy()
     part[:n_own] *= grow[None, :]
     mean = np.where(np.isfinite(part).all(axis=0), part.mean(axis=0), np.inf)
@@ -880,6 +891,8 @@ def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool) -> np.nda
     if not (RACE_DROP and short and mean[inc] > RACE_DROP * mean[lead]
             and (part[:, inc] > part[:, lead]).all()):
         keep[inc] = True
+    if blend_race:
+        keep &= mean <= blend_race * mean[lead]
     return keep
 
 
@@ -908,7 +921,9 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
         if j == RACE_AFTER and len(cs.cases) > RACE_AFTER:
             # a candidate outside the RACE_KEEP best on the first cases is not tried on
             # the rest (its score becomes inf: it can no longer be chosen)
-            alive &= _race(val.errs[:j], grow, n_own, length < round(LONG_S * st.rate))
+            blending = round(BLEND_FROM_S * st.rate) <= length < round(BLEND_BELOW_S * st.rate)
+            alive &= _race(val.errs[:j], grow, n_own, length < round(LONG_S * st.rate),
+                           BLEND_RACE if BLEND and blending else 0.0)
         n_v = vlen if j < n_own else length  # own cases, then siblings
         truth = st.points[sv:sv + n_v, mk]
         val.truths.append(truth)
