@@ -26,7 +26,8 @@ For each gap of length ``L`` of marker ``m``:
    (segment axes, joint centres stored as points) are skipped.
 4. Every candidate method fills every validation case (*racing*: after two cases only
    the four best so far, and the incumbent unless it is hopeless on a short gap, go
-   on); the errors against the hidden
+   on; on a gap to be blended, none over ``BLEND_RACE``, 2.5, times the leader's mean
+   error); the errors against the hidden
    truth are known. Averages of the best three candidates, two at a time, are also
    scored (from the same validation fills, so nothing unvalidated is ever chosen).
 5. For gaps of ``PLAUSIBLE_S`` (0.5 s) or more, every validated candidate also fills
