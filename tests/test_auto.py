@@ -682,3 +682,17 @@ def test_a_blend_leaves_out_every_part_that_cannot_fill_the_real_gap(monkeypatch
     parts, weights, fills = A._blend(st_, SimpleNamespace(one=None), None, val, score)
     assert parts == ["b", "c"] and np.allclose(weights, 0.5)
     assert sorted(set(tried)) == ["a", "b", "c", "d"] and tried.count("a") == 1
+
+
+@pytest.mark.parametrize(("errs", "blend_race", "expected"), [
+    # candidates' errors on the first two cases; the first is the incumbent
+    ([[1.0, 1.0, 3.0, 2.0], [1.0, 1.0, 3.0, 2.0]], 0.0, [True, True, True, True]),
+    ([[1.0, 1.0, 3.0, 2.0], [1.0, 1.0, 3.0, 2.0]], 2.5, [True, True, False, True]),
+    ([[3.0, 1.0, 1.2, 2.4], [3.0, 1.0, 1.2, 2.6]], 2.5, [False, True, True, True]),
+])
+def test_racing_for_a_blend_drops_what_it_would_leave_out(errs, blend_race, expected):
+    """On a gap to be blended no candidate whose mean error is over ``blend_race`` times
+    the leader's goes on, not even the incumbent; the rest race as for a choice."""
+    e = np.array(errs)
+    keep = A._race(e, np.ones(e.shape[1]), e.shape[0], False, blend_race)
+    assert keep.tolist() == expected
