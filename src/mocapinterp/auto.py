@@ -922,9 +922,8 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
         if j == RACE_AFTER and len(cs.cases) > RACE_AFTER:
             # a candidate outside the RACE_KEEP best on the first cases is not tried on
             # the rest (its score becomes inf: it can no longer be chosen)
-            blending = round(BLEND_FROM_S * st.rate) <= length < round(BLEND_BELOW_S * st.rate)
             alive &= _race(val.errs[:j], grow, n_own, length < round(LONG_S * st.rate),
-                           BLEND_RACE if BLEND and blending else 0.0)
+                           BLEND_RACE if _blended(length, st.rate) else 0.0)
         n_v = vlen if j < n_own else length  # own cases, then siblings
         truth = st.points[sv:sv + n_v, mk]
         val.truths.append(truth)
@@ -1000,13 +999,17 @@ def _plausibility(st: _Setting, gap: _Gap, names: list[str], score: np.ndarray,
     return bound
 
 
+def _weak(gap: _Gap, cs: _Cases) -> bool:
+    """Weak evidence: fewer than WEAK_BELOW cases of the real gap's length (the marker's
+    own same-length gaps and the siblings)."""
+    return (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib) < WEAK_BELOW
+
+
 def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
             per_gap: list[np.ndarray]) -> tuple[int, bool]:
     """Step 6: the chosen choice's index, and whether it is the prior (the first
     candidate kept outright: a long gap on weak or unrepresentative evidence)."""
-    # evidence with the real gap's length: own same-length gaps and the siblings
-    n_rep = (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib)
-    weak = n_rep < WEAK_BELOW
+    weak = _weak(gap, cs)
     # the prior is the first candidate in order of preference (lpca, the strongest
     # long-gap method where the marker has a rigid cluster); one that comes first only
     # because those before it could not fill has no such record (BKINtechnologies' two
@@ -1056,7 +1059,7 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
             fk.append(_real_fill(st.funcs[p_], *case, st.rate, st.labels)[0])
         if all(f_ is not None for f_ in fk):
             err_k = _rmse(np.mean(fk, axis=0) if weights is None else
-                          sum(wt * f_ for wt, f_ in zip(weights, fk, strict=True)),
+                          _mix(weights, fk),
                           st.points[s:e, k])
             if EST_WITH_FILL and _echo(err_k, st.points[s:e, k]):
                 n_echo += 1
@@ -1177,6 +1180,16 @@ def blend_weights(score: np.ndarray, power: float = BLEND_POWER,
     return w / w.sum()
 
 
+def _blended(length: int, rate: float) -> bool:
+    """Whether a gap of ``length`` frames is in the blends' range (``BLEND``)."""
+    return BLEND and round(BLEND_FROM_S * rate) <= length < round(BLEND_BELOW_S * rate)
+
+
+def _mix(weights, fills: list[np.ndarray]) -> np.ndarray:
+    """The blend of ``fills`` with ``weights``."""
+    return sum(wt * f for wt, f in zip(weights, fills, strict=True))
+
+
 def _blend(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, score: np.ndarray):
     """A short gap's blend of its validated candidates (``BLEND``): (names, weights, the
     fills of the real gap), or None where it does not apply (one candidate, or none
@@ -1213,12 +1226,10 @@ def _blend_case_errors(val: _Validation, cs: _Cases, length: int, parts: list[st
         e = np.empty(n)
         for j in range(n):
             wj = blend_weights(np.delete(errs, j, axis=0).mean(axis=0), least=0.0)
-            e[j] = _rmse(sum(wt * val.fills[j][c] for wt, c in zip(wj, idx, strict=True)),
-                         val.truths[j])
+            e[j] = _rmse(_mix(wj, [val.fills[j][c] for c in idx]), val.truths[j])
     else:
-        e = np.array([_rmse(sum(wt * val.fills[j][c] for wt, c in zip(weights, idx,
-                                                                         strict=True)),
-                            val.truths[j]) for j in range(n)])
+        e = np.array([_rmse(_mix(weights, [val.fills[j][c] for c in idx]), val.truths[j])
+                      for j in range(n)])
     if cs.vlen < length:
         e[:cs.n_own] = e[:cs.n_own] * max(val.grow[c] for c in idx)
     return e
@@ -1251,13 +1262,12 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     # 81 -> 77 %.)
     clean = ~val.echo.any(axis=1)
     only = None
-    n_rep = (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib)
-    if (BLEND and gap.kind == "interior" and n_rep >= WEAK_BELOW and clean.all()
-            and round(BLEND_FROM_S * st.rate) <= gap.length < round(BLEND_BELOW_S * st.rate)):
+    if (gap.kind == "interior" and not _weak(gap, cs) and clean.all()
+            and _blended(gap.length, st.rate)):
         got = _blend(st, gap, cs, val, score)
         if got is not None:
             parts, weights, fills = got
-            fill = sum(wt * f for wt, f in zip(weights, fills, strict=True))
+            fill = _mix(weights, fills)
             choice = "+".join(parts)
             e_val = _blend_case_errors(val, cs, gap.length, parts, weights)
             est, how = _estimate(st, gap, cs, val, choice, e_val, fill, False,
