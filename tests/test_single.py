@@ -10,11 +10,13 @@ from hypothesis import strategies as st
 from mocapinterp.gaps import GapSet, find_gaps
 from mocapinterp.interp._single import (
     SINGLE_METHODS,
+    cubic_prior,
     fill_hermite,
     fill_linear,
     fill_linpred,
     fill_spline,
     hermite_segments,
+    learn_weights,
     side_run,
 )
 
@@ -145,6 +147,76 @@ def test_linpred_recovers_a_sum_of_sinusoids():
 
 
 @pytest.mark.parametrize(
+    ("k", "length", "expected"),
+    [
+        # the cubic through -2, -1, 1, 2 at 0 (inputs -2, -1 | 1, 2)
+        (2, 1, [[-1 / 6], [2 / 3], [2 / 3], [-1 / 6]]),
+        # the same with a third sample on each side, which it does not read
+        (3, 1, [[0], [-1 / 6], [2 / 3], [2 / 3], [-1 / 6], [0]]),
+        # through -2, -1, 2, 3 at 0 and 1 (symmetric about 0.5)
+        (2, 2, [[-0.3, -0.2], [1.0, 0.5], [0.5, 1.0], [-0.2, -0.3]]),
+    ],
+)
+def test_cubic_prior_table(k, length, expected):
+    np.testing.assert_allclose(cubic_prior(k, length), expected, atol=1e-12)
+
+
+@given(st.integers(2, 8), st.integers(1, 30),
+       st.lists(st.floats(-5, 5), min_size=4, max_size=4))
+@settings(max_examples=60, deadline=None)
+def test_cubic_prior_reproduces_every_cubic(k, length, coef):
+    t_in = np.concatenate([np.arange(-k, 0), np.arange(length, length + k)]).astype(float)
+    t_out = np.arange(length, dtype=float)
+    scale = max(length, 1.0)  # keep the values of the size the weights handle exactly
+    f = np.polynomial.Polynomial(coef)
+    np.testing.assert_allclose(f(t_in / scale) @ cubic_prior(k, length), f(t_out / scale),
+                               atol=1e-8 * (1 + np.abs(coef).sum()))
+
+
+def test_shrinkage_keeps_exact_weights_and_shrinks_noise_towards_the_prior():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 4))
+    prior = np.array([[0.1], [0.4], [0.4], [0.1]])
+    # noise-free examples of other weights: cross-validation keeps them (no shrinkage)
+    w_true = np.array([[0.5], [-0.2], [0.9], [0.3]])
+    w = learn_weights(x, x @ w_true, x[:1], prior=prior)
+    np.testing.assert_allclose(w, w_true, atol=1e-8)
+    # examples of the prior buried in noise: the weights go towards the prior, closer
+    # than least squares' own (as far as the grid's strongest shrinkage takes them)
+    y = x @ prior + rng.normal(0, 5.0, size=(40, 1))
+    w_ls = learn_weights(x, y, x[:1])
+    w_sh = learn_weights(x, y, x[:1], prior=prior)
+    assert np.abs(w_sh - prior).sum() < 0.8 * np.abs(w_ls - prior).sum()
+
+
+def test_linpred_shrinkage_helps_where_few_noisy_examples_are_seen(monkeypatch):
+    # a marker seen 60 frames around a 6-frame gap, 1 mm of noise: the least-squares
+    # weights from so few windows are noisy, the shrunk ones are closer on average
+    # (20 trajectories; geometric mean of the RMSE ratio to the clean motion)
+    import mocapinterp.interp._single as S
+
+    logs = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        t = np.arange(400) / 100
+        f1, f2 = rng.uniform(0.5, 1.5, 2)
+        clean = np.stack([300 * np.sin(2 * np.pi * f1 * t + seed),
+                          200 * np.cos(2 * np.pi * f2 * t), 1000 * t / 30], 1)[:, None]
+        p = clean + rng.normal(0, 1.0, clean.shape)
+        p[:170] = np.nan
+        p[236:] = np.nan
+        p[200:206] = np.nan
+        gaps = GapSet(np.array([0]), np.array([200]), np.array([206]), 400)
+        err = []
+        for grid in ((), S.SHRINK_GRID):
+            monkeypatch.setattr(S, "SHRINK_GRID", grid)
+            v = S.fill_linpred(p, gaps, rate=100).values
+            err.append(np.sqrt(np.mean(np.sum((v - clean[200:206, 0]) ** 2, axis=1))))
+        logs.append(np.log(err[1] / err[0]))
+    assert np.exp(np.mean(logs)) < 0.98
+
+
+@pytest.mark.parametrize(
     ("n", "holes", "words"),
     [
         (40, [(10, 30)], "too little of the marker's own trajectory"),  # no whole window
@@ -179,9 +251,13 @@ def test_linpred_uses_fewer_neighbours_next_to_another_gap():
 @pytest.mark.parametrize("gap, length", [(430, 4), (430, 8), (380, 4), (380, 8)])
 def test_linpred_weighs_examples_that_move_as_the_gap_does(monkeypatch, gap, length):
     # a trajectory whose pace changes at frame 400: the examples from the gap's own
-    # regime weigh more, and the fill is better than with equal weights
+    # regime weigh more, and the fill is better than with equal weights (the weighting
+    # alone: the shrinkage's cross-validation averages over the examples, the windows
+    # across the change included, and may shrink a little where this noise-free gap
+    # needs none)
     import mocapinterp.interp._single as S
 
+    monkeypatch.setattr(S, "SHRINK_GRID", ())
     t = np.arange(800.0)
     phase = np.where(t < 400, t / 40, 10 + (t - 400) / 6)
     p = np.stack([50 * np.sin(phase), 30 * np.cos(phase), 0.1 * t], 1)[:, None].copy()

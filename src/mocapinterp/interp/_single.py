@@ -38,6 +38,7 @@ from ..gaps import GapSet, missing3
 
 __all__ = [
     "SINGLE_METHODS",
+    "cubic_prior",
     "fill_akima",
     "fill_gcv",
     "fill_hermite",
@@ -48,6 +49,7 @@ __all__ = [
     "gcv_smooth",
     "hermite_segments",
     "linpred_half",
+    "shrink_prior",
 ]
 
 try:  # the one cubic-segment evaluator, when the interp engineer's module is there
@@ -539,8 +541,90 @@ LINPRED_HALF_GAPS = 8
 LINPRED_SIMILARITY = 2.0
 
 
+#: ``linpred`` and ``xpred`` shrink their learned weights towards those of the cubic
+#: through the gap's two samples on each side (:func:`cubic_prior`), as far as
+#: leave-one-out cross-validation on their own examples asks: the strength, relative
+#: to the mean eigenvalue of the marker's own inputs' block, is the one of SHRINK_GRID
+#: with the smallest (similarity-weighted) leave-one-out error. 0 keeps the
+#: least-squares weights, which smooth or noise-free data choose; noisy data choose
+#: more. Measured alone (geometric mean of the per-gap RMSE ratio at 0.05 / 0.1 s):
+#: ``linpred`` x 0.993 / 0.991 on the seven gait trials (seed 0), x 0.972 / 0.978 on
+#: ten others (seed 1); ``xpred`` x 0.984 / 0.994 and x 0.966 / 0.991 (see
+#: ``docs/methods.md``). An empty tuple turns it off.
+SHRINK_GRID = (0.0, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
+#: ... for gaps shorter than SHRINK_BELOW_S seconds only: in ``auto`` the shrinkage
+#: changed nothing from 0.1 s (per gap x 0.998 / 1.002 at 0.1 / 0.25 s) and cost 30 %
+#: of the 100 x 20,000 benchmark's time there
+SHRINK_BELOW_S = 0.1
+
+
+def shrink_prior(k: int, length: int, rate: float) -> np.ndarray | None:
+    """The prior ``linpred`` and ``xpred`` shrink towards for a ``length``-frame gap
+    with ``k`` neighbours a side (:func:`cubic_prior`), or None where they do not."""
+    return cubic_prior(k, length) if length < SHRINK_BELOW_S * rate else None
+
+
+def cubic_prior(k: int, length: int) -> np.ndarray:
+    """Weights (``2k x length``) of the cubic through the samples at -2, -1, ``length``
+    and ``length + 1`` (the gap's two on each side), evaluated at the gap's frames 0 ..
+    ``length - 1``, in ``linpred``'s input order (the ``k`` samples before the gap, then
+    the ``k`` after it): what ``linpred``'s weights shrink towards. ``k`` >= 2.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = cubic_prior(3, 2)            # inputs at -3, -2, -1, 2, 3, 4
+    >>> t = np.array([-3., -2, -1, 2, 3, 4])
+    >>> bool(np.allclose((t ** 3) @ w, [0.0, 1.0]))   # a cubic is reproduced
+    True
+    """
+    pos = np.concatenate([np.arange(-k, 0), np.arange(length, length + k)]).astype(float)
+    use = np.array([k - 2, k - 1, k, k + 1])
+    at = np.arange(length, dtype=float)
+    w = np.zeros((2 * k, length))
+    for a in use:  # Lagrange basis over the four samples (4 terms, not per sample)
+        others = use[use != a]
+        w[a] = np.prod((at[:, None] - pos[others]) / (pos[a] - pos[others]), axis=1)
+    return w
+
+
+def _shrunk(x: np.ndarray, xw: np.ndarray, y: np.ndarray, g: np.ndarray, diag: np.ndarray,
+            omega: np.ndarray, own: int, prior: np.ndarray) -> np.ndarray:
+    """The weights ``argmin sum_i omega_i |y_i - x_i w|^2 + lam |w_own - prior|^2`` (with
+    ``diag`` on the diagonal as well), ``lam`` the strength of SHRINK_GRID (times the
+    mean eigenvalue of the own block) with the smallest weighted leave-one-out error.
+
+    One inverse and one eigendecomposition of the own block serve every strength:
+    with ``M = g + diag`` and ``N`` the own block of ``M^-1`` (``N = V Σ V^T``), the
+    system for strength ``lam`` is ``M^-1 - F diag(φ) F^T`` (Woodbury), ``F`` the own
+    columns of ``M^-1`` times ``V`` and ``φ = lam / (1 + lam σ)``; the leave-one-out
+    residuals come from the hat matrix's diagonal, ``omega_i x_i A^-1 x_i^T``."""
+    n_in, n_out = g.shape[0], y.shape[1]
+    yp = y - x[:, :own] @ prior
+    m = g.copy()
+    m[np.diag_indices(n_in)] += diag
+    minv = np.linalg.inv(m)
+    sig, v = np.linalg.eigh(minv[:own, :own])
+    f = minv[:, :own] @ v  # n_in x own
+    r = xw.T @ yp  # n_in x n_out
+    b0 = minv @ r
+    fr = f.T @ r  # own x n_out
+    xf = x @ f  # examples x own
+    h0 = omega * np.einsum("ij,ij->i", x @ minv, x)
+    lam = np.asarray(SHRINK_GRID, float)[:, None] * (np.trace(g[:own, :own]) / own)
+    phi = lam / (1.0 + lam * np.maximum(sig, 0.0)[None])  # strengths x own
+    h = h0[:, None] - (xf * xf * omega[:, None]) @ phi.T  # examples x strengths
+    fit = (x @ b0)[:, None, :] - (xf @ (phi[:, :, None] * fr[None]).transpose(1, 0, 2)
+                                  .reshape(own, -1)).reshape(x.shape[0], lam.size, n_out)
+    loo = (yp[:, None, :] - fit) / np.maximum(1.0 - h, 1e-9)[:, :, None]
+    best = int(np.argmin(np.einsum("i,ijk,ijk->j", omega, loo, loo)))
+    w = b0 - f @ (phi[best][:, None] * fr)
+    w[:own] += prior
+    return w
+
+
 def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | None = None,
-                  ridge: float = 0.0) -> np.ndarray:
+                  ridge: float = 0.0, prior: np.ndarray | None = None) -> np.ndarray:
     """Least-squares weights mapping the examples' inputs ``x`` to their targets ``y``, each
     example weighted by its likeness to the case at hand (the learning of ``linpred`` and
     ``xpred``).
@@ -552,7 +636,9 @@ def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | Non
     normal equations carry a ridge of 1e-12 of the mean eigenvalue, only to keep a
     rank-deficient design (a straight line) solvable, and ``ridge`` times the mean
     eigenvalue of the other inputs' block on those inputs (``xpred``'s donors: they
-    are used as far as they explain what the marker's own neighbours do not).
+    are used as far as they explain what the marker's own neighbours do not). With a
+    ``prior`` (``own x targets``: :func:`cubic_prior`) the own inputs' weights are also
+    shrunk towards it, as far as leave-one-out cross-validation asks (SHRINK_GRID).
 
     Examples
     --------
@@ -572,12 +658,17 @@ def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | Non
         # the nearest of the few axes, column by column (numpy's min over an axis of 3
         # is slow)
         d2 = np.maximum(functools.reduce(np.minimum, d2.T), 0.0)
-        xw = x * similarity_weights(d2, LINPRED_SIMILARITY)[:, None]
+        omega = similarity_weights(d2, LINPRED_SIMILARITY)
     else:
-        xw = x
+        omega = np.ones(x.shape[0])
+    xw = x * omega[:, None]
     g = xw.T @ x
     n = g.shape[0]
     extra = ridge * np.trace(g[own:, own:]) / (n - own) if ridge and own < n else 0.0
+    if prior is not None and any(SHRINK_GRID):
+        diag = np.full(n, 1e-12 * np.trace(g) / n + 1e-300)
+        diag[own:] += extra
+        return _shrunk(x, xw, y, g, diag, omega, own, prior)
     g[np.diag_indices(n)] += 1e-12 * np.trace(g) / n + 1e-300
     if extra:
         g[own:, own:][np.diag_indices(n - own)] += extra
@@ -673,7 +764,7 @@ def fill_linpred(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         nb = np.concatenate([col[s - k:s], col[e:e + k]])  # 2k x 3
         r0 = 0.5 * (nb[k - 1] + nb[k])
         y = rows[:, k:k + length] - ref
-        w = learn_weights(x, y, (nb - r0).T)
+        w = learn_weights(x, y, (nb - r0).T, prior=shrink_prior(k, length, rate))
         return ((nb - r0).T @ w).T + r0
 
     return _run_per_gap(points, gaps, LINPRED_SIDE, LINPRED_MIN_SIDE, fit)

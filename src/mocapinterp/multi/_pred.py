@@ -15,6 +15,7 @@ from ..interp._single import (
     fill_linpred,
     learn_weights,
     linpred_bounds,
+    shrink_prior,
     side_run,
     whole_windows,
 )
@@ -168,7 +169,8 @@ def _xpred_one(w, vis, m, gs, ge, rate):
                 zd.transpose(0, 3, 2, 1).reshape(rows, -1)], axis=1)
             y = zm[:-1, k:k + length].transpose(0, 2, 1).reshape(rows - 3, length)
             r0 = 0.5 * (w[gs - 1, m] + w[ge, m])
-            wts = learn_weights(x[:-3], y, x[-3:], own=2 * k, ridge=XPRED_RIDGE)
+            wts = learn_weights(x[:-3], y, x[-3:], own=2 * k, ridge=XPRED_RIDGE,
+                                prior=shrink_prior(k, length, rate))
             return (x[-3:] @ wts).T + r0, None
     # no donor set to learn from: the marker's own linear predictor
     res = fill_linpred(w[:, m:m + 1], GapSet(np.array([0]), np.array([gs]), np.array([ge]), n),
