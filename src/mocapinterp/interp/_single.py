@@ -609,8 +609,9 @@ def _shrunk(x: np.ndarray, xw: np.ndarray, y: np.ndarray, g: np.ndarray, diag: n
     r = xw.T @ yp  # n_in x n_out
     b0 = minv @ r
     fr = f.T @ r  # own x n_out
-    xf = x @ f  # examples x own
-    h0 = omega * np.einsum("ij,ij->i", x @ minv, x)
+    xm = x @ minv
+    xf = xm[:, :own] @ v  # x @ f, examples x own
+    h0 = omega * np.einsum("ij,ij->i", xm, x)
     lam = np.asarray(SHRINK_GRID, float)[:, None] * (np.trace(g[:own, :own]) / own)
     phi = lam / (1.0 + lam * np.maximum(sig, 0.0)[None])  # strengths x own
     h = h0[:, None] - (xf * xf * omega[:, None]) @ phi.T  # examples x strengths
