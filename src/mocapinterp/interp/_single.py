@@ -666,11 +666,12 @@ def learn_weights(x: np.ndarray, y: np.ndarray, q: np.ndarray, *, own: int | Non
     g = xw.T @ x
     n = g.shape[0]
     extra = ridge * np.trace(g[own:, own:]) / (n - own) if ridge and own < n else 0.0
+    tiny = 1e-12 * np.trace(g) / n + 1e-300
     if prior is not None and any(SHRINK_GRID):
-        diag = np.full(n, 1e-12 * np.trace(g) / n + 1e-300)
+        diag = np.full(n, tiny)
         diag[own:] += extra
         return _shrunk(x, xw, y, g, diag, omega, own, prior)
-    g[np.diag_indices(n)] += 1e-12 * np.trace(g) / n + 1e-300
+    g[np.diag_indices(n)] += tiny
     if extra:
         g[own:, own:][np.diag_indices(n - own)] += extra
     return np.linalg.solve(g, xw.T @ y)
