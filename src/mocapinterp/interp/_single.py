@@ -561,7 +561,17 @@ SHRINK_BELOW_S = 0.1
 def shrink_prior(k: int, length: int, rate: float) -> np.ndarray | None:
     """The prior ``linpred`` and ``xpred`` shrink towards for a ``length``-frame gap
     with ``k`` neighbours a side (:func:`cubic_prior`), or None where they do not."""
-    return cubic_prior(k, length) if length < SHRINK_BELOW_S * rate else None
+    return _cubic_prior_cached(k, length) if length < SHRINK_BELOW_S * rate else None
+
+
+@functools.lru_cache(maxsize=256)
+def _cubic_prior_cached(k: int, length: int) -> np.ndarray:
+    """:func:`cubic_prior`, read-only and kept per ``(k, length)``: the same few shapes
+    recur for every gap and validation case (building it was 7 % of ``xpred``'s time
+    on 1-4-frame gaps)."""
+    w = cubic_prior(k, length)
+    w.setflags(write=False)
+    return w
 
 
 def cubic_prior(k: int, length: int) -> np.ndarray:
@@ -615,10 +625,12 @@ def _shrunk(x: np.ndarray, xw: np.ndarray, y: np.ndarray, g: np.ndarray, diag: n
     lam = np.asarray(SHRINK_GRID, float)[:, None] * (np.trace(g[:own, :own]) / own)
     phi = lam / (1.0 + lam * np.maximum(sig, 0.0)[None])  # strengths x own
     h = h0[:, None] - (xf * xf * omega[:, None]) @ phi.T  # examples x strengths
-    fit = (x @ b0)[:, None, :] - (xf @ (phi[:, :, None] * fr[None]).transpose(1, 0, 2)
-                                  .reshape(own, -1)).reshape(x.shape[0], lam.size, n_out)
-    loo = (yp[:, None, :] - fit) / np.maximum(1.0 - h, 1e-9)[:, :, None]
-    best = int(np.argmin(np.einsum("i,ijk,ijk->j", omega, loo, loo)))
+    # residuals for every strength (examples x strengths x targets); each example's
+    # leave-one-out residual is its residual / (1 - h), the same for all its targets
+    res = (yp - x @ b0)[:, None, :] + (xf @ (phi[:, :, None] * fr[None]).transpose(1, 0, 2)
+                                       .reshape(own, -1)).reshape(x.shape[0], lam.size, n_out)
+    sq = np.einsum("ijk,ijk->ij", res, res) / np.maximum(1.0 - h, 1e-9) ** 2
+    best = int(np.argmin(omega @ sq))
     w = b0 - f @ (phi[best][:, None] * fr)
     w[:own] += prior
     return w
