@@ -326,18 +326,7 @@ def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch, length):
     assert np.isfinite(with_sib.estimate[0]) and with_sib.estimate[0] > 0
 
 
-@pytest.mark.parametrize("length", [1, 4])
-def test_estimate_siblings_for_the_shortest_gaps(length):
-    truth = cluster()
-    rng = np.random.default_rng(4)
-    p = truth + rng.normal(scale=0.5, size=truth.shape)
-    p[150:150 + length, 1] = np.nan  # 0.01 / 0.04 s at 100 Hz
-    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
-    assert "nearest markers hidden over the same frames (estimate only)" in res.estimate_how[0]
-
-
-def test_no_estimate_siblings_below_est_siblings_s(monkeypatch):
-    monkeypatch.setattr(A, "EST_SIBLINGS_S", 0.05)
+def test_no_estimate_siblings_below_est_siblings_s():
     truth = cluster()
     rng = np.random.default_rng(4)
     p = truth + rng.normal(scale=0.5, size=truth.shape)

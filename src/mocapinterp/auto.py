@@ -538,15 +538,10 @@ ECHO_REL = 1e-9
 #: EST_WITH_FILL and the matched margins, had found no change there): at 0.05 s, seven
 #: gait trials, seeds 0 / 1: 71.4 -> 75.2 %, 69.5 -> 78.1 %; ten other trials (10 per
 #: trial and length), seeds 1 / 2: 69 -> 69 %, 69 -> 80 %; five siblings in place of
-#: three 74.8 / 76.7 %. Fills unchanged (the estimate only). From 0 s in place of 0.05
-#: (sixteenth session), for 1-4-frame gaps: seven gait trials (20 per trial and length,
-#: seed 0) 60.7 -> 65.7, 60.0 -> 67.9, 70.0 -> 71.4, 64.3 -> 70.7 % at 1 / 2 / 3 / 4
-#: frames; ten other trials (10, seed 1) 62 -> 64, 66 -> 68, 70 -> 70, 76 -> 77 %; at
-#: these lengths the error itself varies with a log-SD of 0.5-0.7 among a marker's
-#: validation cases, which keeps any estimate from ~80 % within x2 (docs/methods.md)
+#: three 74.8 / 76.7 %. Fills unchanged (the estimate only)
 EST_SIBLINGS = 3
 EST_WITH_FILL = True
-EST_SIBLINGS_S = 0.0
+EST_SIBLINGS_S = 0.05
 #: interior gaps from BLEND_FROM_S to under BLEND_BELOW_S seconds, on the usual
 #: evidence (three or more cases of the real length), are filled not by the single
 #: best candidate but by a blend of the validated ones, each weighted by (best mean
