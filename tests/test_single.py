@@ -17,6 +17,7 @@ from mocapinterp.interp._single import (
     fill_spline,
     hermite_segments,
     learn_weights,
+    shrink_prior,
     side_run,
 )
 
@@ -171,6 +172,20 @@ def test_cubic_prior_reproduces_every_cubic(k, length, coef):
     f = np.polynomial.Polynomial(coef)
     np.testing.assert_allclose(f(t_in / scale) @ cubic_prior(k, length), f(t_out / scale),
                                atol=1e-8 * (1 + np.abs(coef).sum()))
+
+
+@pytest.mark.parametrize(("k", "length", "rate", "shrunk"),
+                         [(8, 5, 100.0, True), (8, 9, 100.0, True), (8, 10, 100.0, False),
+                          (2, 1, 50.0, True), (3, 10, 200.0, True)])
+def test_shrink_prior_is_the_cubic_below_the_limit_and_read_only(k, length, rate, shrunk):
+    got = shrink_prior(k, length, rate)
+    if not shrunk:
+        assert got is None
+        return
+    np.testing.assert_array_equal(got, cubic_prior(k, length))
+    assert shrink_prior(k, length, rate) is got  # built once per (k, length)
+    with pytest.raises(ValueError):
+        got[0, 0] = 1.0  # shared between calls: nobody may change it
 
 
 def test_shrinkage_keeps_exact_weights_and_shrinks_noise_towards_the_prior():
