@@ -205,9 +205,22 @@ def median0(a: np.ndarray) -> np.ndarray:
 def similarity_weights(d2: np.ndarray, width: float) -> np.ndarray:
     """Kernel weights ``exp(-d2 / (width * median d2))`` of examples at squared distances
     ``d2`` from the case at hand (all 1 when the median is 0): the locally weighted
-    learning of ``linpred`` and ``lpca``."""
-    h2 = width * float(median0(d2))
-    return np.exp(-d2 / h2) if h2 > 0 else np.ones_like(d2)
+    learning of ``linpred`` and ``lpca``. A 2-D ``d2`` holds one case per row, each with
+    its own median.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> similarity_weights(np.array([0.0, 1.0, 2.0]), 1.0).round(3).tolist()
+    [1.0, 0.368, 0.135]
+    >>> similarity_weights(np.array([[0.0, 1.0, 2.0], [0.0, 0.0, 5.0]]), 1.0).round(3).tolist()
+    [[1.0, 0.368, 0.135], [1.0, 1.0, 1.0]]
+    """
+    if d2.ndim == 1:
+        h2 = width * float(median0(d2))
+        return np.exp(-d2 / h2) if h2 > 0 else np.ones_like(d2)
+    h2 = width * median0(d2.T)[:, None]
+    return np.where(h2 > 0, np.exp(-d2 / np.where(h2 > 0, h2, 1.0)), 1.0)
 
 
 def _check(points: np.ndarray, gaps: GapSet) -> np.ndarray:

@@ -90,13 +90,18 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
     pred_use = full @ coef + cen
     q = np.flatnonzero(need[use])  # the gap and its boundary frames
     if local and q.size >= 2 * chunk:
-        for c0 in range(0, q.size, chunk):
-            qi = q[c0:c0 + chunk]
-            d2 = ((sc_tr - scores[qi].mean(axis=0)) ** 2).sum(axis=1)
-            sw = similarity_weights(d2, local)
-            aw = a * sw[:, None]
-            c_local = np.linalg.solve(aw.T @ a + reg * sw.sum(), aw.T @ yr[tr])
-            pred_use[qi] = full[qi] @ c_local + cen[qi]
+        # every chunk's weighted regression at once (chunks x training frames weights,
+        # one batched solve)
+        starts = np.arange(0, q.size, chunk)
+        which = np.arange(q.size) // chunk
+        centre = (np.add.reduceat(scores[q], starts, axis=0)
+                  / np.diff(np.append(starts, q.size))[:, None])  # chunks x k
+        d2 = ((sc_tr[None] - centre[:, None]) ** 2).sum(axis=2)  # chunks x frames
+        sw = similarity_weights(d2, local)
+        aw = a[None] * sw[:, :, None]  # chunks x frames x (k + 1)
+        lhs = np.swapaxes(aw, 1, 2) @ a + reg[None] * sw.sum(axis=1)[:, None, None]
+        c_local = np.linalg.solve(lhs, np.swapaxes(aw, 1, 2) @ yr[tr])  # chunks x (k+1) x 3
+        pred_use[q] = np.einsum("qi,qij->qj", full[q], c_local[which]) + cen[q]
     pred = np.full((n, 3), np.nan)
     pred[use] = pred_use
     return pred, None
