@@ -98,9 +98,9 @@ def pca_reconstruct(w, vis, m, gs, ge, *, var_keep: float = 0.99999, ridge: floa
                   / np.diff(np.append(starts, q.size))[:, None])  # chunks x k
         d2 = ((sc_tr[None] - centre[:, None]) ** 2).sum(axis=2)  # chunks x frames
         sw = similarity_weights(d2, local)
-        aw = a[None] * sw[:, :, None]  # chunks x frames x (k + 1)
-        lhs = np.swapaxes(aw, 1, 2) @ a + reg[None] * sw.sum(axis=1)[:, None, None]
-        c_local = np.linalg.solve(lhs, np.swapaxes(aw, 1, 2) @ yr[tr])  # chunks x (k+1) x 3
+        awt = np.swapaxes(a[None] * sw[:, :, None], 1, 2)  # chunks x (k + 1) x frames
+        lhs = awt @ a + reg[None] * sw.sum(axis=1)[:, None, None]
+        c_local = np.linalg.solve(lhs, awt @ yr[tr])  # chunks x (k + 1) x 3
         pred_use[q] = np.einsum("qi,qij->qj", full[q], c_local[which]) + cen[q]
     pred = np.full((n, 3), np.nan)
     pred[use] = pred_use
