@@ -72,8 +72,8 @@ Own validation gaps under half the real length are dropped when siblings exist. 
 no room at all, and no sibling, the gap is left unfilled, with the reason. Leading
 and trailing gaps only ever get multi-marker candidates.
 
-With many gaps (200 or more) the work is split between two processes (``jobs``), each
-with one BLAS thread.
+With many gaps (200 or more) the work is split between two processes (``jobs``). Every
+fill runs with one BLAS thread, so the numbers do not depend on ``jobs``.
 """
 
 from __future__ import annotations
@@ -679,14 +679,25 @@ _SHARED: dict = {}
 IN_WORKER = False
 
 
+def _one_blas_thread(points, gaps, kw) -> FillerResult:
+    """``_fill_auto_serial`` with one BLAS thread, in a worker or in this process alike.
+
+    Its matrices are small (one thread is no slower: 484 of the benchmark's gaps took
+    14.8 / 15.5 s with one against 15.8 / 16.2 s with two), and OpenBLAS sums a product
+    differently with more threads: fills made with two differed by up to 5e-5 mm, so
+    ``jobs=1`` and ``jobs=2`` (and machines with other core counts) gave different
+    numbers."""
+    import scipy.linalg  # noqa: F401  (scipy's own OpenBLAS: loaded now, so limited too)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return _fill_auto_serial(points, gaps, **kw)
+
+
 def _chunk(args):
     lo, hi = args
     d = _SHARED
-    g = d["gaps"].select(np.arange(lo, hi))
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(1):  # one BLAS thread per worker: small matrices, cores taken
-        return _fill_auto_serial(d["points"], g, **d["kw"])
+    return _one_blas_thread(d["points"], d["gaps"].select(np.arange(lo, hi)), d["kw"])
 
 
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
@@ -724,7 +735,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         # worker, whose core is already taken)
         jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
-        return _fill_auto_serial(points, gaps, **kw)
+        return _one_blas_thread(points, gaps, kw)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)
     # (measured: a gap costs about the same up to ~0.5 s; many small chunks keep both
     # processes busy to the end)
