@@ -61,10 +61,26 @@ def test_batch_fill_extrapolates_and_stores_as_asked(tmp_path, sample_path, caps
 
 def test_a_batch_worker_takes_one_core():
     # in a fresh process, as a pool worker starts: one BLAS thread, and auto stays serial
+    # (scipy's own OpenBLAS too, though nothing had loaded it before the worker started)
     code = ("import numpy, threadpoolctl; from mocapinterp import auto, batch; "
-            "batch._worker_init(); "
+            "batch._worker_init(); import scipy.linalg; "
             "print(auto.IN_WORKER, sorted({i['num_threads'] for i in "
             "threadpoolctl.threadpool_info()}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.split() == ["True", "[1]"]
+
+
+def test_batch_gives_the_same_numbers_with_one_or_two_processes(tmp_path, sample_path):
+    src = tmp_path / "in"
+    src.mkdir()
+    for name in ("a.c3d", "b.c3d"):
+        shutil.copy(sample_path, src / name)
+    outs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"out{jobs}"
+        assert main(["batch", "fill", str(src), "--out-dir", str(out), "--method", "lpca",
+                     "--jobs", jobs]) == 0
+        outs.append(out)
+    for name in ("a.c3d", "b.c3d"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes()

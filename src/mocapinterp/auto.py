@@ -86,6 +86,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._blas import one_blas_thread
 from .gaps import Gap, GapSet, missing3
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
@@ -680,17 +681,11 @@ IN_WORKER = False
 
 
 def _one_blas_thread(points, gaps, kw) -> FillerResult:
-    """``_fill_auto_serial`` with one BLAS thread, in a worker or in this process alike.
-
-    Its matrices are small (one thread is no slower: 484 of the benchmark's gaps took
-    14.8 / 15.5 s with one against 15.8 / 16.2 s with two), and OpenBLAS sums a product
-    differently with more threads: fills made with two differed by up to 5e-5 mm, so
-    ``jobs=1`` and ``jobs=2`` (and machines with other core counts) gave different
-    numbers."""
-    import scipy.linalg  # noqa: F401  (scipy's own OpenBLAS: loaded now, so limited too)
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(1):
+    """``_fill_auto_serial`` with one BLAS thread (``_blas.one_blas_thread``), in a worker
+    or in this process alike: one thread is no slower here (484 of the benchmark's gaps
+    took 14.8 / 15.5 s with one against 15.8 / 16.2 s with two), and ``jobs=1`` and
+    ``jobs=2`` give the same numbers."""
+    with one_blas_thread():
         return _fill_auto_serial(points, gaps, **kw)
 
 

@@ -18,6 +18,7 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from ._blas import one_blas_thread
 from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
@@ -139,7 +140,8 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         tasks.append((op, str(src), dst, options, force, storage))
     workers = jobs or os.cpu_count() or 1
     if workers == 1 or len(tasks) == 1:
-        return [_one(t) for t in tasks]
+        with one_blas_thread():  # as in a worker: the same numbers whatever --jobs
+            return [_one(t) for t in tasks]
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
                              initializer=_worker_init) as pool:
         return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
@@ -155,11 +157,9 @@ def _worker_init() -> None:
     took 33.0 s with OpenBLAS's default threads (small eigen-problems in ``gcv``,
     thread pools fighting for the cores) and 16.1 s with one thread per worker.
     """
-    from threadpoolctl import threadpool_limits
-
     from . import auto
 
-    _LIMITS.append(threadpool_limits(1))  # held for the worker's life
+    _LIMITS.append(one_blas_thread())  # in force from here, for the worker's life
     auto.IN_WORKER = True
 
 
