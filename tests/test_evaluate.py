@@ -124,6 +124,36 @@ def test_stats_of_known_errors():
     assert row["median"] == 2.5 and row["mean"] == 2.5 and row["median_max"] == 5.0
     assert row["p90"] == pytest.approx(3.7)
     assert row["estimate_within_2x"] == pytest.approx(2 / 3)
+    # intervals over the filled gaps (1, 2, 3, 4) and the three estimated ones
+    lo, hi = row["median_ci"]
+    assert 1.0 <= lo <= 2.5 <= hi <= 4.0
+    lo, hi = row["estimate_within_2x_ci"]
+    assert 0.0 <= lo <= 2 / 3 <= hi <= 1.0
+
+
+@pytest.mark.parametrize(("values", "groups", "stat", "expected"), [
+    ([2.0] * 6, [0, 0, 0, 1, 1, 1], "median", (2.0, 2.0)),  # nothing to vary
+    ([1.0, 1.0, 1.0, 5.0, 5.0, 5.0], [0, 0, 0, 1, 1, 1], "median", (3.0, 3.0)),  # strata kept
+    ([0.0, 0.0, 1.0, 1.0], [0, 1, 2, 3], "mean", (0.5, 0.5)),  # one value per group
+    ([], [], "median", None),
+])
+def test_bootstrap_interval_table(values, groups, stat, expected):
+    lo, hi = E.bootstrap_interval(np.array(values), np.array(groups), stat)
+    if expected is None:
+        assert np.isnan(lo) and np.isnan(hi)
+    else:
+        assert (lo, hi) == pytest.approx(expected)
+
+
+def test_bootstrap_interval_is_as_wide_as_the_draws_vary():
+    # the median of 200 draws from a log-normal: the interval's width against the
+    # spread of the median over many independent samples of the same size
+    rng = np.random.default_rng(1)
+    meds = [np.median(rng.lognormal(0, 1, 200)) for _ in range(400)]
+    true_lo, true_hi = np.percentile(meds, [2.5, 97.5])
+    lo, hi = E.bootstrap_interval(rng.lognormal(0, 1, 200), np.zeros(200, int))
+    assert 0.6 < (hi - lo) / (true_hi - true_lo) < 1.6
+    assert lo < 1.0 < hi  # the true median, exp(0)
 
 
 def test_evaluate_the_bundled_trial():
@@ -170,7 +200,8 @@ def test_cli_json_csv_table_and_plot(tmp_path, capsys):
     png = tmp_path / "p.png"
     args = _parser().parse_args(base + ["--plot", str(png)])
     args.func(args)
-    assert "median" in capsys.readouterr().out and png.stat().st_size > 1000
+    table = capsys.readouterr().out
+    assert "median" in table and "95% CI" in table and png.stat().st_size > 1000
     args = _parser().parse_args(base + ["--plot", str(png)])
     with pytest.raises(ValueError, match="--force"):
         args.func(args)

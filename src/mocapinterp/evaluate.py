@@ -7,7 +7,9 @@ own (all other data as recorded, real gaps included), filled by each method, and
 compared with the hidden truth: per gap the 3-D RMSE and the maximum 3-D error.
 Statistics are pooled over files and also given per file; for methods that estimate
 their own error (``auto``), the fraction of gaps whose estimate is within a factor 2
-of the actual RMSE is reported too.
+of the actual RMSE is reported too. The median and that share come with 95 % bootstrap
+intervals (gaps resampled within each file): how far another draw of gaps from the same
+trials could move them.
 
 Measured markers only: computed points (those a file lists as angles, forces, moments,
 powers, scalars, reactions or modelled markers, those exactly rigid with another point,
@@ -45,6 +47,7 @@ __all__ = [
     "EvalTrial",
     "add_commands",
     "available_methods",
+    "bootstrap_interval",
     "evaluate",
     "evaluate_trial",
     "hide_positions",
@@ -257,22 +260,65 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     return records
 
 
+#: bootstrap resamples for the 95 % intervals of the median and of the estimates' share
+BOOTSTRAP = 1000
+
+
+def bootstrap_interval(values: np.ndarray, groups: np.ndarray, stat: str = "median",
+                       n_boot: int = BOOTSTRAP, level: float = 0.95) -> tuple[float, float]:
+    """A percentile bootstrap interval of ``stat`` ("median" or "mean") of ``values``.
+
+    Each resample draws, within each group (file), as many values as the group has,
+    with replacement: the harness draws a fixed number of gaps per file, and so does the
+    bootstrap. It says how far the figure could move with another draw of gaps from the
+    same trials. Reproducible (a fixed seed); ``(nan, nan)`` for no values.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> v = np.arange(1.0, 101.0)
+    >>> lo, hi = bootstrap_interval(v, np.zeros(100, int))
+    >>> bool(40 < lo < 50.5 < hi < 61)
+    True
+    >>> bootstrap_interval(np.full(5, 2.0), np.arange(5))
+    (2.0, 2.0)
+    """
+    values = np.asarray(values, float)
+    groups = np.asarray(groups)
+    if values.size == 0:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(0)
+    parts = []
+    for g in np.unique(groups):
+        v = values[groups == g]
+        parts.append(v[rng.integers(0, v.size, (n_boot, v.size))])
+    sample = np.concatenate(parts, axis=1)  # n_boot x values
+    reps = np.median(sample, axis=1) if stat == "median" else sample.mean(axis=1)
+    a = 100 * (1 - level) / 2
+    lo, hi = np.percentile(reps, [a, 100 - a])
+    return float(lo), float(hi)
+
+
 def _stats(recs: list[dict]) -> dict:
     r = np.array([x["rmse"] for x in recs], float)
     mx = np.array([x["max_error"] for x in recs], float)
+    files = np.array([x["file"] for x in recs])
     ok = np.isfinite(r)
     out = dict(n=int(r.size), n_unfilled=int((~ok).sum()))
     if ok.any():
-        out.update(median=float(np.median(r[ok])), mean=float(np.mean(r[ok])),
+        out.update(median=float(np.median(r[ok])),
+                   median_ci=bootstrap_interval(r[ok], files[ok]), mean=float(np.mean(r[ok])),
                    p90=float(np.percentile(r[ok], 90)), median_max=float(np.median(mx[ok])))
     else:
-        out.update(median=float("nan"), mean=float("nan"), p90=float("nan"),
-                   median_max=float("nan"))
+        out.update(median=float("nan"), median_ci=(float("nan"), float("nan")),
+                   mean=float("nan"), p90=float("nan"), median_max=float("nan"))
     est = np.array([x["estimate"] for x in recs], float)
     has = np.isfinite(est) & ok
     if has.any():
         ratio = est[has] / np.maximum(r[has], 1e-9)
-        out["estimate_within_2x"] = float(np.mean((ratio >= 0.5) & (ratio <= 2.0)))
+        within = (ratio >= 0.5) & (ratio <= 2.0)
+        out["estimate_within_2x"] = float(np.mean(within))
+        out["estimate_within_2x_ci"] = bootstrap_interval(within, files[has], "mean")
         out["estimate_median_ratio"] = float(np.median(ratio))
     out["seconds"] = float(sum(x["seconds"] for x in recs))
     return out
@@ -405,6 +451,12 @@ def _fmt(v: float) -> str:
     return "-" if not np.isfinite(v) else f"{v:.2f}"
 
 
+def _fmt_ci(ci, scale: float = 1.0, digits: int = 2) -> str:
+    if ci is None or not np.isfinite(ci).all():
+        return "-"
+    return f"{scale * ci[0]:.{digits}f}-{scale * ci[1]:.{digits}f}"
+
+
 def format_table(result: dict) -> str:
     """A plain-text table of the pooled results (one row per method, one block per length)."""
     unit = result.get("unit", "s")
@@ -412,27 +464,34 @@ def format_table(result: dict) -> str:
     rows = sorted(result["pooled"], key=lambda r: (r["length"], r["median"]
                                                     if np.isfinite(r["median"]) else 1e99))
     lines.append(f"{'length':>8} {'method':<10} {'n':>5} {'unfilled':>8} {'median':>8} "
-                 f"{'mean':>8} {'p90':>8} {'med.max':>8} {'est<=2x':>8}")
+                 f"{'95% CI':>11} {'mean':>8} {'p90':>8} {'med.max':>8} {'est<=2x':>8} "
+                 f"{'95% CI':>8}")
     for r in rows:
         est = r.get("estimate_within_2x")
         lines.append(
             f"{str(r['length']) + unit:>8} {r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
-            f"{_fmt(r['median']):>8} {_fmt(r['mean']):>8} {_fmt(r['p90']):>8} "
-            f"{_fmt(r['median_max']):>8} {('-' if est is None else f'{100 * est:.0f}%'):>8}")
+            f"{_fmt(r['median']):>8} {_fmt_ci(r.get('median_ci')):>11} {_fmt(r['mean']):>8} "
+            f"{_fmt(r['p90']):>8} {_fmt(r['median_max']):>8} "
+            f"{('-' if est is None else f'{100 * est:.0f}%'):>8} "
+            f"{_fmt_ci(r.get('estimate_within_2x_ci'), 100, 0):>8}")
     lines.append("3-D RMSE per gap in mm; est<=2x: share of gaps whose own error estimate is "
-                 "within a factor 2 of the actual RMSE")
+                 "within a factor 2 of the actual RMSE; 95% CI: where another draw of gaps "
+                 "from the same files could put the figure (bootstrap)")
     return "\n".join(lines)
 
 
 def _csv(result: dict) -> str:
-    cols = ["scope", "file", "method", "length", "n", "n_unfilled", "median", "mean", "p90",
-            "median_max", "estimate_within_2x"]
+    cols = ["scope", "file", "method", "length", "n", "n_unfilled", "median", "median_ci_low",
+            "median_ci_high", "mean", "p90", "median_max", "estimate_within_2x",
+            "estimate_within_2x_ci_low", "estimate_within_2x_ci_high"]
     lines = [",".join(cols)]
     for scope, rows in (("pooled", result["pooled"]), ("file", result["per_file"])):
         for r in rows:
+            mci = r.get("median_ci", ("", ""))
+            eci = r.get("estimate_within_2x_ci", ("", ""))
             vals = [scope, r.get("file", ""), r["method"], r["length"], r["n"], r["n_unfilled"],
-                    r["median"], r["mean"], r["p90"], r["median_max"],
-                    r.get("estimate_within_2x", "")]
+                    r["median"], mci[0], mci[1], r["mean"], r["p90"], r["median_max"],
+                    r.get("estimate_within_2x", ""), eci[0], eci[1]]
             lines.append(",".join(str(v) for v in vals))
     return "\n".join(lines)
 
@@ -453,7 +512,8 @@ def _atomic_write(path: Path, write, force: bool) -> None:
 
 
 def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
-    """Median RMSE against gap length, one line per method (log-log), written atomically."""
+    """Median RMSE against gap length, one line per method (log-log) with its 95 %
+    bootstrap interval shaded, written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -464,7 +524,11 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     for mth in methods:
         rows = sorted((r for r in result["pooled"] if r["method"] == mth),
                       key=lambda r: r["length"])
-        ax.plot([r["length"] for r in rows], [r["median"] for r in rows], marker="o", label=mth)
+        x = [r["length"] for r in rows]
+        line, = ax.plot(x, [r["median"] for r in rows], marker="o", label=mth)
+        ci = np.array([r.get("median_ci", (np.nan, np.nan)) for r in rows], float)
+        if np.isfinite(ci).any():  # the median's 95 % bootstrap interval
+            ax.fill_between(x, ci[:, 0], ci[:, 1], color=line.get_color(), alpha=0.12, lw=0)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"gap length ({result.get('unit', 's')})")
