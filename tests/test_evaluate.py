@@ -156,6 +156,34 @@ def test_bootstrap_interval_is_as_wide_as_the_draws_vary():
     assert lo < 1.0 < hi  # the true median, exp(0)
 
 
+def _recs(method, errors, file="f"):
+    return [dict(file=file, method=method, length=1, marker="M", start=i, rmse=float(e),
+                 max_error=float(e), estimate=float("nan"), used=None, seconds=0.0)
+            for i, e in enumerate(errors)]
+
+
+@pytest.mark.parametrize(("errors", "reference", "ratio", "better", "n_paired"), [
+    ([1, 2, 4], [2, 2, 2], 1.0, 1 / 3, 3),  # x 0.5, 1, 2: as often better as worse
+    ([1, 1, 1], [2, 4, 8], 0.25, 1.0, 3),  # x 0.5, 0.25, 0.125
+    ([0, 0], [0, 0], 1.0, 0.0, 2),  # both exact: even
+    ([1, float("nan"), 3], [2, 2, float("nan")], 0.5, 1.0, 1),  # gaps both filled only
+])
+def test_against_compares_gap_by_gap(errors, reference, ratio, better, n_paired):
+    s = E.summarise(_recs("m", errors) + _recs("ref", reference), against="ref")
+    row = next(r for r in s["pooled"] if r["method"] == "m")
+    assert row["against"] == "ref" and row["n_paired"] == n_paired
+    assert row["ratio"] == pytest.approx(ratio) and row["better"] == pytest.approx(better)
+    lo, hi = row["ratio_ci"]
+    assert lo <= row["ratio"] * (1 + 1e-12) and hi >= row["ratio"] * (1 - 1e-12)
+    ref_row = next(r for r in s["pooled"] if r["method"] == "ref")
+    assert "ratio" not in ref_row  # not against itself
+
+
+def test_against_must_be_evaluated():
+    with pytest.raises(ValueError, match="'cr' is not among the methods evaluated"):
+        E.evaluate([SAMPLE], lengths=[0.1], methods=["linear"], against="cr")
+
+
 def test_evaluate_the_bundled_trial():
     r = E.evaluate([SAMPLE], lengths=[0.1, 0.5], methods=["linear", "pca"], per_length=6)
     rows = {(x["method"], x["length"]): x for x in r["pooled"]}
@@ -202,6 +230,15 @@ def test_cli_json_csv_table_and_plot(tmp_path, capsys):
     args.func(args)
     table = capsys.readouterr().out
     assert "median" in table and "95% CI" in table and png.stat().st_size > 1000
+    args = _parser().parse_args(base + ["--against", "linear"])
+    args.func(args)
+    table = capsys.readouterr().out
+    assert "x linear" in table and "better" in table
+    args = _parser().parse_args(base + ["--against", "linear", "--json"])
+    args.func(args)
+    out = json.loads(capsys.readouterr().out)
+    (row,) = [r for r in out["pooled"] if r["method"] == "hermite"]
+    assert out["against"] == "linear" and row["n_paired"] == 4 and row["ratio"] > 0
     args = _parser().parse_args(base + ["--plot", str(png)])
     with pytest.raises(ValueError, match="--force"):
         args.func(args)

@@ -324,18 +324,63 @@ def _stats(recs: list[dict]) -> dict:
     return out
 
 
-def summarise(records: list[dict], lengths_label: dict[int, str] | None = None) -> dict:
-    """Pooled and per-file statistics of :func:`evaluate_trial` records."""
+def _gap_key(x: dict) -> tuple:
+    return x["file"], x.get("length_key", x["length"]), x["marker"], x["start"]
+
+
+#: errors below this (mm) count as this in the ratio of two methods' errors (exact fills)
+RATIO_FLOOR = 1e-9
+
+
+def _paired(recs: list[dict], against: str, ref: dict) -> dict:
+    """One method's errors against the reference method's on the same gaps: the geometric
+    mean of the per-gap ratio with its 95 % bootstrap interval, and the share of gaps
+    where the method's error is lower (gaps both filled)."""
+    pairs = [(ref[_gap_key(x)], x["rmse"], x["file"]) for x in recs if _gap_key(x) in ref]
+    a = np.array([p[1] for p in pairs], float)
+    b = np.array([p[0] for p in pairs], float)
+    both = np.isfinite(a) & np.isfinite(b)
+    out = dict(against=against, n_paired=int(both.sum()))
+    if not both.any():
+        return out | dict(ratio=float("nan"), ratio_ci=(float("nan"), float("nan")),
+                          better=float("nan"))
+    lr = np.log(np.maximum(a[both], RATIO_FLOOR) / np.maximum(b[both], RATIO_FLOOR))
+    files = np.array([p[2] for p in pairs])[both]
+    lo, hi = bootstrap_interval(lr, files, "mean")
+    return out | dict(ratio=float(np.exp(lr.mean())), ratio_ci=(float(np.exp(lo)),
+                                                                  float(np.exp(hi))),
+                      better=float(np.mean(a[both] < b[both])))
+
+
+def summarise(records: list[dict], lengths_label: dict[int, str] | None = None, *,
+              against: str | None = None) -> dict:
+    """Pooled and per-file statistics of :func:`evaluate_trial` records.
+
+    With ``against`` (a method among the records), every other method's rows also say how
+    its errors compare with that method's on the same gaps (:func:`_paired`): ``ratio``
+    (the geometric mean of the per-gap RMSE ratio), ``ratio_ci``, ``better`` (the share
+    of gaps where its error is lower) and ``n_paired``.
+    """
+    ref = ({_gap_key(x): x["rmse"] for x in records if x["method"] == against}
+           if against is not None else {})
+
+    def stats(method: str, v: list[dict]) -> dict:
+        out = _stats(v)
+        if against is not None and method != against:
+            out.update(_paired(v, against, ref))
+        return out
+
     by: dict[tuple, list] = {}
     for x in records:
         key = (x["method"], x.get("length_key", x["length"]))
         by.setdefault(key, []).append(x)
-    pooled = [dict(method=k[0], length=k[1], **_stats(v)) for k, v in by.items()]
+    pooled = [dict(method=k[0], length=k[1], **stats(k[0], v)) for k, v in by.items()]
     per_file: dict[tuple, list] = {}
     for x in records:
         key = (x["file"], x["method"], x.get("length_key", x["length"]))
         per_file.setdefault(key, []).append(x)
-    files = [dict(file=k[0], method=k[1], length=k[2], **_stats(v)) for k, v in per_file.items()]
+    files = [dict(file=k[0], method=k[1], length=k[2], **stats(k[1], v))
+             for k, v in per_file.items()]
     used: dict[tuple, dict] = {}
     for x in records:
         if x["used"]:
@@ -350,7 +395,8 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None) 
 
 def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | None = None,
              frames: Sequence[int] | None = None, methods: Sequence[str] | None = None,
-             per_length: int = 30, seed: int = 0, margin: int = 3) -> dict:
+             per_length: int = 30, seed: int = 0, margin: int = 3,
+             against: str | None = None) -> dict:
     """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records",
     "notes"}``.
 
@@ -358,6 +404,8 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     ``frames`` gives lengths in frames instead. The ``length`` key of every result is
     the length in seconds (or in frames when ``frames`` was given). ``notes`` says, per
     file, where no artificial gap could be hidden, and why (see :func:`_no_gap_note`).
+    ``against`` names one of the methods: the others are then also compared with it gap
+    by gap (see :func:`summarise`).
 
     Examples
     --------
@@ -366,6 +414,10 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     >>> r = evaluate([f], lengths=[0.1], methods=["linear"], per_length=5)
     >>> r["pooled"][0]["method"], r["pooled"][0]["n"]
     ('linear', 5)
+    >>> r = evaluate([f], lengths=[0.5], methods=["cr", "lpca"], per_length=5, against="cr")
+    >>> row = next(x for x in r["pooled"] if x["method"] == "lpca")
+    >>> row["n_paired"], bool(row["ratio"] < 1)  # lpca's errors are a fraction of cr's
+    (5, True)
     """
     per_length = check_int("per_length", per_length, minimum=1)
     margin = check_int("margin", margin, minimum=1)
@@ -383,6 +435,8 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     for name in methods:
         if name not in reg:
             raise ValueError(f"unknown method {name!r}; choose one of: {', '.join(reg)}")
+    if against is not None and against not in methods:
+        raise ValueError(f"against: {against!r} is not among the methods evaluated")
     chosen = {name: reg[name] for name in methods}
     records: list[dict] = []
     notes: list[str] = []
@@ -405,7 +459,8 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
                             out_unit="frames" if frames is not None else "s", margin=margin)
         if note:
             notes.append(note)
-    out = summarise(records)
+    out = summarise(records, against=against)
+    out["against"] = against
     out["records"] = records
     out["notes"] = notes
     out["unit"] = "frames" if frames is not None else "s"
@@ -447,8 +502,8 @@ def _no_gap_note(trial: EvalTrial, missing: Sequence, *, out_unit: str, margin: 
 # command line
 
 
-def _fmt(v: float) -> str:
-    return "-" if not np.isfinite(v) else f"{v:.2f}"
+def _fmt(v: float, digits: int = 2) -> str:
+    return "-" if not np.isfinite(v) else f"{v:.{digits}f}"
 
 
 def _fmt_ci(ci, scale: float = 1.0, digits: int = 2) -> str:
@@ -466,24 +521,37 @@ def format_table(result: dict) -> str:
     lines.append(f"{'length':>8} {'method':<10} {'n':>5} {'unfilled':>8} {'median':>8} "
                  f"{'95% CI':>11} {'mean':>8} {'p90':>8} {'med.max':>8} {'est<=2x':>8} "
                  f"{'95% CI':>8}")
+    against = result.get("against")
+    if against:
+        lines[-1] += f" {'x ' + against:>8} {'95% CI':>11} {'better':>7}"
     for r in rows:
         est = r.get("estimate_within_2x")
-        lines.append(
+        line = (
             f"{str(r['length']) + unit:>8} {r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
             f"{_fmt(r['median']):>8} {_fmt_ci(r.get('median_ci')):>11} {_fmt(r['mean']):>8} "
             f"{_fmt(r['p90']):>8} {_fmt(r['median_max']):>8} "
             f"{('-' if est is None else f'{100 * est:.0f}%'):>8} "
             f"{_fmt_ci(r.get('estimate_within_2x_ci'), 100, 0):>8}")
+        if against:
+            better = r.get("better", float("nan"))
+            line += (f" {_fmt(r.get('ratio', float('nan')), 3):>8} "
+                     f"{_fmt_ci(r.get('ratio_ci'), 1, 3):>11} "
+                     f"{('-' if not np.isfinite(better) else f'{100 * better:.0f}%'):>7}")
+        lines.append(line)
     lines.append("3-D RMSE per gap in mm; est<=2x: share of gaps whose own error estimate is "
                  "within a factor 2 of the actual RMSE; 95% CI: where another draw of gaps "
                  "from the same files could put the figure (bootstrap)")
+    if against:
+        lines.append(f"x {against}: geometric mean over the gaps of the RMSE / {against}'s "
+                     f"RMSE on the same gap; better: share of gaps with the lower RMSE")
     return "\n".join(lines)
 
 
 def _csv(result: dict) -> str:
     cols = ["scope", "file", "method", "length", "n", "n_unfilled", "median", "median_ci_low",
             "median_ci_high", "mean", "p90", "median_max", "estimate_within_2x",
-            "estimate_within_2x_ci_low", "estimate_within_2x_ci_high"]
+            "estimate_within_2x_ci_low", "estimate_within_2x_ci_high", "against", "ratio",
+            "ratio_ci_low", "ratio_ci_high", "better"]
     lines = [",".join(cols)]
     for scope, rows in (("pooled", result["pooled"]), ("file", result["per_file"])):
         for r in rows:
@@ -491,7 +559,8 @@ def _csv(result: dict) -> str:
             eci = r.get("estimate_within_2x_ci", ("", ""))
             vals = [scope, r.get("file", ""), r["method"], r["length"], r["n"], r["n_unfilled"],
                     r["median"], mci[0], mci[1], r["mean"], r["p90"], r["median_max"],
-                    r.get("estimate_within_2x", ""), eci[0], eci[1]]
+                    r.get("estimate_within_2x", ""), eci[0], eci[1], r.get("against", ""),
+                    r.get("ratio", ""), *r.get("ratio_ci", ("", "")), r.get("better", "")]
             lines.append(",".join(str(v) for v in vals))
     return "\n".join(lines)
 
@@ -550,7 +619,7 @@ def _handler(args: argparse.Namespace) -> int:
                              else "no such file")
     res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
                    frames=args.frames, methods=args.methods, per_length=args.per_length,
-                   seed=args.seed, margin=args.margin)
+                   seed=args.seed, margin=args.margin, against=args.against)
     for note in res["notes"]:  # not an error: the other files' results stand
         print(f"note: {note}", file=sys.stderr)
     if args.plot:
@@ -582,6 +651,9 @@ def add_commands(subparsers) -> None:
     p.add_argument("--per-length", type=int, default=30, metavar="N",
                    help="artificial gaps per file and length (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.add_argument("--against", metavar="NAME", default=None,
+                   help="compare every other method with this one gap by gap (geometric "
+                        "mean of the per-gap RMSE ratio, its 95%% interval, share better)")
     p.add_argument("--margin", type=int, default=3, metavar="N",
                    help="valid samples required on each side of a hidden gap "
                         "(default: %(default)s)")
