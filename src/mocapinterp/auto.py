@@ -133,7 +133,7 @@ SIBLINGS_S = 0.5
 #: 3 % per gap on the seven gait trials (8 % on ten others) and cost the most on the
 #: 100 x 20,000 benchmark (49.0 -> 29.8 s without it). ``xpred`` (``linpred`` with the
 #: nearest markers' samples in the gap as inputs; without donors it is ``linpred``)
-#: took ``linpred``'s place and lengths in the ninth session: see ``docs/methods.md``.
+#: took ``linpred``'s place and lengths in the ninth session: see ``docs/history.md``.
 LENGTHS = {"pca": (0.25, None), "rigid": (0.25, None), "pattern": (0.25, None),
            "lpred": (0.1, LONG_S), "linpred": (None, LONG_S), "xpred": (None, LONG_S)}
 #: candidates validated over the wider span they learn from (``_wide_case``): on the
@@ -556,7 +556,7 @@ EST_SIBLINGS_S = 0.05
 #: the fills gained nothing on average (x 0.996 / 0.953 on the seven, 0.964 / 1.005 on
 #: the ten) and estimates within x2 lost 2-5 points; at 1-2 s it lost x 1.15-1.45 on the
 #: ten (the long-gap rules: the prior, the plausibility bound). Powers 3 and 6 and a
-#: blend that includes the pairs did no better (docs/methods.md)
+#: blend that includes the pairs did no better (docs/history.md)
 BLEND = True
 #: how ``used`` names a blend: the prefix and its parts, heaviest first
 #: (``"blend:xpred+lpred+gcv"``; ``"xpred+lpred"`` is the plain average of the two)

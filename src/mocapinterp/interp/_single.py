@@ -563,7 +563,7 @@ LINPRED_SIMILARITY = 2.0
 #: more. Measured alone (geometric mean of the per-gap RMSE ratio at 0.05 / 0.1 s):
 #: ``linpred`` x 0.993 / 0.991 on the seven gait trials (seed 0), x 0.972 / 0.978 on
 #: ten others (seed 1); ``xpred`` x 0.984 / 0.994 and x 0.966 / 0.991 (see
-#: ``docs/methods.md``). An empty tuple turns it off.
+#: ``docs/history.md``). An empty tuple turns it off.
 SHRINK_GRID = (0.0, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
 #: ... for gaps shorter than SHRINK_BELOW_S seconds only: in ``auto`` the shrinkage
 #: changed nothing from 0.1 s (per gap x 0.998 / 1.002 at 0.1 / 0.25 s) and cost 30 %
