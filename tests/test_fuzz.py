@@ -528,6 +528,14 @@ TARGETED = {
         "trial", "header says 64000 analog samples per frame, but then the data section "
         "holds only 1 of the 450 frames; ANALOG:USED 16 x ANALOG:RATE/POINT rate 4 = 64 fits "
         "them all; used that"),
+    "POINT:FRAMES in a byte record": (  # 450 = 0x01c2: the byte reads -62 signed
+        lambda b, lay: b.__setitem__(_param(lay, "POINT", "FRAMES").type_pos, 1), "trial",
+        "POINT:FRAMES (194) disagrees with the header's 450 frames; used the header's"),
+    "POINT:FRAMES a negative float": (
+        lambda b, lay: (b.__setitem__(_param(lay, "POINT", "FRAMES").type_pos, 4),
+                        struct.pack_into("<f", b, _param(lay, "POINT", "FRAMES").data_pos,
+                                         -104.0)),
+        "trial", None),
     "record pointing backwards": (
         _rec16(lambda lay: lay.records[5].offset_pos, -784, signed=True), "C3DError",
         "points backwards (offset -784)"),
@@ -559,7 +567,10 @@ def test_each_inconsistency_is_named(case):
         assert text in o.detail, o.detail
     else:
         t = mocapinterp.read("x", _buf=data)
-        assert any(text in w for w in t.warnings), t.warnings
+        if text is None:  # read as if the record were not there
+            assert t.points.shape[0] == 450
+        else:
+            assert any(text in w for w in t.warnings), t.warnings
         if case.startswith("analog"):  # recovered exactly
             s = mocapinterp.read(mocapinterp.sample_path())
             assert np.array_equal(t.points, s.points, equal_nan=True)

@@ -78,8 +78,13 @@ def _int_param(tree: ParameterTree, group: str, name: str, *, unsigned: bool = F
     if v is None or not np.isfinite(v):
         return None
     v = int(round(v))
-    if unsigned and p.type == 2 and v < 0:
-        v += 65536
+    if unsigned and v < 0:
+        # a count or block number is never negative: a signed integer record that reads
+        # so holds it unsigned (16-bit, or 8-bit in a byte record); a negative float is
+        # no count at all, and the header's is used
+        if p.type not in (1, 2):
+            return None
+        v += 256 if p.type == 1 else 65536
     return v
 
 
