@@ -566,6 +566,24 @@ def test_a_sibling_case_that_echoes_its_own_truth_is_left_out_of_the_estimate(mo
         assert (e_val < 1e-9).sum() == 1
 
 
+def test_an_estimate_is_never_an_echo_alone():
+    # two markers, 1 = 0 + a slow wobble; 0 has a 2 s gap and is seen 1 s on each side,
+    # so its only case is its sibling 1, hidden over the same frames with 0 filled:
+    # pca (1 as its one donor) then gives 1 its own truth back (RMSE ~1e-14). That is no
+    # evidence of pca's error (46 mm): the estimate comes from the methods that did not
+    # echo on that case (pessimistic here, never ~0), and says so
+    t = np.arange(400.0)
+    a = np.stack([300 * np.sin(t / 23), 200 * np.cos(t / 31), 50 * np.sin(t / 11)], 1)
+    b = a + np.stack([40 * np.sin(t / 17), 30 * np.cos(t / 13), 20 + 0 * t], 1)
+    p = np.stack([a, b], 1)
+    p[100:300, 0] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    err = np.sqrt(np.mean(np.sum((res.values - a[100:300]) ** 2, axis=1)))
+    assert res.used == ["pca"] and 40 < err < 50
+    assert res.estimate[0] > err
+    assert "every case gave the choice its sibling's own truth back" in res.estimate_how[0]
+
+
 def two_hands(n_frames: int) -> np.ndarray:
     """Two markers that move independently (a robot's two hands): one slow and smooth,
     the other far off and faster, so neither's shape says where the other went."""

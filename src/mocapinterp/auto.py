@@ -1085,6 +1085,17 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     fed_back = val.echo[:, [val.cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
     n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
     drop = fed_back if n_echo else np.zeros_like(fed_back)
+    all_echo = ""
+    if fed_back.all() and only is None:
+        # every case gave the choice its sibling's own truth back (its errors are ~0):
+        # no evidence of its error. The cases' best fill that did not echo says how
+        # hard they are; with none, there is no estimate (and max_error refuses it)
+        other = np.where(~val.echo & np.isfinite(val.errs), val.errs, np.inf).min(axis=1)
+        e_val = other[np.isfinite(other)]
+        all_echo = ("; every case gave the choice its sibling's own truth back: the "
+                    "estimate is the best other method's error on them, and may be far off"
+                    if e_val.size else "; every case gave the choice its sibling's own "
+                    "truth back: no estimate")
     n_foreign = 0
     if only is not None:
         n_foreign = int((~only & ~drop).sum())
@@ -1101,12 +1112,13 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
         if extra:
             e_val = np.concatenate([e_val, extra])
             n_est_sib = len(extra)
-    est = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val)
+    est = CALIBRATION * _ESTIMATORS[ESTIMATOR](e_val) if e_val.size else float("nan")
     note = "" if cs.vlen == length else (f" (only {cs.vlen}-frame gaps fit; scaled to the "
                                          "gap's length: uncertain)")
+    note += all_echo
     if prior:
         note += ("; long gap on weak or unrepresentative validation: the first "
-                 "candidate kept, estimate likely pessimistic")
+                 "candidate kept" + (", estimate likely pessimistic" if e_val.size else ""))
     if n_echo:
         note += (f"; {n_echo} sibling case{'s' if n_echo > 1 else ''} left out: the "
                  "sibling's own truth came back through the marker's fill")
