@@ -605,24 +605,40 @@ def _real_fills(parts, cache, funcs, points, one, rate, labels, fails):
 
 def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -> float:
     """RMS distance from ``fill`` to the nearest fill of the real gap by one of the
-    ``others`` not in ``parts`` (fills kept in ``cache``); 0 when there is none.
+    ``others`` not in ``parts`` (fills kept in ``cache``) that is not the same fill
+    (within SAME_FILL); 0 when there is none.
 
     Examples
     --------
     >>> import numpy as np
-    >>> cache = {"a": np.zeros((4, 3)), "b": np.full((4, 3), 2.0), "c": None}
-    >>> round(_fill_spread(np.ones((4, 3)), ["a"], ["a", "b", "c"], cache, {}, None,
-    ...                    None, 100.0, None), 6)
+    >>> cache = {"a": np.zeros((4, 3)), "b": np.full((4, 3), 2.0), "c": None,
+    ...          "d": np.ones((4, 3))}
+    >>> round(_fill_spread(np.ones((4, 3)), ["a"], ["a", "b", "c", "d"], cache, {}, None,
+    ...                    None, 100.0, None), 6)  # d is the same fill: not another
     1.732051
     """
     dist = []
+    same = SAME_FILL * max(1.0, _rmse(fill, fill.mean(axis=0)))
     for c in others:
         if c in parts:
             continue
         vals = _real_fills([c], cache, funcs, points, one, rate, labels, [])
         if vals is not None:
-            dist.append(_rmse(vals[0], fill))
+            d = _rmse(vals[0], fill)
+            if d > same:  # the same fill by another name (pattern and pca, one donor)
+                dist.append(d)
     return min(dist, default=0.0)
+
+
+#: another method's fill within SAME_FILL (relative) of the choice's is the same fill
+#: (``pattern`` and ``pca`` with one donor): it says nothing of the choice's doubt. With
+#: no other multi-marker fill left, the thin-evidence raise takes the nearest
+#: single-marker fill (SPREAD_SINGLES). Measured (seventeenth session, seeds 0-4 on the
+#: seven trials, 1-3 on the ten others, 0.5-2 s): fills unchanged; 7 estimates changed,
+#: all 2 s and all towards the actual error (Walking_Hybrid_1_1 L_MT_5 29.7 -> 60.3 mm
+#: for 120.7, BTS r met 137-158 -> 178-184 for 204-282); none crossed the x2 line
+SAME_FILL = 1e-9
+SPREAD_SINGLES = True
 
 
 def _distance_reference(points, valid_all, m, s, e, rate):
@@ -1137,6 +1153,11 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
             spread = _fill_spread(fill, choice.split("+"),
                                   [c for c in val.cset if c in MULTI_METHODS], val.real,
                                   st.funcs, st.points, gap.one, st.rate, st.labels)
+            if spread == 0 and SPREAD_SINGLES:
+                spread = _fill_spread(fill, choice.split("+"),
+                                      [c for c in val.cset if c not in MULTI_METHODS],
+                                      val.real, st.funcs, st.points, gap.one, st.rate,
+                                      st.labels)
             if spread > est:
                 note += (f"; raised from {est:.3g} towards {spread:.3g}, the "
                          "distance to the nearest other method's fill")
