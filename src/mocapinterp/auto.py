@@ -696,7 +696,7 @@ _SHARED: dict = {}
 IN_WORKER = False
 
 
-def _one_blas_thread(points, gaps, kw) -> FillerResult:
+def _serial_one_thread(points, gaps, kw) -> FillerResult:
     """``_fill_auto_serial`` with one BLAS thread (``_blas.one_blas_thread``), in a worker
     or in this process alike: one thread is no slower here (484 of the benchmark's gaps
     took 14.8 / 15.5 s with one against 15.8 / 16.2 s with two), and ``jobs=1`` and
@@ -708,7 +708,7 @@ def _one_blas_thread(points, gaps, kw) -> FillerResult:
 def _chunk(args):
     lo, hi = args
     d = _SHARED
-    return _one_blas_thread(d["points"], d["gaps"].select(np.arange(lo, hi)), d["kw"])
+    return _serial_one_thread(d["points"], d["gaps"].select(np.arange(lo, hi)), d["kw"])
 
 
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
@@ -746,7 +746,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         # worker, whose core is already taken)
         jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
-        return _one_blas_thread(points, gaps, kw)
+        return _serial_one_thread(points, gaps, kw)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)
     # (measured: a gap costs about the same up to ~0.5 s; many small chunks keep both
     # processes busy to the end)
@@ -1102,7 +1102,7 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
     drop = fed_back if n_echo else np.zeros_like(fed_back)
     all_echo = ""
-    if fed_back.all() and only is None:
+    if fed_back.all():  # (never with ``only``: its clean cases echo nothing)
         # every case gave the choice its sibling's own truth back (its errors are ~0):
         # no evidence of its error. The cases' best fill that did not echo says how
         # hard they are; with none, there is no estimate (and max_error refuses it)
