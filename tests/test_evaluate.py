@@ -179,6 +179,23 @@ def test_against_compares_gap_by_gap(errors, reference, ratio, better, n_paired)
     assert "ratio" not in ref_row  # not against itself
 
 
+def test_against_pairs_markers_that_share_a_label():
+    # two markers labelled alike, hidden at the same start: each pairs with its own
+    recs = []
+    for method, errs in (("m", (1.0, 8.0)), ("ref", (2.0, 16.0))):
+        for j, e in enumerate(errs):
+            recs += [dict(r, marker_index=j) for r in _recs(method, [e])]
+    row = next(r for r in E.summarise(recs, against="ref")["pooled"] if r["method"] == "m")
+    # x 0.5 twice (paired by label, both would meet the one reference kept: 16)
+    assert row["n_paired"] == 2 and row["ratio"] == pytest.approx(0.5)
+
+
+def test_evaluate_records_carry_the_marker_and_file_index():
+    r = E.evaluate([SAMPLE, SAMPLE], lengths=[0.1], methods=["linear"], per_length=2)
+    assert {x["file_index"] for x in r["records"]} == {0, 1}
+    assert all(isinstance(x["marker_index"], int) for x in r["records"])
+
+
 def test_against_must_be_evaluated():
     with pytest.raises(ValueError, match="'cr' is not among the methods evaluated"):
         E.evaluate([SAMPLE], lengths=[0.1], methods=["linear"], against="cr")

@@ -213,9 +213,9 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
                    labels_for_seed: str | None = None) -> list[dict]:
     """Hide, fill and score artificial gaps in one trial; one record per (gap, method).
 
-    Returns a list of dicts with keys ``file, method, length, marker, start, rmse,
-    max_error, estimate, used, seconds`` (errors in mm; NaN when the method did not
-    fill the gap).
+    Returns a list of dicts with keys ``file, method, length, marker, marker_index,
+    start, rmse, max_error, estimate, used, seconds`` (errors in mm; NaN when the method
+    did not fill the gap; ``marker_index`` tells apart markers that share a label).
     """
     points = np.array(trial.points, dtype=float)  # our own copy: we hide in place
     valid = ~np.isnan(points).any(axis=2)
@@ -251,7 +251,8 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
                 rmse = float(np.sqrt(np.mean(err**2)))
                 records.append(dict(
                     file=trial.name, method=name, length=int(length),
-                    seconds_length=int(length) / trial.rate, marker=trial.labels[m], start=s,
+                    seconds_length=int(length) / trial.rate, marker=trial.labels[m],
+                    marker_index=m, start=s,
                     rmse=rmse, max_error=float(np.max(err)),
                     estimate=(est * scale if est is not None else float("nan")),
                     used=used, seconds=dt,
@@ -325,7 +326,11 @@ def _stats(recs: list[dict]) -> dict:
 
 
 def _gap_key(x: dict) -> tuple:
-    return x["file"], x.get("length_key", x["length"]), x["marker"], x["start"]
+    """What identifies one artificial gap across methods: the file (its place in the
+    list where known: two files may share a name), the length, the marker (its index
+    where known: labels can repeat) and the start."""
+    return (x.get("file_index", x["file"]), x.get("length_key", x["length"]),
+            x.get("marker_index", x["marker"]), x["start"])
 
 
 #: errors below this (mm) count as this in the ratio of two methods' errors (exact fills)
@@ -440,7 +445,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     chosen = {name: reg[name] for name in methods}
     records: list[dict] = []
     notes: list[str] = []
-    for f in files:
+    for file_index, f in enumerate(files):
         trial = load_trial(f)
         if frames is not None:
             lf = list(frames)
@@ -453,6 +458,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
                               margin=margin)
         for x in recs:
             x["length_key"] = key_of[x["length"]]
+            x["file_index"] = file_index
         records.extend(recs)
         note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
                                     if all(x["length"] != f_ for x in recs)],
