@@ -190,10 +190,22 @@ def test_against_pairs_markers_that_share_a_label():
     assert row["n_paired"] == 2 and row["ratio"] == pytest.approx(0.5)
 
 
-def test_evaluate_records_carry_the_marker_and_file_index():
-    r = E.evaluate([SAMPLE, SAMPLE], lengths=[0.1], methods=["linear"], per_length=2)
+def test_evaluate_records_carry_the_marker_and_file_index(tmp_path):
+    # two files of one name in different folders keep their own per-file rows
+    paths = []
+    for d in ("s1", "s2"):
+        (tmp_path / d).mkdir()
+        paths.append(tmp_path / d / "walk.c3d")
+        paths[-1].write_bytes(Path(SAMPLE).read_bytes())
+    r = E.evaluate(paths, lengths=[0.1], methods=["linear"], per_length=2)
     assert {x["file_index"] for x in r["records"]} == {0, 1}
     assert all(isinstance(x["marker_index"], int) for x in r["records"])
+    assert sorted(row["file"] for row in r["per_file"]) == sorted(["walk.c3d", str(paths[1])])
+    assert all(row["n"] == 2 for row in r["per_file"])
+    # the same draw of gaps for both copies: the seed goes by the file's own name
+    a, b = ([(x["marker_index"], x["start"]) for x in r["records"] if x["file_index"] == i]
+            for i in (0, 1))
+    assert a == b
 
 
 def test_against_must_be_evaluated():

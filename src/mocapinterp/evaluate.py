@@ -445,8 +445,17 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     chosen = {name: reg[name] for name in methods}
     records: list[dict] = []
     notes: list[str] = []
+    names: set[str] = set()
     for file_index, f in enumerate(files):
         trial = load_trial(f)
+        seed_name = trial.name
+        # files of one name from different folders (subject1/walk.c3d, subject2/walk.c3d)
+        # keep their own rows: the later ones go by their path as given
+        if trial.name in names:
+            trial.name = str(f)
+            while trial.name in names:
+                trial.name = f"{f} ({file_index + 1})"
+        names.add(trial.name)
         if frames is not None:
             lf = list(frames)
             keys = lf
@@ -455,7 +464,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
             keys = list(lengths)
         key_of = dict(zip(lf, keys, strict=False))
         recs = evaluate_trial(trial, sorted(set(lf)), chosen, per_length=per_length, seed=seed,
-                              margin=margin)
+                              margin=margin, labels_for_seed=seed_name)
         for x in recs:
             x["length_key"] = key_of[x["length"]]
             x["file_index"] = file_index
