@@ -163,44 +163,10 @@ def hide_positions(valid: np.ndarray, length: int, n: int, margin: int, rng: np.
 
 
 def available_methods() -> dict[str, Callable]:
-    """Name -> filler of every registered method (fill registry plus this package's own)."""
-    out: dict[str, Callable] = {}
-    import importlib
+    """Name -> filler of every registered method (:func:`mocapinterp.fill.fillers`)."""
+    from .fill import fillers
 
-    try:  # the module, not the ``fill`` function the package exports under that name
-        _fill = importlib.import_module(f"{__package__}.fill")
-    except ImportError:  # pragma: no cover
-        _fill = None
-    if _fill is not None:
-        load = getattr(_fill, "_load_methods", None)
-        if callable(load):
-            load()
-        for attr in ("FILLERS", "_FILLERS", "REGISTRY", "_REGISTRY", "_registry", "fillers"):
-            reg = getattr(_fill, attr, None)
-            if isinstance(reg, dict) and reg:
-                for k, v in reg.items():
-                    func = getattr(v, "func", None) or (v[0] if isinstance(v, tuple) else v)
-                    if callable(func):
-                        out[str(k)] = func
-                break
-    from .interp._single import SINGLE_METHODS
-
-    for k, (f, _d) in SINGLE_METHODS.items():
-        out.setdefault(k, f)
-    try:
-        from .multi import MULTI_METHODS
-
-        for k, (f, _d) in MULTI_METHODS.items():
-            out.setdefault(k, f)
-    except ImportError:  # pragma: no cover
-        pass
-    try:
-        from .auto import fill_auto
-
-        out.setdefault("auto", fill_auto)
-    except ImportError:  # pragma: no cover
-        pass
-    return out
+    return fillers()
 
 
 def _rng_for(seed: int, name: str, length: int) -> np.random.Generator:

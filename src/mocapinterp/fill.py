@@ -121,6 +121,19 @@ def available_methods() -> dict[str, str]:
     return {k: v.description for k, v in sorted(_REGISTRY.items())}
 
 
+def fillers() -> dict[str, Filler]:
+    """Name -> filler of every fill method, in the order they were registered (the
+    paper's first, ``auto`` last): what ``evaluate`` runs.
+
+    Examples
+    --------
+    >>> list(fillers())[:3]
+    ['cr', 'bp', 'cmp']
+    """
+    _load_methods()
+    return {k: v.func for k, v in _REGISTRY.items()}
+
+
 def default_method() -> str:
     """``"auto"`` when it is available, else ``"cr"``."""
     _load_methods()
