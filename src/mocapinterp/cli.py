@@ -158,8 +158,8 @@ def cmd_fill(args: argparse.Namespace) -> int:
         atomic_write_bytes(text.encode(), args.report, overwrite=args.force)
     if args.plot is not None:
         plot = importlib.import_module(f"{__package__}.plot")
-        labels = sorted({r.marker for r in report if r.filled}) or t.labels[:1]
-        plot.plot_fill(t, out, labels[:6], args.plot, report=report)
+        labels = plot.markers_to_show(report, 6) or t.labels[:1]
+        plot.plot_fill(t, out, labels, args.plot, report=report)
     return 0
 
 

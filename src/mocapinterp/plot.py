@@ -4,8 +4,9 @@
   offset from the previous so that they can be told apart (the paper's
   Figures 1–4 and 7–10).
 * :func:`plot_error_curves` — error as a function of the sample count (Figures 5–6).
-* :func:`plot_fill` — what a gap filler invented: each coordinate against time
-  with the filled samples highlighted.
+* :func:`plot_fill` — what a gap filler invented: an overview of every marker
+  (:func:`gap_map`: measured, filled, still missing, frame by frame), then each chosen
+  marker's coordinates against time with the filled samples highlighted.
 
 Missing samples (NaN) are not drawn, as in the paper.
 """
@@ -20,7 +21,11 @@ import numpy as np
 
 from .trial import mm_per_unit
 
-__all__ = ["plot_error_curves", "plot_fill", "plot_trajectories"]
+__all__ = ["MEASURED", "FILLED", "MISSING", "gap_map", "markers_to_show", "plot_error_curves",
+           "plot_fill", "plot_trajectories"]
+
+#: the codes of :func:`gap_map`
+MEASURED, FILLED, MISSING = 0, 1, 2
 
 
 def _pyplot():
@@ -173,8 +178,84 @@ def plot_error_curves(counts: np.ndarray, errors: Mapping[str, np.ndarray],
     return out
 
 
+def gap_map(trial_before, trial_after) -> np.ndarray:
+    """Markers x frames: :data:`MEASURED` where the sample was there before the fill,
+    :data:`FILLED` where the fill added it, :data:`MISSING` where it is missing still.
+
+    Examples
+    --------
+    >>> from mocapinterp import Trial
+    >>> p = np.ones((5, 1, 3)); q = p.copy(); q[1:3] = np.nan; r = p.copy(); r[2] = np.nan
+    >>> gap_map(Trial(q, np.ones((5, 1)), ["M"], rate=1.0),
+    ...         Trial(r, np.ones((5, 1)), ["M"], rate=1.0)).tolist()
+    [[0, 1, 2, 0, 0]]
+    """
+    before = np.isnan(trial_before.points).any(axis=2)
+    after = np.isnan(trial_after.points).any(axis=2)
+    if before.shape != after.shape:
+        raise ValueError("trial_before and trial_after must have the same frames and markers")
+    codes = np.where(after, MISSING, np.where(before, FILLED, MEASURED)).astype(np.int8)
+    return codes.T
+
+
+def markers_to_show(report: Sequence, n: int = 6) -> list[str]:
+    """The ``n`` filled markers most worth a look: those with the largest estimated
+    error of a filled gap first (gaps without an estimate count as the largest: nothing
+    vouches for them), then those with the most filled samples.
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> r = [FillRecord("A", 0, 9, 9, "interior", "xpred", True, None, 0.5),
+    ...      FillRecord("B", 0, 2, 2, "interior", "lpca", True, None, 4.0),
+    ...      FillRecord("C", 3, 5, 2, "interior", "rigid", False, "no donors"),
+    ...      FillRecord("D", 0, 30, 30, "interior", "xpred", True, None, 0.5)]
+    >>> markers_to_show(r, 2)
+    ['B', 'D']
+    """
+    worst: dict[str, float] = {}
+    samples: dict[str, int] = {}
+    for r in report:
+        if not r.filled:
+            continue
+        est = r.estimated_rmse
+        est = np.inf if est is None or not np.isfinite(est) else float(est)
+        worst[r.marker] = max(worst.get(r.marker, -np.inf), est)
+        samples[r.marker] = samples.get(r.marker, 0) + int(r.length)
+    return sorted(worst, key=lambda m: (-worst[m], -samples[m], m))[:n]
+
+
+def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    colours = ["0.85", "C3", "0.15"]
+    t = trial.times
+    dt = 1.0 / trial.rate if trial.rate else 1.0
+    ax.imshow(codes, aspect="auto", interpolation="nearest", cmap=ListedColormap(colours),
+              vmin=0, vmax=2, extent=(t[0] - dt / 2, t[-1] + dt / 2, codes.shape[0] - 0.5,
+                                      -0.5))
+    n = codes.shape[0]
+    step = max(1, int(np.ceil(n / 40)))  # at most ~40 names
+    ticks = sorted(set(range(0, n, step)) | set(shown))
+    ax.set_yticks(ticks)
+    ax.set_yticklabels([trial.labels[i] for i in ticks], fontsize=6)
+    for lab, i in zip(ax.get_yticklabels(), ticks, strict=True):
+        if i in shown:
+            lab.set_fontweight("bold")
+    counts = [int((codes == c).sum()) for c in (MEASURED, FILLED, MISSING)]
+    names = ["measured", "filled", "still missing"]
+    ax.legend(handles=[Patch(color=c, label=f"{nm} ({k:,} samples)")
+                       for c, nm, k in zip(colours, names, counts, strict=True)],
+              fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
+              borderaxespad=0.2, frameon=False)
+    ax.set_title(f"every marker ({n}); in bold, those drawn below", fontsize=8, loc="left")
+    ax.set_xlabel("time [s]", fontsize=8)
+
+
 def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
-              path: str | os.PathLike, report: Sequence | None = None) -> Path:
+              path: str | os.PathLike, report: Sequence | None = None, *,
+              overview: bool = True) -> Path:
     """Show what was filled: X, Y, Z against time, filled samples highlighted.
 
     Parameters
@@ -190,6 +271,9 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
         shaded, its method and estimated RMSE are named in the row's title, and the
         fill carries a band of ± the estimate / √3 on each axis (the per-axis share of
         the 3-D RMSE, were it spread evenly over the axes).
+    overview : bool
+        Draw, above the rows, every marker's samples frame by frame: measured, filled
+        and still missing (:func:`gap_map`), the markers drawn below in bold.
 
     Returns
     -------
@@ -216,8 +300,18 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
         raise ValueError("no markers to plot")
     plt = _pyplot()
     t = trial_after.times
-    fig, axes = plt.subplots(len(idx), 3, figsize=(11, 2.2 * len(idx) + 0.6), squeeze=False,
-                             sharex=True)
+    map_h = min(6.0, max(1.2, 0.12 * trial_after.points.shape[1])) if overview else 0.0
+    fig = plt.figure(figsize=(11, 2.2 * len(idx) + 0.6 + map_h + (0.6 if overview else 0)))
+    grid = fig.add_gridspec(len(idx) + bool(overview), 3,
+                            height_ratios=([map_h] if overview else []) + [2.2] * len(idx))
+    if overview:
+        _draw_gap_map(fig.add_subplot(grid[0, :]), gap_map(trial_before, trial_after),
+                      trial_after, idx)
+    axes = np.empty((len(idx), 3), dtype=object)
+    for row in range(len(idx)):
+        for c in range(3):
+            share = axes[0, 0] if (row or c) else None
+            axes[row, c] = fig.add_subplot(grid[row + bool(overview), c], sharex=share)
     for row, m in enumerate(idx):
         before = trial_before.points[:, m]
         after = trial_after.points[:, m]
@@ -239,9 +333,8 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
                                     label="estimated error" if k == 0 else None)
             if new.any():
                 ax.plot(t[new], after[new, c], ".", color="C3", ms=3, label="filled")
-            if c == 0 and gaps:  # which gaps, by what, how uncertain
-                ax.set_title(f"{label} X: {_gap_summary(gaps)}",
-                             fontsize=7)
+            if c == 0 and gaps:  # which gaps, by what, how uncertain: from the left edge
+                ax.set_title(f"{label} X: {_gap_summary(gaps)}", fontsize=7, loc="left")
             else:
                 ax.set_title(f"{label} {axis_name}", fontsize=9)
             if row == len(idx) - 1:
