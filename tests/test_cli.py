@@ -54,6 +54,17 @@ def test_fill_writes_report_and_refuses_to_overwrite(capsys, sample_path, tmp_pa
     assert code == 2 and err.strip() == f"error: {out}: exists (use --force to replace it)"
 
 
+def test_fill_writes_a_csv_report_by_its_name(capsys, sample_path, tmp_path):
+    import csv
+
+    rep = tmp_path / "r.CSV"
+    code, _, _ = run(capsys, "fill", str(sample_path), "-o", str(tmp_path / "f.c3d"),
+                     "--method", "cr", "--report", str(rep))
+    rows = list(csv.DictReader(rep.open()))
+    assert code == 0 and len(rows) == 12
+    assert [r["start_frame"] for r in rows if r["filled"] == "True"] == ["344"]
+
+
 def test_fill_sums_up_the_model_outputs_it_leaves(capsys, tmp_path):
     import numpy as np
 

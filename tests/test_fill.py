@@ -154,3 +154,24 @@ def test_estimates_and_max_error_are_in_mm_whatever_the_units():
     _, left = fill(metres, "auto", max_error=mm / 2)
     assert kept[0].filled and not left[0].filled
     assert left[0].reason == f"estimated error {mm:.3g} mm exceeds max_error {mm / 2:g} mm"
+
+
+def test_report_text_json_and_csv():
+    import csv as _csv
+    import io
+    import json as _json
+
+    from mocapinterp.fill import REPORT_FIELDS, FillRecord, report_text
+
+    recs = [FillRecord("PV2", 3, 9, 6, "interior", "xpred", True, None, 0.84, "validation"),
+            FillRecord("PV2", 20, 25, 5, "interior", "auto", True, None, float("nan"), "none"),
+            FillRecord("LFT1", 0, 25, 25, "leading", None, False, "leading gap")]
+    rows = _json.loads(report_text(recs))  # strict JSON: no NaN
+    assert [r["estimated_rmse"] for r in rows] == [0.84, None, None]
+    assert rows[0]["start_frame"] == 4 and rows[2]["filled"] is False
+    table = list(_csv.DictReader(io.StringIO(report_text(recs, "csv"))))
+    assert list(table[0]) == REPORT_FIELDS
+    assert [r["estimated_rmse"] for r in table] == ["0.84", "", ""]
+    assert table[2]["reason"] == "leading gap" and table[2]["method"] == ""
+    with pytest.raises(ValueError, match="kind"):
+        report_text(recs, "xml")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -64,7 +63,7 @@ def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
     op, src, dst, options, force, storage = task
     from .c3d import read, write
-    from .fill import fill
+    from .fill import fill, report_text
 
     row = {"input": src, "output": "", "status": "ok", "message": ""}
     try:
@@ -81,7 +80,7 @@ def _one(task: tuple) -> dict:
             out, report = fill(t, **options)
             row.update(gaps=len(report), filled_gaps=sum(r.filled for r in report),
                        filled_samples=int(out.filled.sum() - t.filled.sum()))
-            rep = json.dumps([r.as_dict() for r in report], indent=1) + "\n"
+            rep = report_text(report)
             atomic_write_bytes(rep.encode(), Path(dst).with_suffix(".report.json"),
                                overwrite=force)
         else:

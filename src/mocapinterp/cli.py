@@ -21,7 +21,7 @@ import numpy as np
 from . import __version__
 from .c3d import C3DError, atomic_write_bytes, read, read_info, write
 from .c3d._writer import _STORAGES
-from .fill import COMPUTED_REASON, available_methods, default_method, fill
+from .fill import COMPUTED_REASON, available_methods, default_method, fill, report_text
 from .gaps import find_gaps
 
 __all__ = ["main", "build_parser"]
@@ -154,8 +154,9 @@ def cmd_fill(args: argparse.Namespace) -> int:
               "(model outputs the file lists under POINT): recompute them from the filled "
               "markers" + ("; --report lists them" if args.report is None else ""))
     if args.report is not None:
-        text = json.dumps([r.as_dict() for r in report], indent=2) + "\n"
-        atomic_write_bytes(text.encode(), args.report, overwrite=args.force)
+        kind = "csv" if str(args.report).lower().endswith(".csv") else "json"
+        atomic_write_bytes(report_text(report, kind).encode(), args.report,
+                           overwrite=args.force)
     if args.plot is not None:
         plot = importlib.import_module(f"{__package__}.plot")
         labels = plot.markers_to_show(report, 6) or t.labels[:1]
@@ -228,7 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--extrapolate", action="store_true",
                    help="also fill leading/trailing gaps (methods that use other markers, except "
                         "lpred and xpred)")
-    s.add_argument("--report", metavar="R.json", help="write one JSON record per gap")
+    s.add_argument("--report", metavar="R.json",
+                   help="write one record per gap: JSON, or CSV for a name ending in .csv")
     s.add_argument("--plot", metavar="P.png", help="picture of what was filled")
     _storage_option(s)
     s.add_argument("--force", action="store_true", help="replace existing outputs")

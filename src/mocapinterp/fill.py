@@ -10,7 +10,10 @@ with residual 0 in a C3D file), and the per-gap report.
 
 from __future__ import annotations
 
+import csv
 import inspect
+import io
+import json
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 
@@ -26,6 +29,7 @@ __all__ = [
     "available_methods",
     "fill",
     "register_filler",
+    "report_text",
 ]
 
 
@@ -164,6 +168,39 @@ class FillRecord:
         d["start_frame"] = self.start + ff
         d["stop_frame"] = self.stop + ff  # exclusive, like stop
         return d
+
+
+#: the columns of a CSV report, in order (:func:`report_text`)
+REPORT_FIELDS = ["marker", "start", "stop", "start_frame", "stop_frame", "length", "kind",
+                 "filled", "method", "estimated_rmse", "estimate_how", "reason"]
+
+
+def report_text(report: Sequence[FillRecord], kind: str = "json") -> str:
+    """A fill report as text: a JSON list of records, or CSV (one row per gap, the
+    columns of ``REPORT_FIELDS``). A record without an estimate (None or NaN) has
+    ``null`` in JSON and an empty cell in CSV.
+
+    Examples
+    --------
+    >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84,
+    ...                 "validation")]
+    >>> print(report_text(r, "csv"), end="")
+    marker,start,stop,start_frame,stop_frame,length,kind,filled,method,estimated_rmse,estimate_how,reason
+    PV2,343,355,344,356,12,interior,True,xpred,0.84,validation,
+    """
+    check_choice("kind", kind, ("json", "csv"))
+    rows = [r.as_dict() for r in report]
+    for d in rows:  # no estimate (NaN) is null: NaN is not JSON
+        est = d["estimated_rmse"]
+        if est is not None and not np.isfinite(est):
+            d["estimated_rmse"] = None
+    if kind == "json":
+        return json.dumps(rows, indent=2) + "\n"
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=REPORT_FIELDS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
 
 
 def fill(
