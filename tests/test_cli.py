@@ -54,6 +54,41 @@ def test_fill_writes_report_and_refuses_to_overwrite(capsys, sample_path, tmp_pa
     assert code == 2 and err.strip() == f"error: {out}: exists (use --force to replace it)"
 
 
+def test_fill_refuses_an_existing_plot_without_force(capsys, sample_path, tmp_path):
+    png = tmp_path / "p.png"
+    png.write_bytes(b"mine")
+    out = tmp_path / "f.c3d"
+    code, _, err = run(capsys, "fill", str(sample_path), "-o", str(out), "--method", "cr",
+                       "--plot", str(png))
+    assert code == 2 and err.strip() == f"error: {png}: exists (use --force to replace it)"
+    assert png.read_bytes() == b"mine" and not out.exists()  # nothing done
+    code, _, _ = run(capsys, "fill", str(sample_path), "-o", str(out), "--method", "cr",
+                     "--plot", str(png), "--force")
+    assert code == 0 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("flag", ["--plot", "--report"])
+def test_fill_never_writes_its_report_or_plot_over_the_input(capsys, sample_path, tmp_path,
+                                                               flag):
+    import shutil
+
+    inp = tmp_path / "in.c3d"
+    shutil.copy(sample_path, inp)
+    before = inp.read_bytes()
+    code, _, err = run(capsys, "fill", str(inp), "-o", str(tmp_path / "f.c3d"), flag,
+                       str(inp), "--force")
+    assert code == 2 and err.strip() == (f"error: {inp}: is an input file; refusing to "
+                                         "overwrite it")
+    assert inp.read_bytes() == before
+
+
+def test_fill_refuses_one_file_for_two_outputs(capsys, sample_path, tmp_path):
+    out = tmp_path / "f.c3d"
+    code, _, err = run(capsys, "fill", str(sample_path), "-o", str(out), "--report",
+                       str(tmp_path / "r.json"), "--plot", str(tmp_path / "r.json"))
+    assert code == 2 and "must be different files" in err and not out.exists()
+
+
 def test_fill_writes_a_csv_report_by_its_name(capsys, sample_path, tmp_path):
     import csv
 

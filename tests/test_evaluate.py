@@ -269,8 +269,27 @@ def test_cli_json_csv_table_and_plot(tmp_path, capsys):
     (row,) = [r for r in out["pooled"] if r["method"] == "hermite"]
     assert out["against"] == "linear" and row["n_paired"] == 4 and row["ratio"] > 0
     args = _parser().parse_args(base + ["--plot", str(png)])
-    with pytest.raises(ValueError, match="--force"):
+    with pytest.raises(ValueError, match="exists \\(use --force to replace it\\)"):
         args.func(args)
+
+
+def test_evaluate_refuses_a_plot_over_an_input(tmp_path, capsys):
+    import shutil
+
+    from mocapinterp.cli import main
+
+    inp = tmp_path / "t.c3d"
+    shutil.copy(SAMPLE, inp)
+    before = inp.read_bytes()
+    code = main(["evaluate", str(inp), "--lengths", "0.1", "--plot", str(inp), "--force"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip() == f"error: {inp}: is an input file; refusing to overwrite it"
+    assert inp.read_bytes() == before
+    png = tmp_path / "p.png"
+    png.write_bytes(b"mine")
+    assert main(["evaluate", str(inp), "--lengths", "0.1", "--plot", str(png)]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {png}: exists (use --force to replace it)"
+    assert png.read_bytes() == b"mine"
 
 
 def test_a_file_without_room_for_a_gap_is_named_with_why(tmp_path, capsys):

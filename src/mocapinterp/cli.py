@@ -68,6 +68,18 @@ def _check_output(args: argparse.Namespace) -> None:
         raise C3DError(out, f"folder {folder} does not exist")
 
 
+def check_side_output(path: str | os.PathLike | None, inputs: Sequence[str | os.PathLike],
+                      force: bool) -> None:
+    """Refuse, before any work, a report or figure file that is one of the inputs (even
+    with ``--force``) or that exists (without it)."""
+    if path is None or not os.path.exists(path):
+        return
+    if any(os.path.exists(f) and os.path.samefile(path, f) for f in inputs):
+        raise C3DError(path, "is an input file; refusing to overwrite it")
+    if not force:
+        raise C3DError(path, "exists (use --force to replace it)")
+
+
 # ------------------------------------------------------------------- commands
 def cmd_info(args: argparse.Namespace) -> int:
     info = read_info(args.file)
@@ -135,8 +147,11 @@ def cmd_gaps(args: argparse.Namespace) -> int:
 
 def cmd_fill(args: argparse.Namespace) -> int:
     _check_output(args)
-    if args.report is not None and os.path.exists(args.report) and not args.force:
-        raise C3DError(args.report, "exists (use --force to replace it)")
+    named = [os.path.abspath(p) for p in (args.output, args.report, args.plot) if p is not None]
+    if len(set(named)) < len(named):
+        raise C3DError(args.output, "the output, --report and --plot must be different files")
+    for extra in (args.report, args.plot):  # refused before any work, as the output is
+        check_side_output(extra, [args.file], args.force)
     t = _load(args.file)
     out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
                        max_error=args.max_error, extrapolate=args.extrapolate)

@@ -593,11 +593,14 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
 
 
 def _handler(args: argparse.Namespace) -> int:
+    from .cli import check_side_output
+
     for f in args.files:
         if not Path(f).is_file():
             args.file = f
             raise ValueError("is a directory, not a C3D file" if Path(f).is_dir()
                              else "no such file")
+    check_side_output(args.plot, args.files, args.force)  # before the evaluation's work
     res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
                    frames=args.frames, methods=args.methods, per_length=args.per_length,
                    seed=args.seed, margin=args.margin, against=args.against)
