@@ -172,3 +172,30 @@ def test_one_line_errors(capsys, sample_path, tmp_path, argv, needle):
     assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0]
     assert "Traceback" not in err
     assert not (tmp_path / "o.c3d").exists()
+
+
+def test_fill_sums_up_many_gaps_it_leaves_by_reason(capsys, tmp_path):
+    import numpy as np
+
+    import mocapinterp
+
+    t = np.arange(300.0)[:, None]
+    pts = np.stack([np.hstack([t + 10 * j, 0 * t + j, 0 * t]) for j in range(20)], axis=1)
+    for j in range(20):  # a leading gap in every marker, and one interior gap of 3 + j % 2
+        pts[:5, j] = np.nan
+        pts[100:103 + j % 2, j] = np.nan
+    src = tmp_path / "many.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.ones(pts.shape[:2]),
+                                        [f"M{j}" for j in range(20)], rate=100.0), src)
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"),
+                       "--method", "linear", "--max-gap", "2")
+    lines = out.splitlines()
+    assert code == 0 and lines[0].endswith("filled 0 of 40 gaps (0 samples, flagged with "
+                                           "residual 0); method linear")
+    assert lines[1] == ("  left 20 gaps of 20 markers: leading gap: not extrapolated (use "
+                        "--extrapolate with a multi-marker method); e.g. M0 0..5, M1 0..5, "
+                        "M2 0..5, ...")
+    # the gaps' own sizes differ (3 or 4 frames): "..." in their place
+    assert lines[2] == ("  left 20 gaps of 20 markers: longer than max_gap (... > 2 frames); "
+                        "e.g. M0 100..103, M1 100..104, M2 100..103, ...")
+    assert lines[3] == "  --report R.json (or R.csv) lists every gap"

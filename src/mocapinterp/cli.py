@@ -13,6 +13,7 @@ import importlib
 import io
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -66,6 +67,10 @@ def _check_output(args: argparse.Namespace) -> None:
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         raise C3DError(out, f"folder {folder} does not exist")
+
+
+#: ``fill`` lists the gaps it left one by one up to this many; beyond, one line per reason
+LEFT_LISTED = 12
 
 
 def check_side_output(path: str | os.PathLike | None, inputs: Sequence[str | os.PathLike],
@@ -161,9 +166,27 @@ def cmd_fill(args: argparse.Namespace) -> int:
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
           f"flagged with residual 0); method {args.method or default_method()}")
     model = [r for r in report if r.reason == COMPUTED_REASON]
-    for r in report:
-        if not r.filled and r.reason != COMPUTED_REASON:
+    left = [r for r in report if not r.filled and r.reason != COMPUTED_REASON]
+    if len(left) <= LEFT_LISTED:
+        for r in left:
             print(f"  left {r.marker} {r.start}..{r.stop} ({r.length} frames): {r.reason}")
+    else:  # many: one line per reason, with the first few gaps
+        by_reason: dict[str, list] = {}
+        for r in left:  # reasons that differ only in their numbers go together
+            by_reason.setdefault(re.sub(r"\d+(?:\.\d+)?", "#", str(r.reason)), []).append(r)
+        for key, rs in by_reason.items():
+            # the numbers that differ from gap to gap become "..." (the report has each)
+            nums = [re.findall(r"\d+(?:\.\d+)?", str(r.reason)) for r in rs]
+            parts = key.split("#")
+            reason = parts[0] + "".join(
+                (col[0] if len(set(col)) == 1 else "...") + text
+                for col, text in zip(zip(*nums, strict=True), parts[1:], strict=True))
+            eg = ", ".join(f"{r.marker} {r.start}..{r.stop}" for r in rs[:3])
+            more = ", ..." if len(rs) > 3 else ""
+            print(f"  left {len(rs)} gaps of {len({r.marker for r in rs})} markers: {reason}; "
+                  f"e.g. {eg}{more}")
+        if args.report is None:
+            print("  --report R.json (or R.csv) lists every gap")
     if model:  # one line for all of them: a model's outputs can be many
         print(f"  left {len(model)} gaps of {len({r.marker for r in model})} computed points "
               "(model outputs the file lists under POINT): recompute them from the filled "
