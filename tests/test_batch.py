@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 import subprocess
 import sys
+
+import pytest
 
 import mocapinterp
 from mocapinterp.cli import main
@@ -27,6 +30,7 @@ def test_batch_fill_goes_on_past_a_bad_file(tmp_path, sample_path, capsys):
     assert [r["status"] for r in rows] == ["ok", "ok", "error", "ok"]
     ok = [r for r in rows if r["status"] == "ok"]
     assert all(r["filled_gaps"] == "1" and r["filled_samples"] == "12" for r in ok)
+    assert all(r["worst_estimate_mm"] == "" for r in ok)  # cr makes no estimate
     for name in ("a.c3d", "b.c3d", "c.c3d", "a.report.json"):
         assert (out / name).exists()
     filled = mocapinterp.read(out / "a.c3d")
@@ -84,3 +88,15 @@ def test_batch_gives_the_same_numbers_with_one_or_two_processes(tmp_path, sample
         outs.append(out)
     for name in ("a.c3d", "b.c3d"):
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes()
+
+
+def test_batch_summary_names_each_trials_worst_estimate(tmp_path, sample_path):
+    src = tmp_path / "in"
+    src.mkdir()
+    shutil.copy(sample_path, src / "a.c3d")
+    out = tmp_path / "out"
+    assert main(["batch", "fill", str(src), "--out-dir", str(out), "--jobs", "1"]) == 0
+    (row,) = csv.DictReader((out / "summary.csv").open())
+    report = json.loads((out / "a.report.json").read_text())
+    est = [r["estimated_rmse"] for r in report if r["filled"]]
+    assert est and float(row["worst_estimate_mm"]) == pytest.approx(max(est), rel=1e-2)

@@ -17,6 +17,8 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 from ._blas import one_blas_thread
 from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
@@ -25,7 +27,7 @@ from .c3d._writer import _STORAGES
 __all__ = ["add_commands", "collect_inputs", "run_batch"]
 
 _SUMMARY_FIELDS = ["input", "output", "status", "frames", "markers", "gaps", "filled_gaps",
-                   "filled_samples", "message"]
+                   "filled_samples", "worst_estimate_mm", "message"]
 
 
 def collect_inputs(paths: list[str], *, recursive: bool = False) -> list[Path]:
@@ -78,8 +80,12 @@ def _one(task: tuple) -> dict:
             return row
         if op == "fill":
             out, report = fill(t, **options)
+            # the largest estimated error of a filled gap: the trial to look at first
+            est = [r.estimated_rmse for r in report if r.filled and r.estimated_rmse is not None
+                   and np.isfinite(r.estimated_rmse)]
             row.update(gaps=len(report), filled_gaps=sum(r.filled for r in report),
-                       filled_samples=int(out.filled.sum() - t.filled.sum()))
+                       filled_samples=int(out.filled.sum() - t.filled.sum()),
+                       worst_estimate_mm=f"{max(est):.3g}" if est else "")
             rep = report_text(report)
             atomic_write_bytes(rep.encode(), Path(dst).with_suffix(".report.json"),
                                overwrite=force)
