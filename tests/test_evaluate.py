@@ -342,3 +342,36 @@ def test_auto_on_a_real_trial_it_has_never_seen():
     assert rows["auto"]["n_unfilled"] == 0
     assert rows["auto"]["median"] <= rows["linear"]["median"]
     assert "estimate_within_2x" in rows["auto"]
+
+
+@pytest.mark.parametrize(("value", "expected"), [
+    (float("nan"), None),
+    (float("inf"), None),
+    (np.float64(-np.inf), None),
+    (np.float32(0.5), 0.5),
+    (np.int64(7), 7),
+    (np.bool_(True), True),
+    ((1.0, float("nan")), [1.0, None]),
+    ({"a": [np.nan, {"b": np.float64(2.0)}]}, {"a": [None, {"b": 2.0}]}),
+    ("text", "text"),
+    (None, None),
+])
+def test_json_ready(value, expected):
+    out = E.json_ready(value)
+    assert out == expected and type(out) is type(expected)
+    json.dumps(out, allow_nan=False)  # strict JSON
+
+
+def test_evaluate_json_is_strict_json(capsys):
+    from mocapinterp.cli import main
+
+    def refuse(name):  # NaN, Infinity: not JSON
+        raise AssertionError(f"{name} in the JSON")
+
+    assert main(["evaluate", str(SAMPLE), "--lengths", "0.1", "--methods", "cr", "auto",
+                 "--per-length", "3", "--json", "--records"]) == 0
+    json.loads(capsys.readouterr().out, parse_constant=refuse)
+    # a method that filled none of its gaps has no median: null, not NaN
+    recs = [dict(r, rmse=float("nan"), max_error=float("nan")) for r in _recs("m", [1, 2])]
+    row = E.json_ready(E.summarise(recs))["pooled"][0]
+    assert row["median"] is None and row["n_unfilled"] == 2

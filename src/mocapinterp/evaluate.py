@@ -592,6 +592,26 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     plt.close(fig)
 
 
+def json_ready(obj):
+    """``obj`` with numpy numbers as Python ones and NaN or infinite values as None, for
+    strict JSON (``null``; NaN is not JSON, and tools such as ``jq`` refuse it).
+
+    Examples
+    --------
+    >>> json_ready({"median": float("nan"), "ci": (np.float64(1.5), np.inf), "n": np.int64(3)})
+    {'median': None, 'ci': [1.5, None], 'n': 3}
+    """
+    if isinstance(obj, dict):
+        return {k: json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, (np.integer, np.bool_)):
+        return obj.item()
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
+
+
 def _handler(args: argparse.Namespace) -> int:
     from .cli import check_side_output
 
@@ -610,7 +630,7 @@ def _handler(args: argparse.Namespace) -> int:
         plot(res, args.plot, force=args.force)
     if args.json:
         res = {k: v for k, v in res.items() if k != "records" or args.records}
-        json.dump(res, sys.stdout, indent=1, default=float)
+        json.dump(json_ready(res), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")
     elif args.csv:
         sys.stdout.write(_csv(res) + "\n")
