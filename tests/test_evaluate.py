@@ -357,7 +357,9 @@ def test_auto_on_a_real_trial_it_has_never_seen():
     (None, None),
 ])
 def test_json_ready(value, expected):
-    out = E.json_ready(value)
+    from mocapinterp._json import json_ready
+
+    out = json_ready(value)
     assert out == expected and type(out) is type(expected)
     json.dumps(out, allow_nan=False)  # strict JSON
 

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import __version__
+from ._json import json_ready
 from .c3d import C3DError, atomic_write_bytes, read, read_info, write
 from .c3d._writer import _STORAGES
 from .fill import COMPUTED_REASON, available_methods, default_method, fill, report_text
@@ -91,7 +92,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     for w in info["warnings"]:
         sys.stderr.write(f"warning: {args.file}: {w}\n")
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(json.dumps(json_ready(info), indent=2, allow_nan=False))
         return 0
     lines = [
         f"file          {info['file']}",
@@ -132,7 +133,7 @@ def cmd_gaps(args: argparse.Namespace) -> int:
                      "stop_frame": gap.stop + t.first_frame,
                      "length": gap.length, "kind": gap.kind})
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print(json.dumps(rows, indent=2))  # ints and strings only
     elif args.csv:
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=_GAP_FIELDS, lineterminator="\n")

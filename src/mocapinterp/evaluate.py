@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._json import json_ready
 from ._validate import check_int, check_positive_float
 from .auto import BLEND_PREFIX
 from .fill import accepts_measured, measured_samples
@@ -590,26 +591,6 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     _atomic_write(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".") or "png"),
                   force)
     plt.close(fig)
-
-
-def json_ready(obj):
-    """``obj`` with numpy numbers as Python ones and NaN or infinite values as None, for
-    strict JSON (``null``; NaN is not JSON, and tools such as ``jq`` refuse it).
-
-    Examples
-    --------
-    >>> json_ready({"median": float("nan"), "ci": (np.float64(1.5), np.inf), "n": np.int64(3)})
-    {'median': None, 'ci': [1.5, None], 'n': 3}
-    """
-    if isinstance(obj, dict):
-        return {k: json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, (np.integer, np.bool_)):
-        return obj.item()
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
 
 
 def _handler(args: argparse.Namespace) -> int:

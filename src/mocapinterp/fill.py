@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ._json import json_ready
 from ._validate import check_choice, check_int, check_labels, check_positive_float
 from .gaps import GapSet, find_gaps
 from .trial import Trial, mm_per_unit
@@ -189,13 +190,9 @@ def report_text(report: Sequence[FillRecord], kind: str = "json") -> str:
     PV2,343,355,344,356,12,interior,True,xpred,0.84,validation,
     """
     check_choice("kind", kind, ("json", "csv"))
-    rows = [r.as_dict() for r in report]
-    for d in rows:  # no estimate (NaN) is null: NaN is not JSON
-        est = d["estimated_rmse"]
-        if est is not None and not np.isfinite(est):
-            d["estimated_rmse"] = None
+    rows = json_ready([r.as_dict() for r in report])  # no estimate (NaN): null, empty
     if kind == "json":
-        return json.dumps(rows, indent=2) + "\n"
+        return json.dumps(rows, indent=2, allow_nan=False) + "\n"
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=REPORT_FIELDS, lineterminator="\n")
     w.writeheader()

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._json import json_ready
 from ._validate import check_choice, check_int
 from .interp._paper import PAPER_METHODS, fill_paper, zero_denominators
 from .metrics import DIRECTIONS, nearest_point_error, rmse
@@ -508,7 +509,8 @@ def run_paper(path: str | os.PathLike | None = None, out_dir: str | os.PathLike 
     results = {"source": str(trial.source or path or bundled_trial_path()), "tables": tables,
                "curves": curves, "gap_filling": gaps, "zero_denominators": zeros,
                "speed": speed, "seconds": time.perf_counter() - t0, "summary": summary}
-    _atomic_text(out / "results.json", json.dumps(results, indent=2) + "\n")
+    _atomic_text(out / "results.json",
+                 json.dumps(json_ready(results), indent=2, allow_nan=False) + "\n")
     _atomic_text(out / "summary.md", "# Reproduction of Smółka & Skublewska-Paszkowska (2014)\n\n"
                  + "\n".join(f"- {s}" for s in summary) + "\n\nSee docs/paper.md for the "
                  "readings and the evidence.\n")
@@ -524,7 +526,7 @@ def _cmd_compare(args) -> int:
     recs = compare(args.file, args.marker, args.frames, args.methods, missing=args.missing,
                    boundary=args.boundary, direction=args.direction)
     if args.json:
-        print(json.dumps(recs, indent=1))
+        print(json.dumps(json_ready(recs), indent=1, allow_nan=False))
         return 0
     methods = list(dict.fromkeys(r["method"] for r in recs))
     by = {(r["method"], r["frames"]): r["error"] for r in recs}
