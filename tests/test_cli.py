@@ -42,6 +42,14 @@ def test_gaps_csv_and_json(capsys, sample_path):
     assert len(json.loads(out)) == 12
 
 
+def test_gaps_draws_every_marker(capsys, sample_path, tmp_path):
+    png = tmp_path / "g.png"
+    code, out, _ = run(capsys, "gaps", str(sample_path), "--csv", "--plot", str(png))
+    assert code == 0 and len(out.splitlines()) == 13 and png.read_bytes()[:4] == b"\x89PNG"
+    code, _, err = run(capsys, "gaps", str(sample_path), "--plot", str(png))
+    assert code == 2 and err.strip() == f"error: {png}: exists (use --force to replace it)"
+
+
 def test_fill_writes_report_and_refuses_to_overwrite(capsys, sample_path, tmp_path):
     out = tmp_path / "f.c3d"
     rep = tmp_path / "r.json"

@@ -119,6 +119,7 @@ _GAP_FIELDS = ["marker", "start", "stop", "start_frame", "stop_frame", "length",
 
 
 def cmd_gaps(args: argparse.Namespace) -> int:
+    check_side_output(args.plot, [args.file], args.force)
     t = _load(args.file)
     from ._validate import check_labels
 
@@ -148,6 +149,8 @@ def cmd_gaps(args: argparse.Namespace) -> int:
                   f"{r['kind']}")
         print(f"{len(rows)} gaps (start/stop: 0-based samples, stop exclusive; frames: the "
               f"file's own numbers, inclusive)")
+    if args.plot is not None:
+        importlib.import_module(f"{__package__}.plot").plot_gaps(t, args.plot)
     return 0
 
 
@@ -250,6 +253,8 @@ def build_parser() -> argparse.ArgumentParser:
     fmt = s.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--csv", action="store_true")
+    s.add_argument("--plot", metavar="P.png", help="picture of every marker's gaps")
+    s.add_argument("--force", action="store_true", help="replace an existing plot")
     s.set_defaults(func=cmd_gaps)
 
     methods = available_methods()

@@ -4,6 +4,7 @@
   offset from the previous so that they can be told apart (the paper's
   Figures 1–4 and 7–10).
 * :func:`plot_error_curves` — error as a function of the sample count (Figures 5–6).
+* :func:`plot_gaps` — every marker's samples, measured or missing, frame by frame.
 * :func:`plot_fill` — what a gap filler invented: an overview of every marker
   (:func:`gap_map`: measured, filled, still missing, frame by frame), then each chosen
   marker's coordinates against time with the filled samples highlighted.
@@ -22,7 +23,7 @@ import numpy as np
 from .trial import mm_per_unit
 
 __all__ = ["MEASURED", "FILLED", "MISSING", "gap_map", "markers_to_show", "plot_error_curves",
-           "plot_fill", "plot_trajectories"]
+           "plot_fill", "plot_gaps", "plot_trajectories"]
 
 #: the codes of :func:`gap_map`
 MEASURED, FILLED, MISSING = 0, 1, 2
@@ -198,6 +199,30 @@ def gap_map(trial_before, trial_after) -> np.ndarray:
     return codes.T
 
 
+def plot_gaps(trial, path: str | os.PathLike, trial_after=None) -> Path:
+    """Every marker's samples frame by frame: measured and missing (with ``trial_after``,
+    a fill of ``trial``: also what it filled), one row per marker (:func:`gap_map`).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from mocapinterp import Trial
+    >>> p = np.ones((30, 2, 3)); p[5:9, 1] = np.nan
+    >>> plot_gaps(Trial(p, np.ones((30, 2)), ["A", "B"], rate=10.0),
+    ...           os.path.join(tempfile.mkdtemp(), "gaps.png")).exists()
+    True
+    """
+    plt = _pyplot()
+    n = trial.points.shape[1]
+    fig = plt.figure(figsize=(11, min(12.0, max(1.6, 0.14 * n)) + 0.9))
+    _draw_gap_map(fig.add_subplot(), gap_map(trial, trial if trial_after is None
+                                             else trial_after), trial, ())
+    fig.tight_layout()
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
 def markers_to_show(report: Sequence, n: int = 6) -> list[str]:
     """The ``n`` filled markers most worth a look: those with the largest estimated
     error of a filled gap first (gaps without an estimate count as the largest: nothing
@@ -236,7 +261,9 @@ def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
               vmin=0, vmax=2, extent=(t[0] - dt / 2, t[-1] + dt / 2, codes.shape[0] - 0.5,
                                       -0.5))
     n = codes.shape[0]
-    step = max(1, int(np.ceil(n / 40)))  # at most ~40 names
+    # as many names as fit at 6 points, about 0.1 in each
+    height_in = ax.get_position().height * ax.figure.get_figheight()
+    step = max(1, int(np.ceil(n * 0.1 / max(height_in, 0.1))))
     ticks = sorted(set(range(0, n, step)) | set(shown))
     ax.set_yticks(ticks)
     ax.set_yticklabels([trial.labels[i] for i in ticks], fontsize=6)
@@ -244,12 +271,13 @@ def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
         if i in shown:
             lab.set_fontweight("bold")
     counts = [int((codes == c).sum()) for c in (MEASURED, FILLED, MISSING)]
-    names = ["measured", "filled", "still missing"]
+    names = ["measured", "filled", "still missing" if counts[1] else "missing"]
     ax.legend(handles=[Patch(color=c, label=f"{nm} ({k:,} samples)")
-                       for c, nm, k in zip(colours, names, counts, strict=True)],
+                       for c, nm, k in zip(colours, names, counts, strict=True) if k or c != "C3"],
               fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
               borderaxespad=0.2, frameon=False)
-    ax.set_title(f"every marker ({n}); in bold, those drawn below", fontsize=8, loc="left")
+    ax.set_title(f"every marker ({n})" + ("; in bold, those drawn below" if len(shown) else ""),
+                 fontsize=8, loc="left")
     ax.set_xlabel("time [s]", fontsize=8)
 
 
