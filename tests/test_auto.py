@@ -243,10 +243,16 @@ def test_two_processes_give_the_same_result():
         for s in rng.choice(np.arange(20, 260, 30), 3, replace=False):
             p[s:s + rng.integers(1, 12), m] = np.nan
     gaps = find_gaps(p)
-    one = A.fill_auto(p, gaps, rate=100.0, jobs=1)
-    two = A.fill_auto(p, gaps, rate=100.0, jobs=2)
+    calls = {1: [], 2: []}
+    one = A.fill_auto(p, gaps, rate=100.0, jobs=1, progress=lambda *a: calls[1].append(a))
+    two = A.fill_auto(p, gaps, rate=100.0, jobs=2, progress=lambda *a: calls[2].append(a))
     np.testing.assert_array_equal(one.values, two.values)
     assert one.used == two.used and one.reasons == two.reasons
+    # progress: (done, total) in this process, never backwards, ending with all done
+    n = len(gaps)
+    assert calls[1] == [(i + 1, n) for i in range(n)]
+    done = [d for d, t in calls[2]]
+    assert {t for _, t in calls[2]} == {n} and done == sorted(done) and done[-1] == n
 
 
 def test_unknown_candidate_is_refused():

@@ -207,3 +207,18 @@ def test_fill_sums_up_many_gaps_it_leaves_by_reason(capsys, tmp_path):
     assert lines[2] == ("  left 20 gaps of 20 markers: longer than max_gap (... > 2 frames); "
                         "e.g. M0 100..103, M1 100..104, M2 100..103, ...")
     assert lines[3] == "  --report R.json (or R.csv) lists every gap"
+
+
+def test_fill_shows_its_progress_on_a_terminal_only(capsys, monkeypatch):
+    from mocapinterp import cli
+
+    show = cli._Progress("t.c3d")
+    show(1, 3)
+    show(2, 3)  # within half a second of the last: not written
+    show(3, 3)  # the last always is
+    show.done()
+    assert capsys.readouterr().err == ("\rt.c3d: 1 of 3 gaps done\rt.c3d: 3 of 3 gaps done"
+                                       "\r\033[K")
+    silent = cli._Progress("t.c3d")
+    silent.done()  # nothing shown, nothing to clear
+    assert capsys.readouterr().err == ""

@@ -175,3 +175,13 @@ def test_report_text_json_and_csv():
     assert table[2]["reason"] == "leading gap" and table[2]["method"] == ""
     with pytest.raises(ValueError, match="kind"):
         report_text(recs, "xml")
+
+
+def test_fill_passes_progress_to_a_method_that_reports_it(sample_path):
+    trial = mocapinterp.read(sample_path)
+    calls = []
+    mocapinterp.fill(trial, method="auto", progress=lambda d, t: calls.append((d, t)))
+    assert calls and calls[-1][0] == calls[-1][1]  # the interior gaps auto was given
+    calls.clear()
+    mocapinterp.fill(trial, method="cr", progress=lambda d, t: calls.append((d, t)))
+    assert calls == []  # cr does not report (and is not asked to)

@@ -80,6 +80,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -696,13 +697,13 @@ _SHARED: dict = {}
 IN_WORKER = False
 
 
-def _serial_one_thread(points, gaps, kw) -> FillerResult:
+def _serial_one_thread(points, gaps, kw, progress=None) -> FillerResult:
     """``_fill_auto_serial`` with one BLAS thread (``_blas.one_blas_thread``), in a worker
     or in this process alike: one thread is no slower here (484 of the benchmark's gaps
     took 14.8 / 15.5 s with one against 15.8 / 16.2 s with two), and ``jobs=1`` and
     ``jobs=2`` give the same numbers."""
     with one_blas_thread():
-        return _fill_auto_serial(points, gaps, **kw)
+        return _fill_auto_serial(points, gaps, progress=progress, **kw)
 
 
 def _chunk(args):
@@ -715,7 +716,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
               labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
               n_validation: int = 5, tolerance: float = 0.1, wins: float = 0.6,
               siblings: int = 3, jobs: int | None = None,
-              measured: np.ndarray | None = None) -> FillerResult:
+              measured: np.ndarray | None = None,
+              progress: Callable[[int, int], None] | None = None) -> FillerResult:
     """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
 
     Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
@@ -726,6 +728,9 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     interpolated by another tool (residual above 0 in a C3D file): validation gaps and
     sibling cases are hidden only where the truth was measured, since refilling an
     earlier interpolation is easier than filling a real gap. Default: every valid sample.
+
+    ``progress``, if given, is called as ``progress(done, total)`` (gaps) as the work goes
+    on, in this process: after each gap, or each share of them done by a worker.
 
     Examples
     --------
@@ -746,7 +751,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         # worker, whose core is already taken)
         jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
-        return _serial_one_thread(points, gaps, kw)
+        return _serial_one_thread(points, gaps, kw, progress)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)
     # (measured: a gap costs about the same up to ~0.5 s; many small chunks keep both
     # processes busy to the end)
@@ -759,7 +764,11 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         # a worker that dies raises BrokenProcessPool here instead of hanging the pool;
         # the gaps are then done in this process
         with ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork")) as pool:
-            parts = list(pool.map(_chunk, list(zip(bounds[:-1], bounds[1:], strict=True))))
+            parts = []
+            for part in pool.map(_chunk, list(zip(bounds[:-1], bounds[1:], strict=True))):
+                parts.append(part)  # in order; the count is what is done by now, or less
+                if progress is not None:
+                    progress(int(sum(len(p.reasons) for p in parts)), len(gaps))
     except BrokenProcessPool:
         parts = [_chunk((a, b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     finally:
@@ -1347,8 +1356,8 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
 
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                       candidates, n_validation: int, tolerance: float, wins: float,
-                      siblings: int = 0, measured: np.ndarray | None = None
-                      ) -> FillerResult:
+                      siblings: int = 0, measured: np.ndarray | None = None,
+                      progress: Callable[[int, int], None] | None = None) -> FillerResult:
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
@@ -1378,6 +1387,8 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         reasons.append(reason)
         how.append(h)
         used.append(u)
+        if progress is not None:
+            progress(i + 1, len(gaps))
     return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used)
 
 

@@ -15,6 +15,7 @@ import json
 import os
 import re
 import sys
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -68,6 +69,26 @@ def _check_output(args: argparse.Namespace) -> None:
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         raise C3DError(out, f"folder {folder} does not exist")
+
+
+class _Progress:
+    """``fill``'s progress on a terminal (stderr): one line, rewritten at most twice a
+    second, cleared when the fill is done."""
+
+    def __init__(self, name: str) -> None:
+        self.name, self.last, self.shown = name, 0.0, False
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if now - self.last >= 0.5 or done == total:
+            self.last, self.shown = now, True
+            sys.stderr.write(f"\r{self.name}: {done} of {total} gaps done")
+            sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.shown:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
 
 
 #: ``fill`` lists the gaps it left one by one up to this many; beyond, one line per reason
@@ -162,8 +183,11 @@ def cmd_fill(args: argparse.Namespace) -> int:
     for extra in (args.report, args.plot):  # refused before any work, as the output is
         check_side_output(extra, [args.file], args.force)
     t = _load(args.file)
+    show = _Progress(args.file) if sys.stderr.isatty() else None
     out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
-                       max_error=args.max_error, extrapolate=args.extrapolate)
+                       max_error=args.max_error, extrapolate=args.extrapolate, progress=show)
+    if show is not None:
+        show.done()
     write(out, args.output, overwrite=args.force, storage=args.storage)
     n_filled = sum(r.filled for r in report)
     samples = int(out.filled.sum() - t.filled.sum())

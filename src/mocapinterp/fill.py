@@ -208,6 +208,7 @@ def fill(
     markers: Sequence[str] | None = None,
     max_error: float | None = None,
     extrapolate: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[Trial, list[FillRecord]]:
     """Fill the gaps of a trial.
 
@@ -229,6 +230,9 @@ def fill(
     extrapolate : bool
         Also fill leading and trailing gaps. Only multi-marker methods can do
         this; the filled samples are flagged like any other.
+    progress : callable, optional
+        ``progress(done, total)``, called as the gaps are filled by a method that
+        reports it (``auto``); the command line shows it on a terminal.
 
     Returns
     -------
@@ -314,6 +318,8 @@ def fill(
         extra = {}
         if accepts_measured(spec.func):  # where the data is a measured truth (auto)
             extra["measured"] = measured_samples(trial)[:, cols]
+        if progress is not None and _accepts(spec.func, "progress"):
+            extra["progress"] = progress
         res = spec.func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
                                                       batch.stop, batch.n_frames),
                         rate=trial.rate, labels=[trial.labels[c] for c in cols], **extra)
@@ -385,8 +391,12 @@ def measured_samples(trial: Trial) -> np.ndarray:
 
 def accepts_measured(func: Callable) -> bool:
     """Whether a filler takes ``measured=`` (where a hidden truth may be drawn)."""
+    return _accepts(func, "measured")
+
+
+def _accepts(func: Callable, name: str) -> bool:
     try:
-        return "measured" in inspect.signature(func).parameters
+        return name in inspect.signature(func).parameters
     except (TypeError, ValueError):  # pragma: no cover - builtins
         return False
 
