@@ -222,3 +222,19 @@ def test_fill_shows_its_progress_on_a_terminal_only(capsys, monkeypatch):
     silent = cli._Progress("t.c3d")
     silent.done()  # nothing shown, nothing to clear
     assert capsys.readouterr().err == ""
+
+
+def test_fill_and_batch_take_max_gap_as_a_duration(capsys, sample_path, tmp_path):
+    import csv
+
+    code, out, _ = run(capsys, "fill", str(sample_path), "-o", str(tmp_path / "f.c3d"),
+                       "--method", "cr", "--max-gap", "239ms")
+    assert code == 0 and "PV2 343..355 (12 frames): longer than max_gap (12 > 11 frames, " \
+        "0.239 s at 50 Hz)" in out
+    code, _, _ = run(capsys, "batch", "fill", str(sample_path), "--out-dir", str(tmp_path / "b"),
+                     "--method", "cr", "--max-gap", "0.24s", "--jobs", "1")
+    (row,) = csv.DictReader((tmp_path / "b" / "summary.csv").open())
+    assert code == 0 and row["filled_gaps"] == "1"
+    code, _, err = run(capsys, "batch", "fill", str(sample_path), "--out-dir",
+                       str(tmp_path / "c"), "--max-gap", "soon")
+    assert code == 2 and "max_gap must be frames (20) or a duration" in err

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -185,3 +187,40 @@ def test_fill_passes_progress_to_a_method_that_reports_it(sample_path):
     calls.clear()
     mocapinterp.fill(trial, method="cr", progress=lambda d, t: calls.append((d, t)))
     assert calls == []  # cr does not report (and is not asked to)
+
+
+@pytest.mark.parametrize(("value", "expected"), [
+    (20, 20), ("20", 20), ("0.2s", 0.2), ("0.2 s", 0.2), ("200ms", 0.2), ("1.5S", 1.5),
+    (None, None),
+])
+def test_check_max_gap(value, expected):
+    from mocapinterp._validate import check_max_gap
+
+    out = check_max_gap("max_gap", value)
+    assert out == pytest.approx(expected) if expected is not None else out is None
+    assert type(out) is type(expected)
+
+
+@pytest.mark.parametrize(("value", "needle"), [
+    (0, "at least 1"), ("-3", "at least 1"), ("0s", "positive duration"),
+    ("-1ms", "positive duration"), ("abc", "frames (20) or a duration"),
+    ("2.5", "frames (20) or a duration"), (2.5, "must be an integer"), (True, "integer"),
+])
+def test_check_max_gap_refuses(value, needle):
+    from mocapinterp._validate import check_max_gap
+
+    with pytest.raises(ValueError, match=re.escape(needle)):
+        check_max_gap("max_gap", value)
+
+
+def test_max_gap_as_a_duration_is_whole_frames_at_the_trials_rate(sample_path):
+    trial = mocapinterp.read(sample_path)  # 50 Hz; PV2's interior gap is 12 frames
+    for max_gap, filled in (("0.24s", True), ("239ms", False), (12, True), (11, False)):
+        _, report = mocapinterp.fill(trial, method="linear", max_gap=max_gap)
+        (pv2,) = [r for r in report if r.marker == "PV2" and r.kind == "interior"]
+        assert pv2.filled is filled
+    _, report = mocapinterp.fill(trial, method="linear", max_gap="0.239s")
+    (pv2,) = [r for r in report if r.marker == "PV2" and r.kind == "interior"]
+    assert pv2.reason == "longer than max_gap (12 > 11 frames, 0.239 s at 50 Hz)"
+    with pytest.raises(ValueError, match="shorter than one frame at 50 Hz"):
+        mocapinterp.fill(trial, method="linear", max_gap="10ms")

@@ -84,3 +84,34 @@ def check_labels(name: str, wanted: Sequence[str] | None, labels: Sequence[str])
             )
         out.append(list(labels).index(w))
     return out
+
+
+def check_max_gap(name: str, value: object) -> int | float | None:
+    """A longest gap: frames (an integer, or its digits as text), or a duration as text
+    with its unit, ``"0.2s"`` or ``"200ms"``, returned as seconds (a float). None stays
+    None.
+
+    >>> check_max_gap("max_gap", 20), check_max_gap("max_gap", "20")
+    (20, 20)
+    >>> check_max_gap("max_gap", "0.25s"), check_max_gap("max_gap", "200 ms")
+    (0.25, 0.2)
+    """
+    if value is None:
+        return None
+    if isinstance(value, str):
+        text = value.strip().lower().replace(" ", "")
+        for unit, scale in (("ms", 1e-3), ("s", 1.0)):
+            if text.endswith(unit):
+                try:
+                    seconds = float(text[:-len(unit)]) * scale
+                except ValueError:
+                    break
+                if not math.isfinite(seconds) or seconds <= 0:
+                    raise ValueError(f"{name} must be a positive duration, got {value!r}")
+                return seconds
+        else:
+            if text.lstrip("+-").isdigit():
+                return check_int(name, int(text), minimum=1)
+        raise ValueError(f"{name} must be frames (20) or a duration (0.2s, 200ms), "
+                         f"got {value!r}")
+    return check_int(name, value, minimum=1)

@@ -170,14 +170,15 @@ def _worker_init() -> None:
 
 def _options(args: argparse.Namespace) -> dict:
     """The operation's keyword arguments, checked once, before any file is touched."""
-    from ._validate import check_positive_float
+    from ._validate import check_max_gap, check_positive_float
     from .fill import available_methods, default_method
 
     check_int("--jobs", args.jobs, minimum=0)
     if args.op == "fill":
         method = args.method or default_method()
         check_choice("method", method, available_methods())
-        check_int("max_gap", args.max_gap, minimum=1, allow_none=True)
+        if isinstance(check_max_gap("max_gap", args.max_gap), int):  # else a duration's text
+            args.max_gap = int(args.max_gap)
         check_positive_float("max_error", args.max_error, allow_none=True)
         return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error,
                 "extrapolate": args.extrapolate}
@@ -236,7 +237,9 @@ def add_commands(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=0,
                    help="worker processes (default 0: one per core)")
     p.add_argument("--method", default=None, help="fill or resample method")
-    p.add_argument("--max-gap", type=int, metavar="N", help="fill: longest gap to fill")
+    p.add_argument("--max-gap", metavar="N",
+                   help="fill: longest gap to fill: frames, or a duration (0.2s, 200ms), "
+                        "which each trial turns into frames at its own rate")
     p.add_argument("--max-error", type=float, metavar="MM", help="fill: largest estimate")
     p.add_argument("--extrapolate", action="store_true",
                    help="fill: also leading/trailing gaps (methods that use other markers)")

@@ -251,6 +251,18 @@ def _storage_option(s: argparse.ArgumentParser) -> None:
                         "integers at its scale hold")
 
 
+def max_gap_arg(text: str) -> int | str:
+    """``--max-gap``: frames (an int), or a duration with its unit (the text, which
+    :func:`~mocapinterp.fill` turns into frames at the trial's rate)."""
+    from ._validate import check_max_gap
+
+    try:
+        value = check_max_gap("max_gap", text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return value if isinstance(value, int) else text
+
+
 def _positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -288,8 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, metavar="OUT")
     s.add_argument("--method", default=None,
                    help=f"one of {', '.join(methods)} (default {default_method()})")
-    s.add_argument("--max-gap", type=_positive_int, metavar="N",
-                   help="longest gap to fill, in frames")
+    s.add_argument("--max-gap", type=max_gap_arg, metavar="N",
+                   help="longest gap to fill: frames, or a duration (0.2s, 200ms)")
     s.add_argument("--markers", nargs="+", metavar="LABEL", help="only these markers")
     s.add_argument("--max-error", type=float, metavar="MM",
                    help="leave gaps whose estimated RMSE (in mm, whatever the file's "

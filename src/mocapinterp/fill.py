@@ -20,7 +20,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ._json import json_ready
-from ._validate import check_choice, check_int, check_labels, check_positive_float
+from ._validate import (
+    check_choice,
+    check_labels,
+    check_max_gap,
+    check_positive_float,
+)
 from .gaps import GapSet, find_gaps
 from .trial import Trial, mm_per_unit
 
@@ -204,7 +209,7 @@ def fill(
     trial: Trial,
     method: str | None = None,
     *,
-    max_gap: int | None = None,
+    max_gap: int | str | None = None,
     markers: Sequence[str] | None = None,
     max_error: float | None = None,
     extrapolate: bool = False,
@@ -219,8 +224,9 @@ def fill(
     method : str, optional
         A name from :func:`available_methods`; default ``"auto"`` when built,
         else ``"cr"``.
-    max_gap : int, optional
-        Longest gap to fill, in frames; longer gaps stay missing.
+    max_gap : int or str, optional
+        Longest gap to fill, in frames, or as a duration (``"0.2s"``, ``"200ms"``: the
+        whole frames within it at the trial's rate); longer gaps stay missing.
     markers : list of str, optional
         Only fill these markers (default: all).
     max_error : float, optional
@@ -263,7 +269,15 @@ def fill(
     if method is None:
         method = default_method()
     check_choice("method", method, _REGISTRY)
-    max_gap = check_int("max_gap", max_gap, minimum=1, allow_none=True)
+    max_gap = check_max_gap("max_gap", max_gap)
+    gap_text = "frames"
+    if isinstance(max_gap, float):  # a duration: the whole frames within it
+        seconds = max_gap
+        max_gap = int(np.floor(seconds * trial.rate + 1e-9))
+        if max_gap < 1:
+            raise ValueError(f"max_gap {seconds:g} s is shorter than one frame at "
+                             f"{trial.rate:g} Hz")
+        gap_text = f"frames, {seconds:g} s at {trial.rate:g} Hz"
     max_error = check_positive_float("max_error", max_error, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
@@ -294,7 +308,7 @@ def fill(
                        (never & ~model, "marker is never visible")):
         for i in np.flatnonzero(mask):
             if text is None:
-                reasons[i] = f"longer than max_gap ({int(lengths[i])} > {max_gap} frames)"
+                reasons[i] = f"longer than max_gap ({int(lengths[i])} > {max_gap} {gap_text})"
             elif text == "edge":
                 reasons[i] = (f"{kinds[i]} gap: not extrapolated "
                               "(use --extrapolate with a multi-marker method)")
