@@ -95,6 +95,42 @@ class _Progress:
 LEFT_LISTED = 12
 
 
+_NUMBER = re.compile(r"\d+(?:\.\d+)?")
+
+
+def _left_lines(left: Sequence) -> list[str]:
+    """What ``fill`` says of the gaps it left: a line each, or, beyond LEFT_LISTED, a line
+    per reason (reasons that differ only in their numbers together, the numbers that
+    differ from gap to gap as "...") naming the first three gaps.
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> r = [FillRecord(f"M{i}", 0, 3 + i % 2, 3 + i % 2, "interior", None, False,
+    ...                 f"too long ({3 + i % 2} > 2)") for i in range(13)]
+    >>> _left_lines(r[:1])
+    ['  left M0 0..3 (3 frames): too long (3 > 2)']
+    >>> _left_lines(r)
+    ['  left 13 gaps of 13 markers: too long (... > 2); e.g. M0 0..3, M1 0..4, M2 0..3, ...']
+    """
+    if len(left) <= LEFT_LISTED:
+        return [f"  left {r.marker} {r.start}..{r.stop} ({r.length} frames): {r.reason}"
+                for r in left]
+    by_reason: dict[str, list] = {}
+    for r in left:
+        by_reason.setdefault(_NUMBER.sub("#", str(r.reason)), []).append(r)
+    lines = []
+    for key, rs in by_reason.items():
+        columns = zip(*(_NUMBER.findall(str(r.reason)) for r in rs), strict=True)
+        texts = key.split("#")
+        reason = texts[0] + "".join((col[0] if len(set(col)) == 1 else "...") + text
+                                    for col, text in zip(columns, texts[1:], strict=True))
+        eg = ", ".join(f"{r.marker} {r.start}..{r.stop}" for r in rs[:3])
+        lines.append(f"  left {len(rs)} gaps of {len({r.marker for r in rs})} markers: "
+                     f"{reason}; e.g. {eg}{', ...' if len(rs) > 3 else ''}")
+    return lines
+
+
 def check_side_output(path: str | os.PathLike | None, inputs: Sequence[str | os.PathLike],
                       force: bool) -> None:
     """Refuse, before any work, a report or figure file that is one of the inputs (even
@@ -195,26 +231,10 @@ def cmd_fill(args: argparse.Namespace) -> int:
           f"flagged with residual 0); method {args.method or default_method()}")
     model = [r for r in report if r.reason == COMPUTED_REASON]
     left = [r for r in report if not r.filled and r.reason != COMPUTED_REASON]
-    if len(left) <= LEFT_LISTED:
-        for r in left:
-            print(f"  left {r.marker} {r.start}..{r.stop} ({r.length} frames): {r.reason}")
-    else:  # many: one line per reason, with the first few gaps
-        by_reason: dict[str, list] = {}
-        for r in left:  # reasons that differ only in their numbers go together
-            by_reason.setdefault(re.sub(r"\d+(?:\.\d+)?", "#", str(r.reason)), []).append(r)
-        for key, rs in by_reason.items():
-            # the numbers that differ from gap to gap become "..." (the report has each)
-            nums = [re.findall(r"\d+(?:\.\d+)?", str(r.reason)) for r in rs]
-            parts = key.split("#")
-            reason = parts[0] + "".join(
-                (col[0] if len(set(col)) == 1 else "...") + text
-                for col, text in zip(zip(*nums, strict=True), parts[1:], strict=True))
-            eg = ", ".join(f"{r.marker} {r.start}..{r.stop}" for r in rs[:3])
-            more = ", ..." if len(rs) > 3 else ""
-            print(f"  left {len(rs)} gaps of {len({r.marker for r in rs})} markers: {reason}; "
-                  f"e.g. {eg}{more}")
-        if args.report is None:
-            print("  --report R.json (or R.csv) lists every gap")
+    for line in _left_lines(left):
+        print(line)
+    if len(left) > LEFT_LISTED and args.report is None:
+        print("  --report R.json (or R.csv) lists every gap")
     if model:  # one line for all of them: a model's outputs can be many
         print(f"  left {len(model)} gaps of {len({r.marker for r in model})} computed points "
               "(model outputs the file lists under POINT): recompute them from the filled "
