@@ -267,20 +267,20 @@ def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
     ticks = sorted(set(range(0, n, step)) | set(shown))
     ax.set_yticks(ticks)
     ax.set_yticklabels([trial.labels[i] for i in ticks], fontsize=6)
-    computed = np.asarray(getattr(trial, "computed", np.zeros(n, bool)), bool)
+    computed = np.asarray(trial.computed, bool)  # model outputs: never filled
     for lab, i in zip(ax.get_yticklabels(), ticks, strict=True):
         if i in shown:
             lab.set_fontweight("bold")
-        if computed.size == n and computed[i]:  # a model output: never filled
+        if computed[i]:
             lab.set_color("0.55")
             lab.set_fontstyle("italic")
     counts = [int((codes == c).sum()) for c in (MEASURED, FILLED, MISSING)]
-    names = ["measured", "filled", "still missing" if counts[1] else "missing"]
-    ax.legend(handles=[Patch(color=c, label=f"{nm} ({k:,} samples)")
-                       for c, nm, k in zip(colours, names, counts, strict=True) if k or c != "C3"],
+    names = ["measured", "filled", "still missing" if counts[FILLED] else "missing"]
+    ax.legend(handles=[Patch(color=colours[c], label=f"{names[c]} ({counts[c]:,} samples)")
+                       for c in (MEASURED, FILLED, MISSING) if c != FILLED or counts[FILLED]],
               fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
               borderaxespad=0.2, frameon=False)
-    n_computed = int(computed.sum()) if computed.size == n else 0
+    n_computed = int(computed.sum())
     ax.set_title(f"every {'point' if n_computed else 'marker'} ({n})"
                  + ("; in bold, those drawn below" if len(shown) else "")
                  + (f"; in grey italics, {n_computed} computed points (model outputs, never "
