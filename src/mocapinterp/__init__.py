@@ -8,7 +8,14 @@ from importlib import resources as _resources
 from pathlib import Path as _Path
 
 from .c3d import C3DError, Parameter, ParameterTree, read, read_info, write
-from .fill import FillerResult, FillRecord, available_methods, fill, register_filler
+from .fill import (
+    FillerResult,
+    FillRecord,
+    available_methods,
+    fill,
+    register_filler,
+    report_text,
+)
 from .gaps import Gap, GapSet, find_gaps, missing_mask
 from .trial import C3DFormat, Trial
 
@@ -43,6 +50,7 @@ __all__ = [
     "read",
     "read_info",
     "register_filler",
+    "report_text",
     "sample_path",
     "write",
     "__version__",
