@@ -377,3 +377,9 @@ def test_evaluate_json_is_strict_json(capsys):
     recs = [dict(r, rmse=float("nan"), max_error=float("nan")) for r in _recs("m", [1, 2])]
     row = E.json_ready(E.summarise(recs))["pooled"][0]
     assert row["median"] is None and row["n_unfilled"] == 2
+
+
+def test_the_same_file_three_times_gives_three_per_file_rows():
+    r = E.evaluate([SAMPLE] * 3, lengths=[0.1], methods=["linear"], per_length=2)
+    names = [row["file"] for row in r["per_file"]]
+    assert names == ["Eb015pi.c3d", str(SAMPLE), f"{SAMPLE} (3)"]

@@ -764,11 +764,12 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         # a worker that dies raises BrokenProcessPool here instead of hanging the pool;
         # the gaps are then done in this process
         with ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork")) as pool:
-            parts = []
+            parts, done = [], 0
             for part in pool.map(_chunk, list(zip(bounds[:-1], bounds[1:], strict=True))):
-                parts.append(part)  # in order; the count is what is done by now, or less
+                parts.append(part)  # in order: what is done by now, or less
+                done += len(part.reasons)
                 if progress is not None:
-                    progress(int(sum(len(p.reasons) for p in parts)), len(gaps))
+                    progress(done, len(gaps))
     except BrokenProcessPool:
         parts = [_chunk((a, b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     finally:

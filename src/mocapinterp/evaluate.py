@@ -418,10 +418,10 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
         seed_name = trial.name
         # files of one name from different folders (subject1/walk.c3d, subject2/walk.c3d)
         # keep their own rows: the later ones go by their path as given
-        if trial.name in names:
-            trial.name = str(f)
-            while trial.name in names:
-                trial.name = f"{f} ({file_index + 1})"
+        k = 1
+        while trial.name in names:
+            k += 1
+            trial.name = str(f) if k == 2 else f"{f} ({k})"
         names.add(trial.name)
         if frames is not None:
             lf = list(frames)
