@@ -78,7 +78,8 @@ def roundtrip(trial) -> str | None:
 
 
 def cli_round(data: bytes, folder: Path, limit: float = 20.0) -> str | None:
-    """Run info, gaps, fill and resample on ``data`` through ``cli.main``: exit 0 or 2 only.
+    """Run info, gaps (also with its plot), fill (also with a duration, a CSV report and a
+    plot) and resample on ``data`` through ``cli.main``: exit 0 or 2 only.
 
     Each command gets ``limit`` seconds (SIGALRM) before it counts as a hang.
     """
@@ -90,7 +91,10 @@ def cli_round(data: bytes, folder: Path, limit: float = 20.0) -> str | None:
     src = folder / "mutant.c3d"
     src.write_bytes(data)
     commands = [["info", src], ["gaps", src, "--json"],
+                ["gaps", src, "--plot", folder / "gaps.png", "--force"],
                 ["fill", src, "-o", folder / "f.c3d", "--method", "linear", "--force"],
+                ["fill", src, "-o", folder / "p.c3d", "--method", "linear", "--max-gap", "0.1s",
+                 "--report", folder / "r.csv", "--plot", folder / "p.png", "--force"],
                 ["fill", src, "-o", folder / "g.c3d", "--force"],
                 ["resample", src, "-o", folder / "r.c3d", "--frames", "7", "--force"]]
     for argv in commands:
