@@ -64,3 +64,12 @@ def test_plot_fill_without_the_overview(tmp_path, sample_path):
     out, report = mocapinterp.fill(trial, method="linear")
     assert plot_fill(trial, out, ["PV2"], tmp_path / "n.png", report=report,
                      overview=False).exists()
+
+
+def test_plot_gaps_of_some_markers(tmp_path, sample_path):
+    from mocapinterp.plot import plot_gaps
+
+    trial = mocapinterp.read(sample_path)
+    assert plot_gaps(trial, tmp_path / "a.png", markers=["PV2", "LFT1"]).exists()
+    with pytest.raises(KeyError, match="no marker 'XX'"):  # as fill's markers=
+        plot_gaps(trial, tmp_path / "b.png", markers=["XX"])

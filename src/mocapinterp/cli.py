@@ -207,7 +207,8 @@ def cmd_gaps(args: argparse.Namespace) -> int:
         print(f"{len(rows)} gaps (start/stop: 0-based samples, stop exclusive; frames: the "
               f"file's own numbers, inclusive)")
     if args.plot is not None:
-        importlib.import_module(f"{__package__}.plot").plot_gaps(t, args.plot)
+        importlib.import_module(f"{__package__}.plot").plot_gaps(t, args.plot,
+                                                                 markers=args.marker)
     return 0
 
 
@@ -309,7 +310,8 @@ def build_parser() -> argparse.ArgumentParser:
     fmt = s.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
     fmt.add_argument("--csv", action="store_true")
-    s.add_argument("--plot", metavar="P.png", help="picture of every marker's gaps")
+    s.add_argument("--plot", metavar="P.png",
+                   help="picture of every marker's gaps (of those of --marker)")
     s.add_argument("--force", action="store_true", help="replace an existing plot")
     s.set_defaults(func=cmd_gaps)
 

@@ -199,9 +199,11 @@ def gap_map(trial_before, trial_after) -> np.ndarray:
     return codes.T
 
 
-def plot_gaps(trial, path: str | os.PathLike, trial_after=None) -> Path:
+def plot_gaps(trial, path: str | os.PathLike, trial_after=None,
+              markers: Sequence[str] | None = None) -> Path:
     """Every marker's samples frame by frame: measured and missing (with ``trial_after``,
-    a fill of ``trial``: also what it filled), one row per marker (:func:`gap_map`).
+    a fill of ``trial``: also what it filled), one row per marker (:func:`gap_map`);
+    ``markers``: only these, in the trial's order.
 
     Examples
     --------
@@ -212,11 +214,14 @@ def plot_gaps(trial, path: str | os.PathLike, trial_after=None) -> Path:
     ...           os.path.join(tempfile.mkdtemp(), "gaps.png")).exists()
     True
     """
+    from ._validate import check_labels
+
+    rows = np.arange(trial.points.shape[1]) if markers is None else np.array(
+        sorted(set(check_labels("markers", markers, trial.labels))), dtype=int)
     plt = _pyplot()
-    n = trial.points.shape[1]
-    fig = plt.figure(figsize=(11, min(12.0, max(1.6, 0.14 * n)) + 0.9))
-    _draw_gap_map(fig.add_subplot(), gap_map(trial, trial if trial_after is None
-                                             else trial_after), trial, ())
+    fig = plt.figure(figsize=(11, min(12.0, max(1.6, 0.14 * rows.size)) + 0.9))
+    codes = gap_map(trial, trial if trial_after is None else trial_after)[rows]
+    _draw_gap_map(fig.add_subplot(), codes, trial, (), rows)
     fig.tight_layout()
     out = _save(fig, path)
     plt.close(fig)
@@ -250,9 +255,16 @@ def markers_to_show(report: Sequence, n: int = 6) -> list[str]:
     return sorted(worst, key=lambda m: (-worst[m], -samples[m], m))[:n]
 
 
-def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
+def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int],
+                  rows: np.ndarray | None = None) -> None:
+    """The map of ``codes`` (markers x frames) on ``ax``; ``rows``: the trial's marker
+    index of each row (default: all of them, in order); ``shown``: markers in bold."""
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
+
+    rows = np.arange(codes.shape[0]) if rows is None else np.asarray(rows)
+    shown = {int(np.flatnonzero(rows == m)[0]) for m in shown if (rows == m).any()}
+    labels = [trial.labels[int(m)] for m in rows]
 
     colours = ["0.85", "C3", "0.15"]
     t = trial.times
@@ -266,8 +278,8 @@ def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
     step = max(1, int(np.ceil(n * 0.1 / max(height_in, 0.1))))
     ticks = sorted(set(range(0, n, step)) | set(shown))
     ax.set_yticks(ticks)
-    ax.set_yticklabels([trial.labels[i] for i in ticks], fontsize=6)
-    computed = np.asarray(trial.computed, bool)  # model outputs: never filled
+    ax.set_yticklabels([labels[i] for i in ticks], fontsize=6)
+    computed = np.asarray(trial.computed, bool)[rows]  # model outputs: never filled
     for lab, i in zip(ax.get_yticklabels(), ticks, strict=True):
         if i in shown:
             lab.set_fontweight("bold")
@@ -281,7 +293,8 @@ def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int]) -> None:
               fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
               borderaxespad=0.2, frameon=False)
     n_computed = int(computed.sum())
-    ax.set_title(f"every {'point' if n_computed else 'marker'} ({n})"
+    kind, total = ("point" if n_computed else "marker"), trial.points.shape[1]
+    ax.set_title((f"every {kind} ({n})" if n == total else f"{n} of {total} {kind}s")
                  + ("; in bold, those drawn below" if len(shown) else "")
                  + (f"; in grey italics, {n_computed} computed points (model outputs, never "
                     "filled)" if n_computed else ""), fontsize=8, loc="left")
