@@ -564,13 +564,17 @@ def _atomic_write(path: Path, write, force: bool) -> None:
 
 def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     """Median RMSE against gap length, one line per method (log-log) with its 95 %
-    bootstrap interval shaded, written atomically."""
+    bootstrap interval shaded, and, for the methods that estimate their own error
+    (``auto``), the share of estimates within a factor 2 beside it; written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    rated = [r for r in result["pooled"] if np.isfinite(r.get("estimate_within_2x", np.nan))]
+    fig, axes = plt.subplots(1, 2 if rated else 1, figsize=(12 if rated else 7, 4.5),
+                             squeeze=False)
+    ax = axes[0, 0]
     methods = sorted({r["method"] for r in result["pooled"]})
     for mth in methods:
         rows = sorted((r for r in result["pooled"] if r["method"] == mth),
@@ -586,6 +590,24 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     ax.set_ylabel("median 3-D RMSE (mm)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
+    if rated:  # how often a method's own estimate was within a factor 2 of its error
+        ax2 = axes[0, 1]
+        for mth in sorted({r["method"] for r in rated}):
+            rows = sorted((r for r in rated if r["method"] == mth), key=lambda r: r["length"])
+            x = [r["length"] for r in rows]
+            line, = ax2.plot(x, [100 * r["estimate_within_2x"] for r in rows], marker="o",
+                             label=mth)
+            ci = 100 * np.array([r.get("estimate_within_2x_ci", (np.nan, np.nan))
+                                 for r in rows], float)
+            if np.isfinite(ci).any():
+                ax2.fill_between(x, ci[:, 0], ci[:, 1], color=line.get_color(), alpha=0.12,
+                                 lw=0)
+        ax2.set_xscale("log")
+        ax2.set_ylim(0, 100)
+        ax2.set_xlabel(f"gap length ({result.get('unit', 's')})")
+        ax2.set_ylabel("estimates within x2 of the actual RMSE (%)")
+        ax2.grid(True, which="both", alpha=0.3)
+        ax2.legend(fontsize=8)
     fig.tight_layout()
     path = Path(path)
     _atomic_write(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".") or "png"),
