@@ -238,3 +238,24 @@ def test_fill_and_batch_take_max_gap_as_a_duration(capsys, sample_path, tmp_path
     code, _, err = run(capsys, "batch", "fill", str(sample_path), "--out-dir",
                        str(tmp_path / "c"), "--max-gap", "soon")
     assert code == 2 and "max_gap must be frames (20) or a duration" in err
+
+
+def test_fill_names_the_fills_that_may_be_far_off(capsys, tmp_path):
+    import numpy as np
+
+    import mocapinterp
+
+    rng = np.random.default_rng(5)  # four markers wandering each their own way
+    pts = np.cumsum(rng.normal(0, 3.0, (400, 4, 3)), axis=0)
+    pts[150:250, 0] = np.nan
+    src = tmp_path / "walk.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.ones(pts.shape[:2]), list("ABCD"), rate=100.0),
+                      src)
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"))
+    line = next(x for x in out.splitlines() if "estimated error over 10 mm" in x)
+    assert code == 0 and line.startswith("  1 filled gap has an estimated error over 10 mm "
+                                         "(the worst: A 150..250, ")
+    assert line.endswith(" mm); --max-error MM leaves such gaps unfilled")
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "g.c3d"),
+                       "--max-error", "100000")
+    assert code == 0 and "estimated error over" not in out  # the user set the bar

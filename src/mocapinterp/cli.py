@@ -95,6 +95,51 @@ class _Progress:
 LEFT_LISTED = 12
 
 
+#: ``fill`` names the filled gaps whose estimated error is over this (mm), unless
+#: ``--max-error`` already set the bar
+DOUBTFUL_MM = 10.0
+
+
+def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
+    """What ``fill`` says of the fills that may be far off: those whose estimated error
+    is over DOUBTFUL_MM, and those of a method that estimates but could not here.
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> r = [FillRecord("A", 0, 50, 50, "interior", "lpca", True, None, 27.4),
+    ...      FillRecord("B", 9, 90, 81, "interior", "lpca", True, None, 12.0),
+    ...      FillRecord("C", 0, 5, 5, "interior", "xpred", True, None, 0.4)]
+    >>> (line,) = _doubtful_lines(r, None)
+    >>> line[:64]
+    '  2 filled gaps have an estimated error over 10 mm (the worst: A'
+    >>> line[64:]
+    ' 0..50, 27.4 mm); --max-error MM leaves such gaps unfilled'
+    >>> _doubtful_lines(r, 30.0)  # the bar is set: nothing more to say
+    []
+    """
+    if max_error is not None:
+        return []
+    filled = [r for r in report if r.filled]
+    big = [r for r in filled if r.estimated_rmse is not None
+           and np.isfinite(r.estimated_rmse) and r.estimated_rmse > DOUBTFUL_MM]
+    lines = []
+    if big:
+        w = max(big, key=lambda r: r.estimated_rmse)
+        lines.append(f"  {len(big)} filled gap{'s have' if len(big) > 1 else ' has'} an "
+                     f"estimated error over {DOUBTFUL_MM:g} mm (the worst: {w.marker} "
+                     f"{w.start}..{w.stop}, {w.estimated_rmse:.3g} mm); --max-error MM "
+                     "leaves such gaps unfilled")
+    unsure = [r for r in filled if r.estimated_rmse is not None
+              and not np.isfinite(r.estimated_rmse)]
+    if unsure:
+        lines.append(f"  {len(unsure)} filled gap{'s have' if len(unsure) > 1 else ' has'} "
+                     f"no error estimate (e.g. {unsure[0].marker} {unsure[0].start}.."
+                     f"{unsure[0].stop}: {unsure[0].estimate_how}); --max-error MM leaves "
+                     "them unfilled")
+    return lines
+
+
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
 
 
@@ -230,6 +275,8 @@ def cmd_fill(args: argparse.Namespace) -> int:
     samples = int(out.filled.sum() - t.filled.sum())
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
           f"flagged with residual 0); method {args.method or default_method()}")
+    for line in _doubtful_lines(report, args.max_error):
+        print(line)
     model = [r for r in report if r.reason == COMPUTED_REASON]
     left = [r for r in report if not r.filled and r.reason != COMPUTED_REASON]
     for line in _left_lines(left):
