@@ -562,6 +562,20 @@ def _atomic_write(path: Path, write, force: bool) -> None:
         raise
 
 
+def _lines_with_intervals(ax, rows: list[dict], key: str, scale: float = 1.0) -> None:
+    """One line per method of ``row[key]`` against the gap length, its 95 % bootstrap
+    interval (``key + "_ci"``) shaded; all times ``scale``."""
+    for mth in sorted({r["method"] for r in rows}):
+        mine = sorted((r for r in rows if r["method"] == mth), key=lambda r: r["length"])
+        x = [r["length"] for r in mine]
+        line, = ax.plot(x, [scale * r[key] for r in mine], marker="o", label=mth)
+        ci = scale * np.array([r.get(f"{key}_ci", (np.nan, np.nan)) for r in mine], float)
+        if np.isfinite(ci).any():
+            ax.fill_between(x, ci[:, 0], ci[:, 1], color=line.get_color(), alpha=0.12, lw=0)
+    ax.set_xscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+
+
 def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     """Median RMSE against gap length, one line per method (log-log) with its 95 %
     bootstrap interval shaded, and, for the methods that estimate their own error
@@ -574,39 +588,17 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     rated = [r for r in result["pooled"] if np.isfinite(r.get("estimate_within_2x", np.nan))]
     fig, axes = plt.subplots(1, 2 if rated else 1, figsize=(12 if rated else 7, 4.5),
                              squeeze=False)
+    unit = f"gap length ({result.get('unit', 's')})"
     ax = axes[0, 0]
-    methods = sorted({r["method"] for r in result["pooled"]})
-    for mth in methods:
-        rows = sorted((r for r in result["pooled"] if r["method"] == mth),
-                      key=lambda r: r["length"])
-        x = [r["length"] for r in rows]
-        line, = ax.plot(x, [r["median"] for r in rows], marker="o", label=mth)
-        ci = np.array([r.get("median_ci", (np.nan, np.nan)) for r in rows], float)
-        if np.isfinite(ci).any():  # the median's 95 % bootstrap interval
-            ax.fill_between(x, ci[:, 0], ci[:, 1], color=line.get_color(), alpha=0.12, lw=0)
-    ax.set_xscale("log")
+    _lines_with_intervals(ax, result["pooled"], "median")
     ax.set_yscale("log")
-    ax.set_xlabel(f"gap length ({result.get('unit', 's')})")
-    ax.set_ylabel("median 3-D RMSE (mm)")
-    ax.grid(True, which="both", alpha=0.3)
+    ax.set(xlabel=unit, ylabel="median 3-D RMSE (mm)")
     ax.legend(fontsize=8, ncol=2)
     if rated:  # how often a method's own estimate was within a factor 2 of its error
         ax2 = axes[0, 1]
-        for mth in sorted({r["method"] for r in rated}):
-            rows = sorted((r for r in rated if r["method"] == mth), key=lambda r: r["length"])
-            x = [r["length"] for r in rows]
-            line, = ax2.plot(x, [100 * r["estimate_within_2x"] for r in rows], marker="o",
-                             label=mth)
-            ci = 100 * np.array([r.get("estimate_within_2x_ci", (np.nan, np.nan))
-                                 for r in rows], float)
-            if np.isfinite(ci).any():
-                ax2.fill_between(x, ci[:, 0], ci[:, 1], color=line.get_color(), alpha=0.12,
-                                 lw=0)
-        ax2.set_xscale("log")
+        _lines_with_intervals(ax2, rated, "estimate_within_2x", 100.0)
         ax2.set_ylim(0, 100)
-        ax2.set_xlabel(f"gap length ({result.get('unit', 's')})")
-        ax2.set_ylabel("estimates within x2 of the actual RMSE (%)")
-        ax2.grid(True, which="both", alpha=0.3)
+        ax2.set(xlabel=unit, ylabel="estimates within x2 of the actual RMSE (%)")
         ax2.legend(fontsize=8)
     fig.tight_layout()
     path = Path(path)
