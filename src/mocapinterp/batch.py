@@ -17,8 +17,6 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
 from ._blas import one_blas_thread
 from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
@@ -81,8 +79,7 @@ def _one(task: tuple) -> dict:
         if op == "fill":
             out, report = fill(t, **options)
             # the largest estimated error of a filled gap: the trial to look at first
-            est = [r.estimated_rmse for r in report if r.filled and r.estimated_rmse is not None
-                   and np.isfinite(r.estimated_rmse)]
+            est = [r.estimate_mm for r in report if r.filled and r.estimate_mm is not None]
             row.update(gaps=len(report), filled_gaps=sum(r.filled for r in report),
                        filled_samples=int(out.filled.sum() - t.filled.sum()),
                        worst_estimate_mm=f"{max(est):.3g}" if est else "")

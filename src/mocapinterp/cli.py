@@ -121,17 +121,15 @@ def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     if max_error is not None:
         return []
     filled = [r for r in report if r.filled]
-    big = [r for r in filled if r.estimated_rmse is not None
-           and np.isfinite(r.estimated_rmse) and r.estimated_rmse > DOUBTFUL_MM]
+    big = [r for r in filled if r.estimate_mm is not None and r.estimate_mm > DOUBTFUL_MM]
     lines = []
     if big:
-        w = max(big, key=lambda r: r.estimated_rmse)
+        w = max(big, key=lambda r: r.estimate_mm)
         lines.append(f"  {len(big)} filled gap{'s have' if len(big) > 1 else ' has'} an "
                      f"estimated error over {DOUBTFUL_MM:g} mm (the worst: {w.marker} "
-                     f"{w.start}..{w.stop}, {w.estimated_rmse:.3g} mm); --max-error MM "
+                     f"{w.start}..{w.stop}, {w.estimate_mm:.3g} mm); --max-error MM "
                      "leaves such gaps unfilled")
-    unsure = [r for r in filled if r.estimated_rmse is not None
-              and not np.isfinite(r.estimated_rmse)]
+    unsure = [r for r in filled if r.estimated_rmse is not None and r.estimate_mm is None]
     if unsure:
         lines.append(f"  {len(unsure)} filled gap{'s have' if len(unsure) > 1 else ' has'} "
                      f"no error estimate (e.g. {unsure[0].marker} {unsure[0].start}.."

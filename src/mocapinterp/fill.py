@@ -167,6 +167,13 @@ class FillRecord:
     estimate_how: str | None = None
     first_frame: int = field(default=1, repr=False)
 
+    @property
+    def estimate_mm(self) -> float | None:
+        """The estimated RMSE in mm where there is one (None for a method that does not
+        estimate, and where one that does could not: ``estimated_rmse`` NaN)."""
+        est = self.estimated_rmse
+        return None if est is None or not np.isfinite(est) else float(est)
+
     def as_dict(self) -> dict:
         """The record as a JSON-ready dict; frame numbers in the file's own numbering too."""
         d = asdict(self)

@@ -248,8 +248,7 @@ def markers_to_show(report: Sequence, n: int = 6) -> list[str]:
     for r in report:
         if not r.filled:
             continue
-        est = r.estimated_rmse
-        est = np.inf if est is None or not np.isfinite(est) else float(est)
+        est = np.inf if r.estimate_mm is None else r.estimate_mm
         worst[r.marker] = max(worst.get(r.marker, -np.inf), est)
         samples[r.marker] = samples.get(r.marker, 0) + int(r.length)
     return sorted(worst, key=lambda m: (-worst[m], -samples[m], m))[:n]
@@ -372,9 +371,9 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
             ax.plot(t, before[:, c], color="C0", lw=1.2, label="measured")
             for k, r in enumerate(gaps):
                 ax.axvspan(t[r.start], t[r.stop - 1], color="C3", alpha=0.08, lw=0)
-                if r.estimated_rmse is not None and np.isfinite(r.estimated_rmse):
+                if r.estimate_mm is not None:
                     # the report's mm back in the trial's units
-                    half = r.estimated_rmse / mm_per_unit(trial_after.units) / np.sqrt(3.0)
+                    half = r.estimate_mm / mm_per_unit(trial_after.units) / np.sqrt(3.0)
                     sl = slice(r.start, r.stop)
                     ax.fill_between(t[sl], after[sl, c] - half, after[sl, c] + half,
                                     color="C3", alpha=0.25, lw=0,
@@ -413,8 +412,7 @@ def _gap_summary(gaps: Sequence, shown: int = 2) -> str:
     """
     parts = []
     for r in gaps[:shown]:
-        est = ("" if r.estimated_rmse is None or not np.isfinite(r.estimated_rmse)
-               else f" ±{r.estimated_rmse:.2g} mm")
+        est = "" if r.estimate_mm is None else f" ±{r.estimate_mm:.2g} mm"
         parts.append(f"{r.start}..{r.stop} {r.method}{est}")
     more = f"; +{len(gaps) - shown} more" if len(gaps) > shown else ""
     return "; ".join(parts) + more
