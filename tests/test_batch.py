@@ -66,8 +66,8 @@ def test_batch_fill_extrapolates_and_stores_as_asked(tmp_path, sample_path, caps
 def test_a_batch_worker_takes_one_core():
     # in a fresh process, as a pool worker starts: one BLAS thread, and auto stays serial
     # (scipy's own OpenBLAS too, though nothing had loaded it before the worker started)
-    code = ("import numpy, threadpoolctl; from mocapinterp import auto, batch; "
-            "batch._worker_init(); import scipy.linalg; "
+    code = ("import numpy, threadpoolctl; from mocapinterp import auto, _blas; "
+            "_blas.init_worker(); import scipy.linalg; "
             "print(auto.IN_WORKER, sorted({i['num_threads'] for i in "
             "threadpoolctl.threadpool_info()}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

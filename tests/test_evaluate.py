@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from mocapinterp import evaluate as E
+from mocapinterp._json import json_ready
 
 SAMPLE = files("mocapinterp") / "data" / "Eb015pi.c3d"
 CORPUS = Path(os.environ.get("MOCAPINTERP_CORPUS",
@@ -229,6 +230,7 @@ def test_evaluate_the_bundled_trial():
     (dict(per_length=0), "per_length must be at least 1"),
     (dict(lengths=[-1.0]), "lengths must be a finite number greater than 0"),
     (dict(lengths=[0.1], frames=[3]), "not both"),
+    (dict(jobs=-1), "jobs must be at least 0"),
 ])
 def test_bad_parameters(kw, msg):
     with pytest.raises(ValueError, match=msg):
@@ -357,8 +359,6 @@ def test_auto_on_a_real_trial_it_has_never_seen():
     (None, None),
 ])
 def test_json_ready(value, expected):
-    from mocapinterp._json import json_ready
-
     out = json_ready(value)
     assert out == expected and type(out) is type(expected)
     json.dumps(out, allow_nan=False)  # strict JSON
@@ -383,3 +383,40 @@ def test_the_same_file_three_times_gives_three_per_file_rows():
     r = E.evaluate([SAMPLE] * 3, lengths=[0.1], methods=["linear"], per_length=2)
     names = [row["file"] for row in r["per_file"]]
     assert names == ["Eb015pi.c3d", str(SAMPLE), f"{SAMPLE} (3)"]
+
+
+def _without_times(records: list[dict]) -> str:
+    """The records but their times, comparable (NaN as null)."""
+    return json.dumps(json_ready([{k: v for k, v in x.items() if k != "seconds"}
+                                  for x in records]))
+
+
+def test_one_process_or_two_give_the_same_numbers(tmp_path):
+    # two files (the second too short for 40-frame gaps), 11 gaps a length: tasks of
+    # TASK_GAPS gaps, done in any order by two workers, and put back in order
+    import mocapinterp
+
+    t = np.linspace(0, 1, 40)[:, None]
+    walk = np.stack([np.hstack([np.sin((3 + i) * t), np.cos((2 + i) * t), i * t * t])
+                     for i in range(3)], axis=1) * 100
+    short = tmp_path / "short.c3d"
+    mocapinterp.write(mocapinterp.Trial(walk, np.ones((40, 3)), ["A", "B", "C"], 100.0), short)
+    kw = dict(frames=[3, 40], methods=["auto", "linear"], per_length=11)
+    one = E.evaluate([SAMPLE, short], jobs=1, **kw)
+    two = E.evaluate([SAMPLE, short], jobs=2, **kw)
+    assert len(one["records"]) > 2 * E.TASK_GAPS
+    a, b = _without_times(one["records"]), _without_times(two["records"])
+    assert a == b
+    assert one["notes"] == two["notes"]
+    assert [x["median"] for x in one["pooled"]] == [x["median"] for x in two["pooled"]]
+
+
+def test_a_share_of_the_gaps_is_scored_as_in_the_whole():
+    trial = E.load_trial(SAMPLE)
+    methods = {k: v for k, v in E.available_methods().items() if k in ("linear", "xpred")}
+    whole = E.evaluate_trial(trial, [5], methods, per_length=7, seed=3)
+    gaps = E.hidden_gaps(trial, 5, per_length=7, seed=3)
+    parts = (E.score_gaps(trial, gaps.select(np.arange(0, 3)), methods)
+             + E.score_gaps(trial, gaps.select(np.arange(3, 7)), methods))
+    assert len(gaps) == 7
+    assert _without_times(parts) == _without_times(whole)

@@ -692,8 +692,8 @@ def _rmse(x: np.ndarray, y: np.ndarray) -> float:
 
 
 _SHARED: dict = {}
-#: set in a batch worker process (``batch._worker_init``): ``fill_auto`` then stays in
-#: it by default
+#: set in a pool worker process (``_blas.init_worker``: batch, evaluate): ``fill_auto``
+#: then stays in it by default
 IN_WORKER = False
 
 

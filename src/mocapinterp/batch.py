@@ -17,7 +17,7 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from ._blas import one_blas_thread
+from ._blas import init_worker, one_blas_thread
 from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
@@ -145,24 +145,8 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         with one_blas_thread():  # as in a worker: the same numbers whatever --jobs
             return [_one(t) for t in tasks]
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
-                             initializer=_worker_init) as pool:
+                             initializer=init_worker) as pool:
         return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
-
-
-_LIMITS: list = []
-
-
-def _worker_init() -> None:
-    """A batch worker takes one core: one BLAS thread, and ``auto`` in this process.
-
-    Measured on six synthetic 40 x 3,000 trials, ``batch fill --method auto --jobs 2``
-    took 33.0 s with OpenBLAS's default threads (small eigen-problems in ``gcv``,
-    thread pools fighting for the cores) and 16.1 s with one thread per worker.
-    """
-    from . import auto
-
-    _LIMITS.append(one_blas_thread())  # in force from here, for the worker's life
-    auto.IN_WORKER = True
 
 
 def _options(args: argparse.Namespace) -> dict:

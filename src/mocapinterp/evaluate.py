@@ -24,6 +24,7 @@ truth to score against.
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import os
@@ -36,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._blas import one_blas_thread
 from ._json import json_ready
 from ._validate import check_int, check_positive_float
 from .auto import BLEND_PREFIX
@@ -51,8 +53,10 @@ __all__ = [
     "bootstrap_interval",
     "evaluate",
     "evaluate_trial",
+    "hidden_gaps",
     "hide_positions",
     "load_trial",
+    "score_gaps",
 ]
 
 DEFAULT_LENGTHS = (0.05, 0.1, 0.25, 0.5, 1.0, 2.0)
@@ -175,6 +179,59 @@ def _rng_for(seed: int, name: str, length: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), h])
 
 
+def hidden_gaps(trial: EvalTrial, length: int, *, per_length: int = 30, seed: int = 0,
+                margin: int = 3, labels_for_seed: str | None = None) -> GapSet:
+    """The artificial gaps of ``length`` frames that :func:`evaluate_trial` hides in
+    ``trial``: reproducible from the seed, the file's name (``labels_for_seed``, default
+    ``trial.name``) and the length alone, so any share of them can be scored apart."""
+    valid = ~np.isnan(trial.points).any(axis=2)
+    if trial.measured is not None:
+        valid &= np.asarray(trial.measured, bool)
+    rng = _rng_for(seed, labels_for_seed or trial.name, int(length))
+    return hide_positions(valid, int(length), per_length, margin, rng, trial.targets)
+
+
+def score_gaps(trial: EvalTrial, gaps: GapSet, methods: dict[str, Callable]) -> list[dict]:
+    """Hide each of ``gaps`` on its own (the rest of the trial as recorded), fill it with
+    each method and score it against the hidden truth: one record per (gap, method), as
+    :func:`evaluate_trial` describes."""
+    points = np.array(trial.points, dtype=float)  # our own copy: we hide in place
+    scale = mm_per_unit(trial.units)
+    # the measured samples, for the methods that validate on them (auto)
+    extra = {name: ({"measured": trial.measured}
+                    if trial.measured is not None and accepts_measured(func) else {})
+             for name, func in methods.items()}
+    records: list[dict] = []
+    for i in range(len(gaps)):
+        m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
+        truth = points[s:e, m].copy()
+        points[s:e, m] = np.nan
+        one = gaps.select([i])
+        for name, func in methods.items():
+            t0 = time.perf_counter()
+            try:
+                res = func(points, one, rate=trial.rate, labels=trial.labels, **extra[name])
+                vals = np.asarray(res.values, dtype=float)
+                est = None if res.estimate is None else float(np.asarray(res.estimate)[0])
+                used = None if not res.used else res.used[0]
+            except (ValueError, np.linalg.LinAlgError) as exc:  # a method that refuses
+                vals = np.full_like(truth, np.nan)
+                est, used = None, f"error: {exc}"
+            dt = time.perf_counter() - t0
+            err = np.linalg.norm(vals - truth, axis=1) * scale
+            rmse = float(np.sqrt(np.mean(err**2)))
+            records.append(dict(
+                file=trial.name, method=name, length=e - s,
+                seconds_length=(e - s) / trial.rate, marker=trial.labels[m],
+                marker_index=m, start=s,
+                rmse=rmse, max_error=float(np.max(err)),
+                estimate=(est * scale if est is not None else float("nan")),
+                used=used, seconds=dt,
+            ))
+        points[s:e, m] = truth
+    return records
+
+
 def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dict[str, Callable],
                    *, per_length: int = 30, seed: int = 0, margin: int = 3,
                    labels_for_seed: str | None = None) -> list[dict]:
@@ -183,49 +240,52 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     Returns a list of dicts with keys ``file, method, length, marker, marker_index,
     start, rmse, max_error, estimate, used, seconds`` (errors in mm; NaN when the method
     did not fill the gap; ``marker_index`` tells apart markers that share a label).
+    The gaps of each length are :func:`hidden_gaps`, scored by :func:`score_gaps`.
     """
-    points = np.array(trial.points, dtype=float)  # our own copy: we hide in place
-    valid = ~np.isnan(points).any(axis=2)
-    if trial.measured is not None:
-        valid &= np.asarray(trial.measured, bool)
-    scale = mm_per_unit(trial.units)
-    # the measured samples, for the methods that validate on them (auto)
-    extra = {name: ({"measured": trial.measured}
-                    if trial.measured is not None and accepts_measured(func) else {})
-             for name, func in methods.items()}
     records: list[dict] = []
     for length in lengths_frames:
-        rng = _rng_for(seed, labels_for_seed or trial.name, int(length))
-        gaps = hide_positions(valid, int(length), per_length, margin, rng, trial.targets)
-        for i in range(len(gaps)):
-            m, s, e = int(gaps.marker[i]), int(gaps.start[i]), int(gaps.stop[i])
-            truth = points[s:e, m].copy()
-            points[s:e, m] = np.nan
-            one = gaps.select([i])
-            for name, func in methods.items():
-                t0 = time.perf_counter()
-                try:
-                    res = func(points, one, rate=trial.rate, labels=trial.labels,
-                               **extra[name])
-                    vals = np.asarray(res.values, dtype=float)
-                    est = None if res.estimate is None else float(np.asarray(res.estimate)[0])
-                    used = None if not res.used else res.used[0]
-                except (ValueError, np.linalg.LinAlgError) as exc:  # a method that refuses
-                    vals = np.full_like(truth, np.nan)
-                    est, used = None, f"error: {exc}"
-                dt = time.perf_counter() - t0
-                err = np.linalg.norm(vals - truth, axis=1) * scale
-                rmse = float(np.sqrt(np.mean(err**2)))
-                records.append(dict(
-                    file=trial.name, method=name, length=int(length),
-                    seconds_length=int(length) / trial.rate, marker=trial.labels[m],
-                    marker_index=m, start=s,
-                    rmse=rmse, max_error=float(np.max(err)),
-                    estimate=(est * scale if est is not None else float("nan")),
-                    used=used, seconds=dt,
-                ))
-            points[s:e, m] = truth
+        gaps = hidden_gaps(trial, int(length), per_length=per_length, seed=seed,
+                           margin=margin, labels_for_seed=labels_for_seed)
+        records.extend(score_gaps(trial, gaps, methods))
     return records
+
+
+#: the most artificial gaps of one file and length that one task of a parallel
+#: evaluation scores (``evaluate``'s ``jobs``): 30 gaps make three tasks, small enough
+#: that two processes end together
+TASK_GAPS = 10
+
+
+@functools.lru_cache(maxsize=2)
+def _worker_trial(path: str, name: str) -> EvalTrial:
+    """A worker's copy of a trial (the tasks of one file come one after another)."""
+    trial = load_trial(path)
+    trial.name = name
+    return trial
+
+
+def _task(args: tuple) -> list[dict]:
+    """One task of a parallel evaluation, in a worker: a share of one file's gaps of one
+    length, drawn as the serial evaluation draws them."""
+    path, name, seed_name, length, lo, hi, method_names, per_length, seed, margin = args
+    trial = _worker_trial(path, name)
+    reg = available_methods()
+    gaps = hidden_gaps(trial, length, per_length=per_length, seed=seed, margin=margin,
+                       labels_for_seed=seed_name)
+    return score_gaps(trial, gaps.select(np.arange(lo, hi)),
+                      {m: reg[m] for m in method_names})
+
+
+def _pool(workers: int):
+    """A process pool of ``workers`` one-core workers (forked where the platform can, so
+    that methods registered at run time are there too)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ._blas import init_worker
+
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
 
 
 #: bootstrap resamples for the 95 % intervals of the median and of the estimates' share
@@ -368,7 +428,7 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None, 
 def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | None = None,
              frames: Sequence[int] | None = None, methods: Sequence[str] | None = None,
              per_length: int = 30, seed: int = 0, margin: int = 3,
-             against: str | None = None) -> dict:
+             against: str | None = None, jobs: int = 1) -> dict:
     """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records",
     "notes"}``.
 
@@ -377,7 +437,10 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     the length in seconds (or in frames when ``frames`` was given). ``notes`` says, per
     file, where no artificial gap could be hidden, and why (see :func:`_no_gap_note`).
     ``against`` names one of the methods: the others are then also compared with it gap
-    by gap (see :func:`summarise`).
+    by gap (see :func:`summarise`). ``jobs`` worker processes share the work (0: one
+    per core), a few gaps of one file and length at a time; the numbers are the same
+    with any ``jobs`` (every fill runs with one BLAS thread), only the order in which
+    the work is done differs.
 
     Examples
     --------
@@ -394,6 +457,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     per_length = check_int("per_length", per_length, minimum=1)
     margin = check_int("margin", margin, minimum=1)
     seed = check_int("seed", seed)
+    jobs = check_int("jobs", jobs, minimum=0)
     if frames is not None and lengths is not None:
         raise ValueError("give lengths (seconds) or frames, not both")
     if frames is not None:
@@ -410,37 +474,64 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     if against is not None and against not in methods:
         raise ValueError(f"against: {against!r} is not among the methods evaluated")
     chosen = {name: reg[name] for name in methods}
-    records: list[dict] = []
+    workers = jobs or os.cpu_count() or 1
+    pool = _pool(workers) if workers > 1 else None
+    # per file, its records: a list (serial), or the futures of its tasks, in order
+    parts: list[tuple[dict, list]] = []
     notes: list[str] = []
     names: set[str] = set()
-    for file_index, f in enumerate(files):
-        trial = load_trial(f)
-        seed_name = trial.name
-        # files of one name from different folders (subject1/walk.c3d, subject2/walk.c3d)
-        # keep their own rows: the later ones go by their path as given
-        k = 1
-        while trial.name in names:
-            k += 1
-            trial.name = str(f) if k == 2 else f"{f} ({k})"
-        names.add(trial.name)
-        if frames is not None:
-            lf = list(frames)
-            keys = lf
-        else:
-            lf = [max(1, int(round(x * trial.rate))) for x in lengths]
-            keys = list(lengths)
-        key_of = dict(zip(lf, keys, strict=False))
-        recs = evaluate_trial(trial, sorted(set(lf)), chosen, per_length=per_length, seed=seed,
-                              margin=margin, labels_for_seed=seed_name)
-        for x in recs:
-            x["length_key"] = key_of[x["length"]]
-            x["file_index"] = file_index
-        records.extend(recs)
-        note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
-                                    if all(x["length"] != f_ for x in recs)],
-                            out_unit="frames" if frames is not None else "s", margin=margin)
-        if note:
-            notes.append(note)
+    try:
+        with one_blas_thread():  # as in a worker: the same numbers whatever jobs
+            for file_index, f in enumerate(files):
+                trial = load_trial(f)
+                seed_name = trial.name
+                # files of one name from different folders (subject1/walk.c3d,
+                # subject2/walk.c3d) keep their own rows: the later ones go by their path
+                k = 1
+                while trial.name in names:
+                    k += 1
+                    trial.name = str(f) if k == 2 else f"{f} ({k})"
+                names.add(trial.name)
+                if frames is not None:
+                    lf = list(frames)
+                    keys = lf
+                else:
+                    lf = [max(1, int(round(x * trial.rate))) for x in lengths]
+                    keys = list(lengths)
+                info = dict(key_of=dict(zip(lf, keys, strict=False)), file_index=file_index)
+                found = set()
+                pieces: list = []
+                for length in sorted(set(lf)):
+                    gaps = hidden_gaps(trial, length, per_length=per_length, seed=seed,
+                                       margin=margin, labels_for_seed=seed_name)
+                    if len(gaps):
+                        found.add(length)
+                    if pool is None:
+                        pieces.append(score_gaps(trial, gaps, chosen))
+                        continue
+                    for lo in range(0, len(gaps), TASK_GAPS):
+                        pieces.append(pool.submit(_task, (
+                            str(f), trial.name, seed_name, length, lo,
+                            min(lo + TASK_GAPS, len(gaps)), list(chosen), per_length, seed,
+                            margin)))
+                parts.append((info, pieces))
+                note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
+                                            if f_ not in found],
+                                    out_unit="frames" if frames is not None else "s",
+                                    margin=margin)
+                if note:
+                    notes.append(note)
+            records: list[dict] = []
+            for info, pieces in parts:
+                for piece in pieces:
+                    recs = piece if isinstance(piece, list) else piece.result()
+                    for x in recs:
+                        x["length_key"] = info["key_of"][x["length"]]
+                        x["file_index"] = info["file_index"]
+                    records.extend(recs)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
     out = summarise(records, against=against)
     out["against"] = against
     out["records"] = records
@@ -618,7 +709,7 @@ def _handler(args: argparse.Namespace) -> int:
     check_side_output(args.plot, args.files, args.force)  # before the evaluation's work
     res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
                    frames=args.frames, methods=args.methods, per_length=args.per_length,
-                   seed=args.seed, margin=args.margin, against=args.against)
+                   seed=args.seed, margin=args.margin, against=args.against, jobs=args.jobs)
     for note in res["notes"]:  # not an error: the other files' results stand
         print(f"note: {note}", file=sys.stderr)
     if args.plot:
@@ -656,6 +747,9 @@ def add_commands(subparsers) -> None:
     p.add_argument("--margin", type=int, default=3, metavar="N",
                    help="valid samples required on each side of a hidden gap "
                         "(default: %(default)s)")
+    p.add_argument("--jobs", type=int, default=0, metavar="N",
+                   help="worker processes (default: 0, one per core); the numbers do not "
+                        "depend on it")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON output")
     out.add_argument("--csv", action="store_true", help="CSV output (pooled and per file)")
