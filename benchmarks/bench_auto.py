@@ -7,10 +7,11 @@
    when available.
 2. ``evaluate`` (default lengths) on Eb015pi, pyCGM2_lower_limb_CGM24_Walking01, BTS,
    Walking_Hybrid_1_1, codamotion_gaitwands_19970212, newwalk and Qualisys from the
-   corpus (``MOCAPINTERP_CORPUS``, default ``../shared/data/c3d``), skipped when absent.
+   corpus (``MOCAPINTERP_CORPUS``, default ``../shared/data/c3d``), skipped when absent,
+   with ``--eval-jobs`` processes (default 0: one per core, as the command line).
 
 Run: ``python benchmarks/bench_auto.py [--markers 100 --frames 20000] [--per-length 30]
-[--skip-evaluate]``. Prints wall-clock times.
+[--skip-evaluate] [--eval-jobs N]``. Prints wall-clock times.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ def main(argv=None) -> int:
     ap.add_argument("--per-length", type=int, default=30)
     ap.add_argument("--skip-evaluate", action="store_true")
     ap.add_argument("--skip-serial", action="store_true")
+    ap.add_argument("--eval-jobs", type=int, default=0)
     a = ap.parse_args(argv)
 
     pts = synthetic_points(a.markers, a.frames, rate=100.0, seed=0, gaps=True)
@@ -79,13 +81,14 @@ def main(argv=None) -> int:
         from mocapinterp.evaluate import evaluate, format_table
 
         t0 = time.perf_counter()
-        res = evaluate(files, per_length=a.per_length, seed=0)
+        res = evaluate(files, per_length=a.per_length, seed=0, jobs=a.eval_jobs)
         dt = time.perf_counter() - t0
         print(format_table(res))
         per = {}
         for r in res["records"]:
             per[r["method"]] = per.get(r["method"], 0.0) + r["seconds"]
-        print(f"evaluate on the seven gait trials: {dt:.1f} s; per method: "
+        print(f"evaluate on the seven gait trials (jobs={a.eval_jobs}): {dt:.1f} s; "
+              "per method (summed over the processes): "
               + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(per.items())))
     return 0
 
