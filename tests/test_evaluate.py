@@ -402,8 +402,13 @@ def test_one_process_or_two_give_the_same_numbers(tmp_path):
     short = tmp_path / "short.c3d"
     mocapinterp.write(mocapinterp.Trial(walk, np.ones((40, 3)), ["A", "B", "C"], 100.0), short)
     kw = dict(frames=[3, 40], methods=["auto", "linear"], per_length=11)
-    one = E.evaluate([SAMPLE, short], jobs=1, **kw)
-    two = E.evaluate([SAMPLE, short], jobs=2, **kw)
+    calls: dict[int, list] = {1: [], 2: []}
+    one = E.evaluate([SAMPLE, short], jobs=1, progress=lambda *a: calls[1].append(a), **kw)
+    two = E.evaluate([SAMPLE, short], jobs=2, progress=lambda *a: calls[2].append(a), **kw)
+    n_gaps = len(one["records"]) // 2  # two methods
+    for c in calls.values():  # after each task, in gaps, up to all of them
+        assert c[-1] == (n_gaps, n_gaps) and len(c) == -(-11 // E.TASK_GAPS) * 2 + 2
+        assert [d for d, _ in c] == sorted(d for d, _ in c)
     assert len(one["records"]) > 2 * E.TASK_GAPS
     a, b = _without_times(one["records"]), _without_times(two["records"])
     assert a == b

@@ -72,8 +72,8 @@ def _check_output(args: argparse.Namespace) -> None:
 
 
 class _Progress:
-    """``fill``'s progress on a terminal (stderr): one line, rewritten at most twice a
-    second, cleared when the fill is done."""
+    """``fill``'s and ``evaluate``'s progress on a terminal (stderr): one line, rewritten
+    at most twice a second, cleared when the work is done."""
 
     def __init__(self, name: str) -> None:
         self.name, self.last, self.shown = name, 0.0, False
@@ -264,10 +264,13 @@ def cmd_fill(args: argparse.Namespace) -> int:
         check_side_output(extra, [args.file], args.force)
     t = _load(args.file)
     show = _Progress(args.file) if sys.stderr.isatty() else None
-    out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
-                       max_error=args.max_error, extrapolate=args.extrapolate, progress=show)
-    if show is not None:
-        show.done()
+    try:
+        out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
+                           max_error=args.max_error, extrapolate=args.extrapolate,
+                           progress=show)
+    finally:  # an error's line then starts on a clean line
+        if show is not None:
+            show.done()
     write(out, args.output, overwrite=args.force, storage=args.storage)
     n_filled = sum(r.filled for r in report)
     samples = int(out.filled.sum() - t.filled.sum())

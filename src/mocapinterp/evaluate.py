@@ -428,7 +428,8 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None, 
 def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | None = None,
              frames: Sequence[int] | None = None, methods: Sequence[str] | None = None,
              per_length: int = 30, seed: int = 0, margin: int = 3,
-             against: str | None = None, jobs: int = 1) -> dict:
+             against: str | None = None, jobs: int = 1,
+             progress: Callable[[int, int], None] | None = None) -> dict:
     """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records",
     "notes"}``.
 
@@ -440,7 +441,8 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     by gap (see :func:`summarise`). ``jobs`` worker processes share the work (0: one
     per core), a few gaps of one file and length at a time; the numbers are the same
     with any ``jobs`` (every fill runs with one BLAS thread), only the order in which
-    the work is done differs.
+    the work is done differs. ``progress``, if given, is called as ``progress(done,
+    total)`` (gaps) in this process as the work goes on.
 
     Examples
     --------
@@ -474,70 +476,91 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     if against is not None and against not in methods:
         raise ValueError(f"against: {against!r} is not among the methods evaluated")
     chosen = {name: reg[name] for name in methods}
-    workers = jobs or os.cpu_count() or 1
-    pool = _pool(workers) if workers > 1 else None
-    # per file, its records: a list (serial), or the futures of its tasks, in order
-    parts: list[tuple[dict, list]] = []
+    # the plan: each file's gaps of each length, TASK_GAPS at a time (the parent reads
+    # each file here; a task reads it again where it runs)
+    tasks: list[tuple] = []
+    where: list[tuple[dict, int]] = []  # per task: its lengths' keys and its file's index
     notes: list[str] = []
     names: set[str] = set()
-    try:
-        with one_blas_thread():  # as in a worker: the same numbers whatever jobs
-            for file_index, f in enumerate(files):
-                trial = load_trial(f)
-                seed_name = trial.name
-                # files of one name from different folders (subject1/walk.c3d,
-                # subject2/walk.c3d) keep their own rows: the later ones go by their path
-                k = 1
-                while trial.name in names:
-                    k += 1
-                    trial.name = str(f) if k == 2 else f"{f} ({k})"
-                names.add(trial.name)
-                if frames is not None:
-                    lf = list(frames)
-                    keys = lf
-                else:
-                    lf = [max(1, int(round(x * trial.rate))) for x in lengths]
-                    keys = list(lengths)
-                info = dict(key_of=dict(zip(lf, keys, strict=False)), file_index=file_index)
-                found = set()
-                pieces: list = []
-                for length in sorted(set(lf)):
-                    gaps = hidden_gaps(trial, length, per_length=per_length, seed=seed,
-                                       margin=margin, labels_for_seed=seed_name)
-                    if len(gaps):
-                        found.add(length)
-                    if pool is None:
-                        pieces.append(score_gaps(trial, gaps, chosen))
-                        continue
-                    for lo in range(0, len(gaps), TASK_GAPS):
-                        pieces.append(pool.submit(_task, (
-                            str(f), trial.name, seed_name, length, lo,
-                            min(lo + TASK_GAPS, len(gaps)), list(chosen), per_length, seed,
-                            margin)))
-                parts.append((info, pieces))
-                note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
-                                            if f_ not in found],
-                                    out_unit="frames" if frames is not None else "s",
-                                    margin=margin)
-                if note:
-                    notes.append(note)
-            records: list[dict] = []
-            for info, pieces in parts:
-                for piece in pieces:
-                    recs = piece if isinstance(piece, list) else piece.result()
-                    for x in recs:
-                        x["length_key"] = info["key_of"][x["length"]]
-                        x["file_index"] = info["file_index"]
-                    records.extend(recs)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
+    for file_index, f in enumerate(files):
+        trial = load_trial(f)
+        seed_name = trial.name
+        # files of one name from different folders (subject1/walk.c3d, subject2/walk.c3d)
+        # keep their own rows: the later ones go by their path as given
+        k = 1
+        while trial.name in names:
+            k += 1
+            trial.name = str(f) if k == 2 else f"{f} ({k})"
+        names.add(trial.name)
+        if frames is not None:
+            lf = list(frames)
+            keys = lf
+        else:
+            lf = [max(1, int(round(x * trial.rate))) for x in lengths]
+            keys = list(lengths)
+        key_of = dict(zip(lf, keys, strict=False))
+        found = set()
+        for length in sorted(set(lf)):
+            n = len(hidden_gaps(trial, length, per_length=per_length, seed=seed,
+                                margin=margin, labels_for_seed=seed_name))
+            if n:
+                found.add(length)
+            for lo in range(0, n, TASK_GAPS):
+                tasks.append((str(f), trial.name, seed_name, length, lo,
+                              min(lo + TASK_GAPS, n), list(chosen), per_length, seed, margin))
+                where.append((key_of, file_index))
+        note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
+                                    if f_ not in found],
+                            out_unit="frames" if frames is not None else "s", margin=margin)
+        if note:
+            notes.append(note)
+    records: list[dict] = []
+    for (key_of, file_index), recs in zip(where, _run_tasks(tasks, jobs, progress),
+                                          strict=True):
+        for x in recs:
+            x["length_key"] = key_of[x["length"]]
+            x["file_index"] = file_index
+        records.extend(recs)
     out = summarise(records, against=against)
     out["against"] = against
     out["records"] = records
     out["notes"] = notes
     out["unit"] = "frames" if frames is not None else "s"
     return out
+
+
+def _run_tasks(tasks: list[tuple], jobs: int, progress) -> list[list[dict]]:
+    """Every task's records, in the tasks' order: in this process (``jobs`` 1, or one
+    task) or in a pool of ``jobs`` workers (0: one per core), with one BLAS thread
+    either way; ``progress(done, total)`` (gaps) after each task."""
+    total, done = sum(t[5] - t[4] for t in tasks), 0
+    out: list = [None] * len(tasks)
+    workers = min(jobs or os.cpu_count() or 1, len(tasks))
+    try:
+        if workers <= 1:
+            with one_blas_thread():  # as in a worker: the same numbers whatever jobs
+                for i, t in enumerate(tasks):
+                    out[i] = _task(t)
+                    done += t[5] - t[4]
+                    if progress is not None:
+                        progress(done, total)
+            return out
+        from concurrent.futures import as_completed
+
+        pool = _pool(workers)
+        try:
+            futures = {pool.submit(_task, t): i for i, t in enumerate(tasks)}
+            for fut in as_completed(futures):
+                i = futures[fut]
+                out[i] = fut.result()
+                done += tasks[i][5] - tasks[i][4]
+                if progress is not None:
+                    progress(done, total)
+        finally:
+            pool.shutdown(cancel_futures=True)
+        return out
+    finally:
+        _worker_trial.cache_clear()  # a file may change before the next evaluation
 
 
 def _no_gap_note(trial: EvalTrial, missing: Sequence, *, out_unit: str, margin: int
@@ -699,7 +722,7 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
 
 
 def _handler(args: argparse.Namespace) -> int:
-    from .cli import check_side_output
+    from .cli import _Progress, check_side_output
 
     for f in args.files:
         if not Path(f).is_file():
@@ -707,9 +730,15 @@ def _handler(args: argparse.Namespace) -> int:
             raise ValueError("is a directory, not a C3D file" if Path(f).is_dir()
                              else "no such file")
     check_side_output(args.plot, args.files, args.force)  # before the evaluation's work
-    res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
-                   frames=args.frames, methods=args.methods, per_length=args.per_length,
-                   seed=args.seed, margin=args.margin, against=args.against, jobs=args.jobs)
+    show = _Progress("evaluate") if sys.stderr.isatty() else None
+    try:
+        res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
+                       frames=args.frames, methods=args.methods, per_length=args.per_length,
+                       seed=args.seed, margin=args.margin, against=args.against,
+                       jobs=args.jobs, progress=show)
+    finally:
+        if show is not None:
+            show.done()
     for note in res["notes"]:  # not an error: the other files' results stand
         print(f"note: {note}", file=sys.stderr)
     if args.plot:
