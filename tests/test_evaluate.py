@@ -425,3 +425,27 @@ def test_a_share_of_the_gaps_is_scored_as_in_the_whole():
              + E.score_gaps(trial, gaps.select(np.arange(3, 7)), methods))
     assert len(gaps) == 7
     assert _without_times(parts) == _without_times(whole)
+
+
+def test_a_worker_that_dies_leaves_its_tasks_to_this_process(monkeypatch):
+    # a worker killed (out of memory, say) breaks the pool: the tasks not done are then
+    # done here, and the numbers are the ones one process gives
+    import importlib
+
+    F = importlib.import_module("mocapinterp.fill")  # the module, not the function
+
+    parent = os.getpid()
+    linear = E.available_methods()["linear"]
+
+    def dies_in_a_worker(points, gaps, **kw):
+        if os.getpid() != parent:
+            os._exit(3)
+        return linear(points, gaps, **kw)
+
+    monkeypatch.setitem(F._REGISTRY, "fragile", F._Method(dies_in_a_worker, False, "test", False))
+    kw = dict(lengths=[0.1], methods=["fragile"], per_length=12)
+    calls = []
+    two = E.evaluate([SAMPLE], jobs=2, progress=lambda *a: calls.append(a), **kw)
+    one = E.evaluate([SAMPLE], jobs=1, **kw)
+    assert _without_times(two["records"]) == _without_times(one["records"])
+    assert len(two["records"]) == 12 and calls[-1] == (12, 12)

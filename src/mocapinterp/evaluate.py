@@ -265,8 +265,8 @@ def _worker_trial(path: str, name: str) -> EvalTrial:
 
 
 def _task(args: tuple) -> list[dict]:
-    """One task of a parallel evaluation, in a worker: a share of one file's gaps of one
-    length, drawn as the serial evaluation draws them."""
+    """One task of an evaluation, in a worker or in this process: a share of one file's
+    gaps of one length, drawn as the whole evaluation draws them."""
     path, name, seed_name, length, lo, hi, method_names, per_length, seed, margin = args
     trial = _worker_trial(path, name)
     reg = available_methods()
@@ -546,6 +546,7 @@ def _run_tasks(tasks: list[tuple], jobs: int, progress) -> list[list[dict]]:
                         progress(done, total)
             return out
         from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
         pool = _pool(workers)
         try:
@@ -556,6 +557,14 @@ def _run_tasks(tasks: list[tuple], jobs: int, progress) -> list[list[dict]]:
                 done += tasks[i][5] - tasks[i][4]
                 if progress is not None:
                     progress(done, total)
+        except BrokenProcessPool:  # a worker died (out of memory, killed): the rest here
+            with one_blas_thread():
+                for i, t in enumerate(tasks):
+                    if out[i] is None:
+                        out[i] = _task(t)
+                        done += t[5] - t[4]
+                        if progress is not None:
+                            progress(done, total)
         finally:
             pool.shutdown(cancel_futures=True)
         return out
