@@ -158,6 +158,23 @@ def test_estimates_and_max_error_are_in_mm_whatever_the_units():
     assert left[0].reason == f"estimated error {mm:.3g} mm exceeds max_error {mm / 2:g} mm"
 
 
+def test_auto_gives_the_same_fill_with_one_process_or_two():
+    # jobs goes to the method that can share its work (auto); cr has no such thing
+    t = np.linspace(0, 4, 400)[:, None]
+    p = np.stack([np.hstack([np.sin(t + i), np.cos(1.3 * t) + i, 0.3 * t]) for i in range(5)], 1)
+    for k, s in enumerate(range(60, 340, 40)):
+        p[s:s + 6 + k, k % 5] = np.nan
+    trial = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), [f"M{i}" for i in range(5)],
+                  rate=100.0)
+    one, r1 = fill(trial, "auto", jobs=1)
+    two, r2 = fill(trial, "auto", jobs=2)
+    assert len(r1) == 7 and all(r.filled for r in r1)
+    assert np.array_equal(one.points, two.points) and r1 == r2
+    assert np.array_equal(fill(trial, "cr", jobs=2)[0].points, fill(trial, "cr")[0].points)
+    with pytest.raises(ValueError, match="jobs must be at least 0"):
+        fill(trial, "auto", jobs=-1)
+
+
 def test_report_text_json_and_csv():
     import csv as _csv
     import io

@@ -72,8 +72,9 @@ Own validation gaps under half the real length are dropped when siblings exist. 
 no room at all, and no sibling, the gap is left unfilled, with the reason. Leading
 and trailing gaps only ever get multi-marker candidates.
 
-With many gaps (200 or more) the work is split between two processes (``jobs``). Every
-fill runs with one BLAS thread, so the numbers do not depend on ``jobs``.
+With many gaps (200 or more) the work is split between processes, one per core by
+default (``jobs``). Every fill runs with one BLAS thread, so the numbers do not depend
+on ``jobs``.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._blas import one_blas_thread
+from ._validate import check_int
 from .gaps import Gap, GapSet, missing3
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
 from .multi import MULTI_METHODS
@@ -747,9 +749,12 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
               tolerance=tolerance, wins=wins, siblings=siblings, measured=measured)
-    if jobs is None:  # two processes pay off only for many gaps (and not inside a batch
+    jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
+    if jobs is None:  # more processes pay off only for many gaps (and not inside a pool
         # worker, whose core is already taken)
-        jobs = min(2, os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
+        jobs = (os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
+    elif jobs == 0:
+        jobs = os.cpu_count() or 1
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
         return _serial_one_thread(points, gaps, kw, progress)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)

@@ -267,7 +267,7 @@ def cmd_fill(args: argparse.Namespace) -> int:
     try:
         out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
                            max_error=args.max_error, extrapolate=args.extrapolate,
-                           progress=show)
+                           progress=show, jobs=args.jobs)
     finally:  # an error's line then starts on a clean line
         if show is not None:
             show.done()
@@ -382,6 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--report", metavar="R.json",
                    help="write one record per gap: JSON, or CSV for a name ending in .csv")
     s.add_argument("--plot", metavar="P.png", help="picture of what was filled")
+    s.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="processes for auto (0: one per core; default: one per core for "
+                        "200 gaps or more); the numbers do not depend on it")
     _storage_option(s)
     s.add_argument("--force", action="store_true", help="replace existing outputs")
     s.set_defaults(func=cmd_fill)

@@ -22,6 +22,7 @@ import numpy as np
 from ._json import json_ready
 from ._validate import (
     check_choice,
+    check_int,
     check_labels,
     check_max_gap,
     check_positive_float,
@@ -221,6 +222,7 @@ def fill(
     max_error: float | None = None,
     extrapolate: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    jobs: int | None = None,
 ) -> tuple[Trial, list[FillRecord]]:
     """Fill the gaps of a trial.
 
@@ -246,6 +248,10 @@ def fill(
     progress : callable, optional
         ``progress(done, total)``, called as the gaps are filled by a method that
         reports it (``auto``); the command line shows it on a terminal.
+    jobs : int, optional
+        Processes for a method that can share its work (``auto``; 0: one per core).
+        Default: the method's own choice (``auto``: one per core for 200 gaps or more,
+        else this process). The numbers do not depend on it.
 
     Returns
     -------
@@ -286,6 +292,7 @@ def fill(
                              f"{trial.rate:g} Hz")
         gap_text = f"frames, {seconds:g} s at {trial.rate:g} Hz"
     max_error = check_positive_float("max_error", max_error, allow_none=True)
+    jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
     if extrapolate and not spec.extrapolates:
@@ -341,6 +348,8 @@ def fill(
             extra["measured"] = measured_samples(trial)[:, cols]
         if progress is not None and _accepts(spec.func, "progress"):
             extra["progress"] = progress
+        if jobs is not None and _accepts(spec.func, "jobs"):
+            extra["jobs"] = jobs
         res = spec.func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
                                                       batch.stop, batch.n_frames),
                         rate=trial.rate, labels=[trial.labels[c] for c in cols], **extra)
