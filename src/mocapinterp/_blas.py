@@ -1,6 +1,8 @@
-"""One BLAS thread for the fills, in every process alike."""
+"""One BLAS thread for the fills, in every process alike, and the pool workers' set-up."""
 
 from __future__ import annotations
+
+import os
 
 
 def one_blas_thread():
@@ -25,6 +27,15 @@ def one_blas_thread():
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(1)
+
+
+def workers(jobs: int) -> int:
+    """How many processes ``jobs`` asks for: 0 means one per core.
+
+    >>> workers(3)
+    3
+    """
+    return jobs or os.cpu_count() or 1
 
 
 _LIMITS: list = []

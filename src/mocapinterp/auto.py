@@ -80,7 +80,6 @@ on ``jobs``.
 from __future__ import annotations
 
 import multiprocessing as mp
-import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -88,7 +87,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._blas import one_blas_thread
+from ._blas import one_blas_thread, workers
 from ._validate import check_int
 from .gaps import Gap, GapSet, missing3
 from .interp._single import SINGLE_METHODS, FillerResult, linpred_bounds, side_run
@@ -752,9 +751,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
     if jobs is None:  # more processes pay off only for many gaps (and not inside a pool
         # worker, whose core is already taken)
-        jobs = (os.cpu_count() or 1) if len(gaps) >= 200 and not IN_WORKER else 1
-    elif jobs == 0:
-        jobs = os.cpu_count() or 1
+        jobs = 0 if len(gaps) >= 200 and not IN_WORKER else 1
+    jobs = workers(jobs)
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
         return _serial_one_thread(points, gaps, kw, progress)
     # split gaps into chunks of about equal work (sum of lengths + a constant per gap)

@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from ._blas import init_worker, one_blas_thread
+from ._blas import init_worker, one_blas_thread, workers
 from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
@@ -140,13 +139,13 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     for src in inputs:
         dst = str(out_dir / _output_name(src, inputs)) if op != "info" else ""
         tasks.append((op, str(src), dst, options, force, storage))
-    workers = jobs or os.cpu_count() or 1
-    if workers == 1 or len(tasks) == 1:
+    n_workers = workers(jobs)
+    if n_workers == 1 or len(tasks) == 1:
         with one_blas_thread():  # as in a worker: the same numbers whatever --jobs
             return [_one(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+    with ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)),
                              initializer=init_worker) as pool:
-        return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
+        return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * n_workers))))
 
 
 def _options(args: argparse.Namespace) -> dict:

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._blas import one_blas_thread
+from ._blas import one_blas_thread, workers
 from ._json import json_ready
 from ._validate import check_int, check_positive_float
 from .auto import BLEND_PREFIX
@@ -533,38 +533,37 @@ def _run_tasks(tasks: list[tuple], jobs: int, progress) -> list[list[dict]]:
     """Every task's records, in the tasks' order: in this process (``jobs`` 1, or one
     task) or in a pool of ``jobs`` workers (0: one per core), with one BLAS thread
     either way; ``progress(done, total)`` (gaps) after each task."""
-    total, done = sum(t[5] - t[4] for t in tasks), 0
-    out: list = [None] * len(tasks)
-    workers = min(jobs or os.cpu_count() or 1, len(tasks))
-    try:
-        if workers <= 1:
-            with one_blas_thread():  # as in a worker: the same numbers whatever jobs
-                for i, t in enumerate(tasks):
-                    out[i] = _task(t)
-                    done += t[5] - t[4]
-                    if progress is not None:
-                        progress(done, total)
-            return out
-        from concurrent.futures import as_completed
-        from concurrent.futures.process import BrokenProcessPool
+    from concurrent.futures import as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
-        pool = _pool(workers)
+    out: list = [None] * len(tasks)
+    total, done = sum(t[5] - t[4] for t in tasks), 0
+
+    def finished(i: int, recs: list[dict]) -> None:
+        nonlocal done
+        out[i] = recs
+        done += tasks[i][5] - tasks[i][4]
+        if progress is not None:
+            progress(done, total)
+
+    def here() -> None:  # the tasks not done yet, in this process
+        with one_blas_thread():  # as in a worker: the same numbers whatever jobs
+            for i, t in enumerate(tasks):
+                if out[i] is None:
+                    finished(i, _task(t))
+
+    try:
+        n = min(workers(jobs), len(tasks))
+        if n <= 1:
+            here()
+            return out
+        pool = _pool(n)
         try:
             futures = {pool.submit(_task, t): i for i, t in enumerate(tasks)}
             for fut in as_completed(futures):
-                i = futures[fut]
-                out[i] = fut.result()
-                done += tasks[i][5] - tasks[i][4]
-                if progress is not None:
-                    progress(done, total)
+                finished(futures[fut], fut.result())
         except BrokenProcessPool:  # a worker died (out of memory, killed): the rest here
-            with one_blas_thread():
-                for i, t in enumerate(tasks):
-                    if out[i] is None:
-                        out[i] = _task(t)
-                        done += t[5] - t[4]
-                        if progress is not None:
-                            progress(done, total)
+            here()
         finally:
             pool.shutdown(cancel_futures=True)
         return out
