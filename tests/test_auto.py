@@ -255,6 +255,28 @@ def test_two_processes_give_the_same_result():
     assert {t for _, t in calls[2]} == {n} and done == sorted(done) and done[-1] == n
 
 
+def _fill_in_a_pool_worker(p):
+    # a worker of the caller's own pool: auto must not start a pool of its own
+    def refuse(*a, **k):
+        raise AssertionError("a pool inside a pool worker")
+
+    A.ProcessPoolExecutor = refuse
+    gaps = find_gaps(p)
+    return len(gaps), A.fill_auto(p, gaps, rate=100.0, candidates=("linear",)).reasons
+
+
+def test_auto_stays_in_a_pool_worker_of_the_caller():
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    p = cluster(n_frames=2000)
+    for k in range(210):  # over the 200 gaps from which auto shares its work
+        p[20 + 9 * k:23 + 9 * k, k % 4] = np.nan
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("fork")) as pool:
+        n, reasons = pool.submit(_fill_in_a_pool_worker, p).result()
+    assert n >= 200 and reasons == [None] * n
+
+
 def test_unknown_candidate_is_refused():
     p = cluster(n_frames=50)
     with pytest.raises(ValueError, match="unknown candidate 'nope'"):

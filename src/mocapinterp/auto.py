@@ -73,8 +73,8 @@ no room at all, and no sibling, the gap is left unfilled, with the reason. Leadi
 and trailing gaps only ever get multi-marker candidates.
 
 With many gaps (200 or more) the work is split between processes, one per core by
-default (``jobs``). Every fill runs with one BLAS thread, so the numbers do not depend
-on ``jobs``.
+default (``jobs``; one process when called inside a pool worker). Every fill runs with
+one BLAS thread, so the numbers do not depend on ``jobs``.
 """
 
 from __future__ import annotations
@@ -749,9 +749,10 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
               tolerance=tolerance, wins=wins, siblings=siblings, measured=measured)
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
-    if jobs is None:  # more processes pay off only for many gaps (and not inside a pool
-        # worker, whose core is already taken)
-        jobs = 0 if len(gaps) >= 200 and not IN_WORKER else 1
+    if jobs is None:  # more processes pay off only for many gaps, and not inside a pool
+        # worker, ours or the caller's (multiprocessing), whose core is already taken
+        nested = IN_WORKER or mp.parent_process() is not None
+        jobs = 0 if len(gaps) >= 200 and not nested else 1
     jobs = workers(jobs)
     if jobs <= 1 or len(gaps) < 2 or "fork" not in mp.get_all_start_methods():
         return _serial_one_thread(points, gaps, kw, progress)

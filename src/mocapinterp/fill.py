@@ -251,7 +251,8 @@ def fill(
     jobs : int, optional
         Processes for a method that can share its work (``auto``; 0: one per core).
         Default: the method's own choice (``auto``: one per core for 200 gaps or more,
-        else this process). The numbers do not depend on it.
+        else this process, and always this process inside a pool worker of
+        ``multiprocessing`` or ``concurrent.futures``). The numbers do not depend on it.
 
     Returns
     -------
