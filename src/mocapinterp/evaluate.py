@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -264,28 +265,42 @@ def _worker_trial(path: str, name: str) -> EvalTrial:
     return trial
 
 
-def _task(args: tuple) -> list[dict]:
-    """One task of an evaluation, in a worker or in this process: a share of one file's
-    gaps of one length, drawn as the whole evaluation draws them."""
-    path, name, seed_name, length, lo, hi, method_names, per_length, seed, margin = args
-    trial = _worker_trial(path, name)
+class _Task(NamedTuple):
+    """A share of one file's gaps of one length: those ``lo`` to ``hi`` of its draw."""
+
+    path: str
+    name: str  # the file's name in the results
+    seed_name: str  # the name its gaps are drawn by
+    length: int
+    lo: int
+    hi: int
+    methods: list[str]
+    per_length: int
+    seed: int
+    margin: int
+
+
+def _task(t: _Task) -> list[dict]:
+    """One task of an evaluation, in a worker or in this process: its gaps drawn as the
+    whole evaluation draws them, and scored."""
+    trial = _worker_trial(t.path, t.name)
     reg = available_methods()
-    gaps = hidden_gaps(trial, length, per_length=per_length, seed=seed, margin=margin,
-                       labels_for_seed=seed_name)
-    return score_gaps(trial, gaps.select(np.arange(lo, hi)),
-                      {m: reg[m] for m in method_names})
+    gaps = hidden_gaps(trial, t.length, per_length=t.per_length, seed=t.seed,
+                       margin=t.margin, labels_for_seed=t.seed_name)
+    return score_gaps(trial, gaps.select(np.arange(t.lo, t.hi)),
+                      {m: reg[m] for m in t.methods})
 
 
-def _pool(workers: int):
-    """A process pool of ``workers`` one-core workers (forked where the platform can, so
-    that methods registered at run time are there too)."""
+def _pool(n: int):
+    """A process pool of ``n`` one-core workers (forked where the platform can, so that
+    methods registered at run time are there too)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
     from ._blas import init_worker
 
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
+    return ProcessPoolExecutor(n, mp_context=ctx, initializer=init_worker)
 
 
 #: bootstrap resamples for the 95 % intervals of the median and of the estimates' share
@@ -478,7 +493,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     chosen = {name: reg[name] for name in methods}
     # the plan: each file's gaps of each length, TASK_GAPS at a time (the parent reads
     # each file here; a task reads it again where it runs)
-    tasks: list[tuple] = []
+    tasks: list[_Task] = []
     where: list[tuple[dict, int]] = []  # per task: its lengths' keys and its file's index
     notes: list[str] = []
     names: set[str] = set()
@@ -506,8 +521,9 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
             if n:
                 found.add(length)
             for lo in range(0, n, TASK_GAPS):
-                tasks.append((str(f), trial.name, seed_name, length, lo,
-                              min(lo + TASK_GAPS, n), list(chosen), per_length, seed, margin))
+                tasks.append(_Task(str(f), trial.name, seed_name, length, lo,
+                                   min(lo + TASK_GAPS, n), list(chosen), per_length, seed,
+                                   margin))
                 where.append((key_of, file_index))
         note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
                                     if f_ not in found],
@@ -529,7 +545,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     return out
 
 
-def _run_tasks(tasks: list[tuple], jobs: int, progress) -> list[list[dict]]:
+def _run_tasks(tasks: list[_Task], jobs: int, progress) -> list[list[dict]]:
     """Every task's records, in the tasks' order: in this process (``jobs`` 1, or one
     task) or in a pool of ``jobs`` workers (0: one per core), with one BLAS thread
     either way; ``progress(done, total)`` (gaps) after each task."""
@@ -537,12 +553,12 @@ def _run_tasks(tasks: list[tuple], jobs: int, progress) -> list[list[dict]]:
     from concurrent.futures.process import BrokenProcessPool
 
     out: list = [None] * len(tasks)
-    total, done = sum(t[5] - t[4] for t in tasks), 0
+    total, done = sum(t.hi - t.lo for t in tasks), 0
 
     def finished(i: int, recs: list[dict]) -> None:
         nonlocal done
         out[i] = recs
-        done += tasks[i][5] - tasks[i][4]
+        done += tasks[i].hi - tasks[i].lo
         if progress is not None:
             progress(done, total)
 
