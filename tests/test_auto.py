@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from conftest import noisy_sines_with_gap, validation_reach
 from mocapinterp import auto as A
+from mocapinterp.auto import _cases, _choice, _estimates, _params, _run, _validation
 from mocapinterp.gaps import GapSet, find_gaps
 from mocapinterp.interp._single import FillerResult
 
@@ -78,7 +79,7 @@ def test_validation_starts_searched_near_the_gap_equal_the_whole_search(
     y = np.cumsum(rng.normal(size=(n, 3)), axis=0)
     like = y if alike else None
     got = A.validation_starts(v, start, start + length, k, margin=margin, like=like, span=span)
-    whole = A._starts_within(v, start, start + length, k, length, margin, like, span, 0, n)
+    whole = _cases._starts_within(v, start, start + length, k, length, margin, like, span, 0, n)
     assert whole is not None and got.tolist() == whole.tolist()
 
 
@@ -105,7 +106,7 @@ def test_line_is_filled_exactly_with_a_zero_estimate():
 
 def test_validation_gaps_lie_on_measured_samples_only(monkeypatch):
     """Samples an earlier tool interpolated (residual 0) are no truth to validate on."""
-    monkeypatch.setattr(A, "SIMILAR_BELOW_S", 0.0)  # the nearest candidates: reach shows it
+    monkeypatch.setattr(_params, "SIMILAR_BELOW_S", 0.0)  # the nearest candidates: reach shows it
     p = noisy_sines_with_gap()
     gaps = find_gaps(p)
     measured = np.ones(p.shape[:2], bool)
@@ -150,7 +151,7 @@ def test_rigid_cluster_is_filled_exactly():
 def test_never_picks_a_method_it_did_not_validate(monkeypatch, gap, cands):
     """A candidate that fails every validation but would happily fill must never be used."""
     calls: list[tuple[str, bool]] = []
-    funcs = A._funcs()
+    funcs = _run._funcs()
     real = {}
 
     def wrap(name, func):
@@ -163,7 +164,7 @@ def test_never_picks_a_method_it_did_not_validate(monkeypatch, gap, cands):
             return func(points, gaps, **kw)
         return inner
 
-    monkeypatch.setattr(A, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
+    monkeypatch.setattr(_run, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
     t = np.arange(200.0)[:, None]
     p = np.stack([np.hstack([t, 0 * t, 0 * t + k]) for k in range(4)], 1)
     p[80:80 + gap, 0] = np.nan
@@ -260,7 +261,7 @@ def _fill_in_a_pool_worker(p):
     def refuse(*a, **k):
         raise AssertionError("a pool inside a pool worker")
 
-    A.ProcessPoolExecutor = refuse
+    _run.ProcessPoolExecutor = refuse
     gaps = find_gaps(p)
     return len(gaps), A.fill_auto(p, gaps, rate=100.0, candidates=("linear",)).reasons
 
@@ -305,7 +306,7 @@ def test_a_long_fill_that_breaks_the_rigid_distances_is_not_chosen(monkeypatch):
     truth = cluster()
     p = truth.copy()
     p[150:230, 1] = np.nan  # 0.8 s
-    funcs = A._funcs()
+    funcs = _run._funcs()
 
     def off_on_the_real_gap(points, gaps, **kw):
         r = funcs["lpca"](points, gaps, **kw)
@@ -313,12 +314,12 @@ def test_a_long_fill_that_breaks_the_rigid_distances_is_not_chosen(monkeypatch):
             return FillerResult(np.asarray(r.values) + [40.0, 0.0, 0.0], r.reasons)
         return r
 
-    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "lpca": off_on_the_real_gap})
+    monkeypatch.setattr(_run, "_funcs", lambda: {**funcs, "lpca": off_on_the_real_gap})
     res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("lpca", "pca"), jobs=1)
     assert "lpca" not in res.used[0]
     err = np.sqrt(np.mean(np.sum((res.values - truth[150:230, 1]) ** 2, axis=1)))
     assert err < 10.0
-    monkeypatch.setattr(A, "PLAUSIBLE", False)  # without the check it takes the bait
+    monkeypatch.setattr(_params, "PLAUSIBLE", False)  # without the check it takes the bait
     res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("lpca", "pca"), jobs=1)
     assert res.used == ["lpca"]
     np.testing.assert_allclose(res.values - truth[150:230, 1], [[40.0, 0, 0]] * 80, atol=1e-5)
@@ -333,8 +334,8 @@ def test_distance_bound_is_a_lower_bound(shift, low, high):
     truth = cluster()
     p = truth.copy()
     p[150:230, 1] = np.nan
-    ref = A._distance_reference(p, ~np.isnan(p).any(axis=2), 1, 150, 230, 100.0)
-    b = A._distance_bound(ref, truth[150:230, 1] + [shift, 0.0, 0.0])
+    ref = _choice._distance_reference(p, ~np.isnan(p).any(axis=2), 1, 150, 230, 100.0)
+    b = _choice._distance_bound(ref, truth[150:230, 1] + [shift, 0.0, 0.0])
     assert low <= b <= high
 
 
@@ -345,7 +346,7 @@ def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch, length):
     p = truth + rng.normal(scale=0.5, size=truth.shape)
     p[150:150 + length, 1] = np.nan  # short: chosen on the marker's own cases
     with_sib = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
-    monkeypatch.setattr(A, "EST_SIBLINGS", 0)
+    monkeypatch.setattr(_params, "EST_SIBLINGS", 0)
     without = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     assert with_sib.used == without.used
     np.testing.assert_array_equal(with_sib.values, without.values)
@@ -369,7 +370,7 @@ def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
     truth = cluster()
     p = truth.copy()
     p[150:230, 1] = np.nan  # 0.8 s: siblings
-    funcs = A._funcs()
+    funcs = _run._funcs()
     seen = []
 
     def spy(points, gaps, **kw):
@@ -378,7 +379,7 @@ def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
             seen.append(bool(np.isfinite(points[g0:g1, 1]).all()))
         return funcs["rigid"](points, gaps, **kw)
 
-    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "rigid": spy})
+    monkeypatch.setattr(_run, "_funcs", lambda: {**funcs, "rigid": spy})
     A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("rigid",), jobs=1)
     assert seen and all(seen)
 
@@ -391,7 +392,7 @@ def test_sibling_cases_hide_the_sibling_where_the_marker_is_missing(monkeypatch,
     p = truth.copy()
     p[150:230, 1] = np.nan  # 0.8 s: siblings
     p[100:120, 1] = np.nan  # another gap of the marker, inside the fills' windows
-    funcs = A._funcs()
+    funcs = _run._funcs()
     seen = []
 
     def spy(points, gaps, **kw):
@@ -404,8 +405,8 @@ def test_sibling_cases_hide_the_sibling_where_the_marker_is_missing(monkeypatch,
             seen.append(bool(np.isnan(points[other, k, 0]).all()))
         return funcs["rigid"](points, gaps, **kw)
 
-    monkeypatch.setattr(A, "SIB_MASK", mask)
-    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "rigid": spy})
+    monkeypatch.setattr(_params, "SIB_MASK", mask)
+    monkeypatch.setattr(_run, "_funcs", lambda: {**funcs, "rigid": spy})
     A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("rigid",), jobs=1)
     assert seen and all(s_ is mask for s_ in seen)
 
@@ -436,7 +437,7 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
     p[300:306, 0] = np.nan   # 0.06 s at 100 Hz: linpred is a candidate, lpred is not
     p[100:160, 1] = np.nan   # 0.6 s: neither is
     p[400:415, 2] = np.nan   # 0.15 s: both are
-    funcs = A._funcs()
+    funcs = _run._funcs()
     calls, lpred_frames = [], []
 
     def spy(points, gaps, **kw):
@@ -447,10 +448,10 @@ def test_linpred_is_validated_on_the_marker_alone_and_not_for_long_gaps(monkeypa
         lpred_frames.append((int(gaps.stop[0] - gaps.start[0]), points.shape[0]))
         return funcs["lpred"](points, gaps, **kw)
 
-    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "linpred": spy, "lpred": spy_lpred})
+    monkeypatch.setattr(_run, "_funcs", lambda: {**funcs, "linpred": spy, "lpred": spy_lpred})
     # linpred in xpred's place among the candidates (as until the ninth session)
-    monkeypatch.setattr(A, "CANDIDATES", tuple("linpred" if c == "xpred" else c
-                                               for c in A.CANDIDATES))
+    monkeypatch.setattr(_params, "CANDIDATES", tuple("linpred" if c == "xpred" else c
+                                               for c in _params.CANDIDATES))
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     assert {n for n, _ in calls} == {6, 15}
     # validation cases are one-marker copies; the real gap sees the whole trial
@@ -469,15 +470,15 @@ def test_xpred_is_validated_with_its_donors_as_wide_as_it_learns_and_not_for_lon
     p[500:506, 0] = np.nan   # 0.06 s at 100 Hz: xpred is a candidate
     p[100:160, 1] = np.nan   # 0.6 s: it is not
     p[700:715, 2] = np.nan   # 0.15 s: it is
-    assert "xpred" in A.CANDIDATES and "linpred" not in A.CANDIDATES
-    funcs = A._funcs()
+    assert "xpred" in _params.CANDIDATES and "linpred" not in _params.CANDIDATES
+    funcs = _run._funcs()
     calls = []
 
     def spy(points, gaps, **kw):
         calls.append((int(gaps.stop[0] - gaps.start[0]), points.shape))
         return funcs["xpred"](points, gaps, **kw)
 
-    monkeypatch.setattr(A, "_funcs", lambda: {**funcs, "xpred": spy})
+    monkeypatch.setattr(_run, "_funcs", lambda: {**funcs, "xpred": spy})
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     assert {n for n, _ in calls} == {6, 15}
     # the cases have the marker's possible donors (here the four markers; a sibling's
@@ -489,13 +490,13 @@ def test_xpred_is_validated_with_its_donors_as_wide_as_it_learns_and_not_for_lon
     np.testing.assert_allclose(res.values[:6], truth[500:506, 0], atol=1e-3)
 
 
-@pytest.mark.parametrize("drop, linear_cases", [(2.0, A.RACE_AFTER), (0.0, 5)])
+@pytest.mark.parametrize("drop, linear_cases", [(2.0, _params.RACE_AFTER), (0.0, 5)])
 def test_a_hopeless_incumbent_leaves_the_race_on_a_short_gap(monkeypatch, drop, linear_cases):
     # on a sine, the straight line (the incumbent here) is far worse than the spline on
     # every validation gap: outside the RACE_KEEP best (here 1), it is not tried after
     # the first RACE_AFTER cases with RACE_DROP, and on every case without
     calls: list[str] = []
-    funcs = A._funcs()
+    funcs = _run._funcs()
 
     def wrap(name, func):
         def inner(points, gaps, **kw):
@@ -503,9 +504,9 @@ def test_a_hopeless_incumbent_leaves_the_race_on_a_short_gap(monkeypatch, drop, 
             return func(points, gaps, **kw)
         return inner
 
-    monkeypatch.setattr(A, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
-    monkeypatch.setattr(A, "RACE_DROP", drop)
-    monkeypatch.setattr(A, "RACE_KEEP", 1)
+    monkeypatch.setattr(_run, "_funcs", lambda: {k: wrap(k, f) for k, f in funcs.items()})
+    monkeypatch.setattr(_params, "RACE_DROP", drop)
+    monkeypatch.setattr(_params, "RACE_KEEP", 1)
     t = np.arange(400.0)[:, None] / 100
     p = np.hstack([np.sin(3 * t), np.cos(2 * t), t])[:, None, :].copy()
     p[200:206] = np.nan
@@ -539,7 +540,7 @@ def test_thin_evidence_raises_the_estimate_towards_the_methods_disagreement(monk
                                   2 * np.sin((0.9 + j) * t)])
     p = truth.copy()
     p[100:350, 1] = np.nan
-    monkeypatch.setattr(A, "UNCERTAIN_SPREAD", False)
+    monkeypatch.setattr(_params, "UNCERTAIN_SPREAD", False)
     off = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     calls = []
 
@@ -547,8 +548,8 @@ def test_thin_evidence_raises_the_estimate_towards_the_methods_disagreement(monk
         calls.append((parts, others))
         return spread
 
-    monkeypatch.setattr(A, "_fill_spread", stub)
-    monkeypatch.setattr(A, "UNCERTAIN_SPREAD", spread is not None)
+    monkeypatch.setattr(_estimates, "_fill_spread", stub)
+    monkeypatch.setattr(_params, "UNCERTAIN_SPREAD", spread is not None)
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     np.testing.assert_array_equal(res.values, off.values)
     est = off.estimate[0]
@@ -561,7 +562,7 @@ def test_thin_evidence_raises_the_estimate_towards_the_methods_disagreement(monk
     else:
         assert res.estimate[0] == est and "raised" not in res.estimate_how[0]
     # the other fills it is measured against are the multi-marker candidates
-    assert all(set(o) <= set(A.MULTI_METHODS) and set(p_) <= set(A.CANDIDATES)
+    assert all(set(o) <= set(_run.MULTI_METHODS) and set(p_) <= set(_params.CANDIDATES)
                for p_, o in calls)
 
 
@@ -578,9 +579,9 @@ def test_a_sibling_case_that_echoes_its_own_truth_is_left_out_of_the_estimate(mo
     walks[:, 1] = walks[:, 0] + [8.0, 0.0, 0.0] + 0.05 * rng.normal(size=(n, 3))
     p = walks.copy()
     p[150:230, 1] = np.nan  # 0.8 s at 100 Hz: siblings, with the marker filled
-    monkeypatch.setattr(A, "ECHO_REL", echo_rel)
+    monkeypatch.setattr(_params, "ECHO_REL", echo_rel)
     log = []
-    monkeypatch.setitem(A._ESTIMATORS, "median",
+    monkeypatch.setitem(_params._ESTIMATORS, "median",
                         lambda e: log.append(np.array(e)) or float(np.median(e)))
     res = A.fill_auto(p, find_gaps(p), rate=100.0, candidates=("pattern",), jobs=1)
     assert res.used == ["pattern"]
@@ -636,7 +637,7 @@ def test_a_lone_donor_that_moves_on_its_own_is_not_kept_for_a_long_gap(n_frames,
     p[150:250, 0] = np.nan  # 1 s
     res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     err = np.sqrt(np.mean(np.sum((res.values - truth[150:250, 0]) ** 2, axis=1)))
-    pca = A._funcs()["pca"](p, find_gaps(p), rate=100.0)
+    pca = _run._funcs()["pca"](p, find_gaps(p), rate=100.0)
     err_pca = np.sqrt(np.mean(np.sum((pca.values - truth[150:250, 0]) ** 2, axis=1)))
     assert "pca" not in res.used[0] and "pattern" not in res.used[0], (evidence, res.used)
     assert err < 0.1 * err_pca, (evidence, err, err_pca)
@@ -676,13 +677,13 @@ def test_a_short_gap_blends_the_candidates_by_their_validation(monkeypatch):
     listed = how.split("a blend weighted by validation error: ")[1].split("; ")[0]
     weights = dict((name, float(w)) for name, w in (x.split() for x in listed.split(", ")))
     assert list(weights) == parts and abs(sum(weights.values()) - 1) < 0.02
-    fills = {c: A._funcs()[c](p, gaps, rate=100.0).values for c in parts}
+    fills = {c: _run._funcs()[c](p, gaps, rate=100.0).values for c in parts}
     # (the weights are printed to two decimals: renormalised, they are within 0.01)
     blend = sum(weights[c] * fills[c] for c in parts) / sum(weights.values())
     spread = max(np.abs(fills[a] - fills[b]).max() for a in parts for b in parts)
     assert np.abs(res.values - blend).max() <= 0.01 * spread + 1e-9
     # without the blend: one of them, or the average of two
-    monkeypatch.setattr(A, "BLEND", False)
+    monkeypatch.setattr(_params, "BLEND", False)
     one = A.fill_auto(p, gaps, rate=100.0, candidates=cands, jobs=1)
     assert "blend" not in one.estimate_how[0] and len(A.used_parts(one.used[0])) <= 2
 
@@ -703,7 +704,7 @@ def test_blend_weights_properties(score, scale):
     assert abs(w.sum() - 1) < 1e-12
     best = np.nanargmin(np.where(np.isfinite(s), s, np.nan))
     assert w[best] == w.max()
-    assert (w[(w > 0)] >= A.BLEND_MIN - 1e-12).all() or w.max() == 1.0
+    assert (w[(w > 0)] >= _params.BLEND_MIN - 1e-12).all() or w.max() == 1.0
     np.testing.assert_allclose(A.blend_weights(s * scale), w, atol=1e-9)
 
 
@@ -719,13 +720,13 @@ def test_a_blend_leaves_out_every_part_that_cannot_fill_the_real_gap(monkeypatch
         tried.append(parts[0])
         return None if parts[0] in cannot else [np.full((2, 3), float(ord(parts[0])))]
 
-    monkeypatch.setattr(A, "_real_fills", real_fills)
+    monkeypatch.setattr(_choice, "_real_fills", real_fills)
     val = SimpleNamespace(cset=["a", "b", "c", "d"], real={}, fails=[])
     st_ = SimpleNamespace(funcs={}, points=None, rate=100.0, labels=None)
     # "a" leads; "d" (2.2 x the best error) is under 5 % of the weight until "a" has left
     score = np.array([1.0, 1.6, 1.6, 2.2])
     assert A.blend_weights(score)[3] == 0 and A.blend_weights(score[1:])[2] > 0
-    parts, weights, fills = A._blend(st_, SimpleNamespace(one=None), None, val, score)
+    parts, weights, fills = _choice._blend(st_, SimpleNamespace(one=None), None, val, score)
     assert parts == ["b", "c"] and np.allclose(weights, 0.5)
     assert sorted(set(tried)) == ["a", "b", "c", "d"] and tried.count("a") == 1
 
@@ -740,5 +741,5 @@ def test_racing_for_a_blend_drops_what_it_would_leave_out(errs, blend_race, expe
     """On a gap to be blended no candidate whose mean error is over ``blend_race`` times
     the leader's goes on, not even the incumbent; the rest race as for a choice."""
     e = np.array(errs)
-    keep = A._race(e, np.ones(e.shape[1]), e.shape[0], False, blend_race)
+    keep = _validation._race(e, np.ones(e.shape[1]), e.shape[0], False, blend_race)
     assert keep.tolist() == expected

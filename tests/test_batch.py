@@ -68,7 +68,7 @@ def test_a_batch_worker_takes_one_core():
     # (scipy's own OpenBLAS too, though nothing had loaded it before the worker started)
     code = ("import numpy, threadpoolctl; from mocapinterp import auto, _blas; "
             "_blas.init_worker(); import scipy.linalg; "
-            "print(auto.IN_WORKER, sorted({i['num_threads'] for i in "
+            "print(auto._run.IN_WORKER, sorted({i['num_threads'] for i in "
             "threadpoolctl.threadpool_info()}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout

@@ -43,13 +43,13 @@ _LIMITS: list = []
 
 def init_worker() -> None:
     """A pool worker (``batch``, ``evaluate``) takes one core: one BLAS thread for its
-    life, and ``auto`` stays in this process (``auto.IN_WORKER``).
+    life, and ``auto`` stays in this process (``auto._run.IN_WORKER``).
 
     Measured on six synthetic 40 x 3,000 trials, ``batch fill --method auto --jobs 2``
     took 33.0 s with OpenBLAS's default threads (small eigen-problems in ``gcv``,
     thread pools fighting for the cores) and 16.1 s with one thread per worker.
     """
-    from . import auto
+    from .auto import _run
 
     _LIMITS.append(one_blas_thread())  # in force from here, for the worker's life
-    auto.IN_WORKER = True
+    _run.IN_WORKER = True
