@@ -258,7 +258,7 @@ def _candidate_set(st: _Setting, gap: _Gap) -> list[str]:
             and (st.explicit or gap.kind != "interior" or _tried(c, gap.length, st.rate))]
 
 def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
-    """The gap's validation cases (see the module's steps 1-3), or why there are none."""
+    """The gap's validation cases (steps 1-3 of the package's docstring), or why there are none."""
     points, m, s, e, length = st.points, gap.marker, gap.start, gap.stop, gap.length
     own_ok = st.truth_ok[:, m]
     miss_real = ~st.valid[s:e]

@@ -1,6 +1,6 @@
-"""Steps 5, 6 and 8 of ``auto``: the plausibility bound of long fills, the choice among
-the validated candidates (an incumbent that a challenger must clearly beat), and the
-blends of short gaps (``blend_weights``; ``used_parts`` reads what was used)."""
+"""Steps 5-7 of ``auto``: the plausibility bound of long fills (5), the choice among the
+validated candidates, an incumbent that a challenger must clearly beat (6), and the
+blends of short gaps (7: ``blend_weights``; ``used_parts`` reads what was used)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Step 7 of ``auto``: the estimate of a fill's RMSE from its validation errors, with
-estimate-only siblings, and how it was made (``estimate_how``)."""
+"""The estimate of steps 6 and 7 of ``auto``: a fill's RMSE from its validation errors,
+with estimate-only siblings, and how it was made (``estimate_how``)."""
 
 from __future__ import annotations
 

@@ -121,7 +121,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         used=[r for p in parts for r in p.used])
 
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
-    """``auto`` on one gap: the module's steps 1-7."""
+    """``auto`` on one gap: the package's steps 1-7 (its docstring)."""
     if gap.kind == "never":
         return _unfilled("the marker is never visible")
     cset = _candidate_set(st, gap)
