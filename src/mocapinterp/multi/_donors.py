@@ -53,14 +53,15 @@ def choose_donors(vis: np.ndarray, m: int, gs: int, ge: int, *, min_cover: float
 
 
 def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
-                   keep: float = 0.6, min_rows: int = 10, max_donors: int | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
+                   keep: float = 0.6, min_rows: int = 10, max_donors: int | None = None,
+                   dist: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Donors for a low-rank fill: the nearest markers first, as long as enough frames stay.
 
     Candidates are visible over the gap and its boundary samples. They are taken in
     order of their median distance to marker ``m``; one is skipped when it would leave
     fewer than ``keep`` of ``m``'s visible frames (and at least ``min_rows``) with every
-    chosen donor visible. Returns the donors and those training frames.
+    chosen donor visible. Returns the donors and those training frames. ``dist``, when
+    given, holds every marker's distance to ``m`` (:func:`marker_distances`).
     """
     n = vis.shape[0]
     cand, train = _gap_candidates(vis, m, gs, ge)
@@ -68,7 +69,7 @@ def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
     if not train.any() or idx.size == 0:
         return np.zeros(0, np.int64), np.zeros(n, bool)
     both = train[:, None] & vis[:, idx]
-    d = norm3(w[:, idx] - w[:, m][:, None])
+    d = norm3(w[:, idx] - w[:, m][:, None]) if dist is None else dist[:, idx]
     cnt = both.sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         dist = np.where(both, d, 0.0).sum(axis=0) / cnt  # mean distance where both visible
@@ -129,6 +130,21 @@ def _nearest_subset(w, m, gs, ge):
     a window of many markers is scanned once for the few that can be donors."""
     sub = np.take(w, nearest_candidates(w, m, gs, ge), axis=1)  # (faster than w[:, idx])
     return sub, ~missing3(sub), 0
+
+
+def marker_distances(w: np.ndarray, m: int) -> np.ndarray:
+    """Every marker's distance to marker ``m`` in each frame of a window (frames x
+    markers; NaN where either is missing): computed once, for the donor choices of one
+    fill (:func:`rigid_donors`, :func:`nearest_donors`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = np.zeros((2, 3, 3)); w[:, 1, 0] = 3.0; w[:, 2, 1] = 4.0
+    >>> marker_distances(w, 0).tolist()
+    [[0.0, 3.0, 4.0], [0.0, 3.0, 4.0]]
+    """
+    return norm3(w - w[:, m][:, None])
 
 
 def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
@@ -268,7 +284,7 @@ RIGID_MIN_SEEN = 3
 
 
 def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
-                 n_donors: int = 4) -> np.ndarray:
+                 n_donors: int = 4, dist: np.ndarray | None = None) -> np.ndarray:
     """The (up to ``n_donors``) donors whose distances to marker ``m`` vary least.
 
     Candidates are visible throughout the gap ``[gs, ge)`` and its boundary samples and in
@@ -276,12 +292,15 @@ def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
     to ``m`` is measured where both are visible (in at least RIGID_MIN_SEEN frames). When
     fewer than three candidates are seen in half of ``m``'s frames, every candidate seen
     with ``m`` in RIGID_MIN_SEEN frames is ranked instead (see there). Fewer than three:
-    an empty array.
+    an empty array. ``dist`` (frames x markers), when given, holds every marker's
+    distance to ``m`` (:func:`marker_distances`), shared with :func:`nearest_donors`.
     """
-    donors, _rows = choose_donors(vis, m, gs, ge, min_cover=0.0)
+    cand, train = _gap_candidates(vis, m, gs, ge)  # (choose_donors with min_cover 0)
+    donors = np.flatnonzero(cand) if train.any() else np.zeros(0, np.int64)
     both = vis[:, m][:, None] & vis[:, donors]
     both[gs:ge] = False
-    _mean, spread, cnt = distance_spread(w, m, donors, both)
+    d = norm3(w[:, donors] - w[:, m][:, None]) if dist is None else dist[:, donors]
+    _mean, spread, cnt = _spread(d, both)
     spread[cnt < RIGID_MIN_SEEN] = np.inf
     # (cnt counts the marker's frames outside the gap where the donor is seen too)
     half = np.isfinite(spread) & (cnt >= 0.5 * (vis[:, m].sum() - vis[gs:ge, m].sum()))

@@ -19,6 +19,7 @@ from ._common import (
     _pin,
 )
 from ._donors import (
+    marker_distances,
     nearest_donors,
     rigid_donors,
 )
@@ -155,7 +156,7 @@ LPCA_MIN_TRAIN_S = 0.25
 LPCA_LAG_S = 0.05
 
 
-def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
+def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,), dist=None):
     """lpca with one cluster, once per number of pca donors in ``donor_counts``: a list
     of (pinned reconstruction of the gap or None, reason or None). The cluster's frame
     is fitted once; the smaller donor sets are the first donors of the largest (the
@@ -169,7 +170,7 @@ def _lpca_cluster(w, vis, m, gs, ge, cluster, rate, donor_counts=(10,)):
     # choice, are the same in the cluster's frame)
     lvis = vis & cv[:, None]
     donors, _rows = nearest_donors(w, lvis, m, gs, ge, keep=0.6,
-                                   max_donors=max(donor_counts))
+                                   max_donors=max(donor_counts), dist=dist)
     keep = np.concatenate([[m], donors])
     # the cluster's rigid motion from the reference frame to every frame it is seen in
     t = np.flatnonzero(cv)
@@ -240,7 +241,8 @@ LPCA_DONORS_S = 1.0
 
 
 def _lpca_one(w, vis, m, gs, ge, rate):
-    ranked = rigid_donors(w, vis, m, gs, ge, LPCA_MAX)
+    dist = marker_distances(w, m)  # for both donor choices, and every cluster size
+    ranked = rigid_donors(w, vis, m, gs, ge, LPCA_MAX, dist=dist)
     if ranked.size < 3:
         return _no_cluster("lpca")
     fills, reason = [], None
@@ -250,7 +252,7 @@ def _lpca_one(w, vis, m, gs, ge, rate):
     else:
         sizes, counts = [min(4, ranked.size)], (10,)
     for k in sizes:
-        for fill, why in _lpca_cluster(w, vis, m, gs, ge, ranked[:k], rate, counts):
+        for fill, why in _lpca_cluster(w, vis, m, gs, ge, ranked[:k], rate, counts, dist):
             if fill is None:
                 reason = reason or why
             else:
