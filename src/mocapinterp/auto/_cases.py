@@ -57,6 +57,7 @@ def validation_starts(valid: np.ndarray, start: int, stop: int, k: int, *,
             return picked
     return _starts_within(*args, 0, n)
 
+
 def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
     """``validation_starts`` over the candidates inside frames ``[lo, hi)``, or None if
     the result could differ from a search of the whole trajectory."""
@@ -115,6 +116,7 @@ def _starts_within(valid, start, stop, k, length, margin, like, span, lo, hi):
         return None
     return np.array(picked, np.int64)
 
+
 def matched_margin(valid: np.ndarray, start: int, stop: int) -> int:
     """Valid samples a validation gap needs on each side: as many as the real gap
     ``[start, stop)`` has on its poorer side, from ``_MARGIN`` (3) up to ``MATCH_MARGIN``
@@ -135,6 +137,7 @@ def matched_margin(valid: np.ndarray, start: int, stop: int) -> int:
         return P._MARGIN
     before, after = side_run(valid, start, stop, P.MATCH_MARGIN)
     return int(min(max(min(before.size, after.size), P._MARGIN), max(P.MATCH_MARGIN, P._MARGIN)))
+
 
 def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, stop: int,
                     k: int, *, margin: int = P._MARGIN, truth: np.ndarray | None = None
@@ -176,6 +179,7 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
     idx = idx[computed[1:] == computed[0]]
     return idx[:k].astype(np.int64)
 
+
 def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     """A copy of the data around validation gap ``[sv, sv + L)`` with the real gap's pattern."""
     from ..multi._donors import window_bounds
@@ -195,6 +199,7 @@ def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     w[g0:g0 + length][miss_real] = np.nan
     w[g0:g0 + length, m] = np.nan
     return w, g0
+
 
 def _sibling_window(points, m, k, s, e, kind, rate):
     """Sibling ``k``'s validation case for marker ``m``'s gap ``[s, e)``: a copy of the
@@ -217,6 +222,7 @@ def _sibling_window(points, m, k, s, e, kind, rate):
     if P.SIB_MASK:
         w[missing3(w[:, m]), k] = np.nan
     return w, g0
+
 
 def _wide_case(points, miss_real, m, sv, length, rate, donors=False, fill=None):
     """Marker ``m`` around validation gap ``[sv, sv + length)``, that gap hidden, as wide
@@ -242,10 +248,12 @@ def _wide_case(points, miss_real, m, sv, length, rate, donors=False, fill=None):
         y[g0:g0 + length, int(np.flatnonzero(keep == fill[0])[0])] = fill[1]
     return y, GapSet(np.array([0]), np.array([g0]), np.array([g0 + length]), b - a)
 
+
 def _tried(name: str, length: int, rate: float) -> bool:
     """Whether the candidate ``name`` is tried on a gap of ``length`` frames (``LENGTHS``)."""
     lo, hi = P.LENGTHS.get(name, (None, None))
     return (lo is None or length >= lo * rate) and (hi is None or length < hi * rate)
+
 
 def _candidate_set(st: _Setting, gap: _Gap) -> list[str]:
     """The candidates tried on ``gap``: ``LENGTHS`` decides for an interior gap (unless
@@ -256,6 +264,7 @@ def _candidate_set(st: _Setting, gap: _Gap) -> list[str]:
     return [c for c in st.cands
             if (gap.kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
             and (st.explicit or gap.kind != "interior" or _tried(c, gap.length, st.rate))]
+
 
 def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
     """The gap's validation cases (steps 1-3 of the package's docstring), or why there are none."""

@@ -25,6 +25,7 @@ def _plausibility(st: _Setting, gap: _Gap, names: list[str], score: np.ndarray,
             bound[c_i] = _distance_bound(ref, np.mean(vals, axis=0))
     return bound
 
+
 def _distance_reference(points, valid_all, m, s, e, rate):
     """The gap's frames of the marker's (up to five) most rigid donors, and the mean and
     spread of the marker's distance to each where both are seen near the gap."""
@@ -44,6 +45,7 @@ def _distance_reference(points, valid_all, m, s, e, rate):
         return None
     return w[s - a:e - a][:, ranked[rigid]], mean[rigid], sd[rigid]
 
+
 def _distance_bound(ref, fill: np.ndarray) -> float:
     """A lower bound on a fill's RMSE from how far it moves the marker's distances to its
     rigid donors beyond their observed spread: a distance cannot change by more than the
@@ -53,6 +55,7 @@ def _distance_bound(ref, fill: np.ndarray) -> float:
     d = np.linalg.norm(fill[:, None, :] - donors, axis=2)
     excess = float(np.mean((d - mean) ** 2) - np.mean(sd**2))
     return float(np.sqrt(P.PLAUSIBLE_FACTOR**2 * max(excess, 0.0)))
+
 
 def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins: float) -> int:
     """Index of the chosen candidate: the first finite one in order of preference (the
@@ -70,10 +73,12 @@ def _select(score: np.ndarray, per_gap: list[np.ndarray], tolerance: float, wins
             best, best_score = c, score[c]
     return best
 
+
 def _weak(gap: _Gap, cs: _Cases) -> bool:
     """Weak evidence: fewer than WEAK_BELOW cases of the real gap's length (the marker's
     own same-length gaps and the siblings)."""
     return (cs.n_own if cs.vlen == gap.length else 0) + len(cs.sib) < P.WEAK_BELOW
+
 
 def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarray,
                     vlen: int, rate: float) -> float:
@@ -93,6 +98,7 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
         v[sv - a:sv - a + vlen] = False
         least = min(least, int(v.sum()))
     return least / max(real, 1)
+
 
 def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
             per_gap: list[np.ndarray]) -> tuple[int, bool]:
@@ -118,6 +124,7 @@ def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
         return _select(score, per_gap, P.WEAK_TOL, 1.0), False
     return _select(score, per_gap, st.tolerance, st.wins), False
 
+
 def used_parts(used: str) -> list[str]:
     """The methods behind a ``used`` name: one method, the average of two (``"a+b"``) or a
     blend (``"blend:a+b+c"``).
@@ -128,6 +135,7 @@ def used_parts(used: str) -> list[str]:
     (['lpca'], ['gcv', 'xpred'], ['xpred', 'lpred', 'gcv'])
     """
     return used.removeprefix(P.BLEND_PREFIX).split("+")
+
 
 def blend_weights(score: np.ndarray, power: float = P.BLEND_POWER,
                   least: float = P.BLEND_MIN) -> np.ndarray:
@@ -157,13 +165,16 @@ def blend_weights(score: np.ndarray, power: float = P.BLEND_POWER,
         w[w < least] = 0.0
     return w / w.sum()
 
+
 def _blended(length: int, rate: float) -> bool:
     """Whether a gap of ``length`` frames is in the blends' range (``BLEND``)."""
     return P.BLEND and round(P.BLEND_FROM_S * rate) <= length < round(P.BLEND_BELOW_S * rate)
 
+
 def _mix(weights, fills: list[np.ndarray]) -> np.ndarray:
     """The blend of ``fills`` with ``weights``."""
     return sum(wt * f for wt, f in zip(weights, fills, strict=True))
+
 
 def _blend(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, score: np.ndarray):
     """A short gap's blend of its validated candidates (``BLEND``): (names, weights, the
@@ -186,6 +197,7 @@ def _blend(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, score: np.ndar
             return ([val.cset[c] for c in members], w[members],
                     [fills[c] for c in members])
         sc[failed] = np.inf  # without those that cannot fill the real gap
+
 
 def _blend_case_errors(val: _Validation, cs: _Cases, length: int, parts: list[str],
                        weights: np.ndarray) -> np.ndarray:

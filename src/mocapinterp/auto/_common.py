@@ -28,12 +28,14 @@ class _Setting:
     wins: float
     siblings: int
 
+
 @dataclass(frozen=True)
 class _Gap(Gap):
     """One real gap (:class:`~mocapinterp.gaps.Gap`), with ``one``: it as a GapSet, as
     the fillers take it."""
 
     one: GapSet
+
 
 @dataclass(frozen=True)
 class _Cases:
@@ -47,6 +49,7 @@ class _Cases:
     sib: np.ndarray
     cases: list
     n_own: int
+
 
 @dataclass
 class _Validation:
@@ -63,12 +66,15 @@ class _Validation:
     real: dict = field(default_factory=dict)
     fails: list = field(default_factory=list)
 
+
 #: one gap's outcome: (fill or None, reason or None, estimate, how it was estimated,
 #: the method used)
 _Outcome = tuple
 
+
 def _unfilled(reason: str) -> _Outcome:
     return None, reason, np.nan, None, None
+
 
 def _real_fill(func, points, one, rate, labels):
     r = func(points, one, rate=rate, labels=labels)
@@ -76,6 +82,7 @@ def _real_fill(func, points, one, rate, labels):
     if r.reasons[0] is None and np.isfinite(v).all():
         return v, None
     return None, r.reasons[0] or "not finite"
+
 
 def _real_fills(parts, cache, funcs, points, one, rate, labels, fails):
     """The real gap filled by each method in ``parts`` (kept in ``cache``); None if any
@@ -87,6 +94,7 @@ def _real_fills(parts, cache, funcs, points, one, rate, labels, fails):
                 fails.append(f"{p_}: {why}")
     vals = [cache[p_] for p_ in parts]
     return None if any(v is None for v in vals) else vals
+
 
 def _echo(err: float, truth: np.ndarray) -> bool:
     """Whether a sibling case's error ``err`` is an echo of its hidden ``truth`` (see
@@ -100,6 +108,7 @@ def _echo(err: float, truth: np.ndarray) -> bool:
     (True, False)
     """
     return bool(P.ECHO_REL) and err <= P.ECHO_REL * _rmse(truth, truth.mean(axis=0))
+
 
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((x - y) ** 2, axis=1))))

@@ -50,6 +50,7 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
                 extra.append(err_k)
     return extra, n_echo
 
+
 def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str,
               e_val: np.ndarray, fill: np.ndarray, prior: bool,
               only: np.ndarray | None = None,
@@ -136,6 +137,7 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
             f"{p_} {wt:.2f}" for p_, wt in zip(choice.split("+"), weights, strict=True)))
     return est, (f"validation: {' and '.join(parts_how)}, {P.ESTIMATOR} x {P.CALIBRATION}"
                  f"{note}")
+
 
 def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -> float:
     """RMS distance from ``fill`` to the nearest fill of the real gap by one of the

@@ -28,11 +28,14 @@ def _funcs() -> dict:
     out.update({k: v[0] for k, v in MULTI_METHODS.items()})
     return out
 
+
 _SHARED: dict = {}
+
 
 #: set in a pool worker process (``_blas.init_worker``: batch, evaluate): ``fill_auto``
 #: then stays in it by default
 IN_WORKER = False
+
 
 def _serial_one_thread(points, gaps, kw, progress=None) -> FillerResult:
     """``_fill_auto_serial`` with one BLAS thread (``_blas.one_blas_thread``), in a worker
@@ -42,10 +45,12 @@ def _serial_one_thread(points, gaps, kw, progress=None) -> FillerResult:
     with one_blas_thread():
         return _fill_auto_serial(points, gaps, progress=progress, **kw)
 
+
 def _chunk(args):
     lo, hi = args
     d = _SHARED
     return _serial_one_thread(d["points"], d["gaps"].select(np.arange(lo, hi)), d["kw"])
+
 
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
               labels: list[str] | None = None, candidates: tuple[str, ...] | None = None,
@@ -120,6 +125,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         estimate_how=[r for p in parts for r in p.estimate_how],
         used=[r for p in parts for r in p.used])
 
+
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     """``auto`` on one gap: the package's steps 1-7 (its docstring)."""
     if gap.kind == "never":
@@ -189,6 +195,7 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     # the validation errors themselves (the plausibility bound is for choosing)
     est, how = _estimate(st, gap, cs, val, names[best], raw[best], fill, prior, only)
     return fill, None, est, how, names[best]
+
 
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                       candidates, n_validation: int, tolerance: float, wins: float,

@@ -38,6 +38,7 @@ def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool,
         keep &= mean <= blend_race * mean[lead]
     return keep
 
+
 def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validation:
     """Every candidate on every validation case, with racing (step 4)."""
     multi = set(MULTI_METHODS)
@@ -97,6 +98,7 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
         val.fills.append(row)
     val.errs[:n_own] = val.errs[:n_own] * grow[None, :]
     return val
+
 
 def _scores(val: _Validation, cs: _Cases, length: int):
     """The choices' names, per-case errors and scores (mean validation error): every
