@@ -10,6 +10,11 @@
    corpus (``MOCAPINTERP_CORPUS``, default ``../shared/data/c3d``), skipped when absent,
    with ``--eval-jobs`` processes (default 0: one per core, as the command line).
 
+The machine's speed varies by up to 3x between windows of the day, so the script also
+times, before and after, a fixed mix of the small numpy and LAPACK steps ``auto`` is made
+of (``machine_reference``, CPU seconds of one process with one BLAS thread): a slow
+window shows there, and runs in different windows compare by their ratio to it.
+
 Run: ``python benchmarks/bench_auto.py [--markers 100 --frames 20000] [--per-length 30]
 [--skip-evaluate] [--eval-jobs N]``. Prints wall-clock times.
 """
@@ -33,6 +38,35 @@ GAIT = ["Eb015pi", "pyCGM2_lower_limb_CGM24_Walking01", "BTS", "Walking_Hybrid_1
         "codamotion_gaitwands_19970212", "newwalk", "Qualisys"]
 
 
+def machine_reference(reps: int = 400, seed: int = 0) -> float:
+    """CPU seconds for a fixed mix of the small-array steps ``auto`` spends its time in
+    (Gram matrices and solves of ~40 unknowns, a 33 x 33 eigendecomposition, einsum
+    norms, np.take, partition, cumsum), in this process with one BLAS thread: about
+    0.26 s on the project machine in a fast window (2026-12-22)."""
+    from mocapinterp._blas import one_blas_thread
+
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(900, 37))
+    s = a.T @ a
+    b = rng.normal(size=(900, 5))
+    w = rng.normal(size=(120, 25, 3))
+    idx = rng.integers(0, 120, size=(300, 5))
+    with one_blas_thread():
+        t0 = time.process_time()
+        for _ in range(reps):
+            g = (a * 1.01).T @ a
+            np.linalg.eigh(s[:33, :33])
+            np.linalg.solve(g + np.eye(37), a.T @ b)
+            np.linalg.inv(g + np.eye(37))
+            np.einsum("ij,ij->i", a, a)
+            np.sqrt(np.einsum("...k,...k->...", w, w))
+            np.take(w, idx, axis=0)
+            np.partition(a[:, 0], 450)
+            np.cumsum(a, axis=0)
+            np.concatenate([a, a], axis=1)
+        return time.process_time() - t0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--markers", type=int, default=100)
@@ -48,6 +82,8 @@ def main(argv=None) -> int:
     interior = gaps.select(gaps.kind == "interior")
     print(f"trial {a.markers} x {a.frames}: {len(gaps)} gaps, {len(interior)} interior, "
           f"{int(interior.length.sum())} missing samples")
+    ref0 = machine_reference()
+    print(f"machine reference (a fixed mix of auto's small steps, 1 process): {ref0:.3f} s")
     runs = [("auto, 2 processes", 2)] + ([] if a.skip_serial else [("auto, 1 process", 1)])
     for name, jobs in runs:
         t0 = time.perf_counter()
@@ -58,7 +94,8 @@ def main(argv=None) -> int:
         for u in res.used:
             used[u] = used.get(u, 0) + 1
         top = ", ".join(f"{k}: {v}" for k, v in sorted(used.items(), key=lambda kv: -kv[1])[:6])
-        print(f"{name}: {dt:.1f} s ({1000 * dt / max(len(interior), 1):.1f} ms/gap), "
+        print(f"{name}: {dt:.1f} s ({1000 * dt / max(len(interior), 1):.1f} ms/gap, "
+              f"{dt / ref0:.0f} x the machine reference), "
               f"{filled}/{len(interior)} filled; chosen {top}")
     try:
         import mocapinterp
@@ -68,6 +105,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         mocapinterp.fill(trial, method="auto")
         print(f"mocapinterp.fill(trial, 'auto'): {time.perf_counter() - t0:.1f} s")
+        print(f"machine reference after: {machine_reference():.3f} s")
     except (AttributeError, TypeError, ImportError) as exc:
         print(f"mocapinterp.fill(trial, 'auto') not timed: {exc}")
 
