@@ -11,7 +11,7 @@ from ..gaps import GapSet, missing3
 from ..interp._single import linpred_bounds, side_run
 from ..multi import MULTI_METHODS
 from ..multi._common import INTERIOR_ONLY
-from ..multi._donors import computed_points, nearest_candidates
+from ..multi._donors import computed_points, nearest_candidates, window_bounds
 from . import _params as P
 from ._common import _Cases, _Gap, _Setting
 
@@ -182,8 +182,6 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
 
 def _validation_window(points, miss_real, m, s, e, sv, kind, rate):
     """A copy of the data around validation gap ``[sv, sv + L)`` with the real gap's pattern."""
-    from ..multi._donors import window_bounds
-
     n = points.shape[0]
     length = e - s
     a, b = window_bounds(n, sv, sv + length, rate)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..multi._donors import distance_spread, rigid_donors, window_bounds
 from . import _params as P
 from ._common import _Cases, _Gap, _real_fills, _rmse, _Setting, _Validation
 
@@ -29,8 +30,6 @@ def _plausibility(st: _Setting, gap: _Gap, names: list[str], score: np.ndarray,
 def _distance_reference(points, valid_all, m, s, e, rate):
     """The gap's frames of the marker's (up to five) most rigid donors, and the mean and
     spread of the marker's distance to each where both are seen near the gap."""
-    from ..multi._donors import distance_spread, rigid_donors, window_bounds
-
     n = points.shape[0]
     a, b = window_bounds(n, s, e, rate)
     w, vis = points[a:b], valid_all[a:b]
@@ -85,8 +84,6 @@ def _training_share(valid_m: np.ndarray, start: int, stop: int, starts: np.ndarr
     """How much of the marker a multi-marker fill could learn from around the least
     favoured validation gap, as a share of what it has around the real gap ``[start,
     stop)``: visible frames of the marker in each gap's window (``window_bounds``)."""
-    from ..multi._donors import window_bounds
-
     n = valid_m.size
     a, b = window_bounds(n, start, stop, rate)
     real = int(valid_m[a:b].sum())
