@@ -13,7 +13,8 @@
 The machine's speed varies by up to 3x between windows of the day, so the script also
 times, before and after, a fixed mix of the small numpy and LAPACK steps ``auto`` is made
 of (``machine_reference``, CPU seconds of one process with one BLAS thread): a slow
-window shows there, and runs in different windows compare by their ratio to it.
+window shows there. It is a rough guide, not a yardstick: two runs on the same code gave
+212 and 161 times the reference taken before them, as the window changed during the run.
 
 Run: ``python benchmarks/bench_auto.py [--markers 100 --frames 20000] [--per-length 30]
 [--skip-evaluate] [--eval-jobs N]``. Prints wall-clock times.
