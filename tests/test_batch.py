@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -100,3 +101,28 @@ def test_batch_summary_names_each_trials_worst_estimate(tmp_path, sample_path):
     report = json.loads((out / "a.report.json").read_text())
     est = [r["estimated_rmse"] for r in report if r["filled"]]
     assert est and float(row["worst_estimate_mm"]) == pytest.approx(max(est), rel=1e-2)
+
+
+@pytest.mark.parametrize(("files", "expected"), [
+    # cgroup v2: cpu.max is "quota period" or "max period"
+    ({"cpu.max": "200000 100000\n"}, 2),
+    ({"cpu.max": "150000 100000\n"}, 2),  # 1.5 cores of time: rounded up
+    ({"cpu.max": "50000 100000\n"}, 1),
+    ({"cpu.max": "max 100000\n"}, None),
+    # cgroup v1: quota and period in two files, -1 for none
+    ({"cpu/cpu.cfs_quota_us": "300000\n", "cpu/cpu.cfs_period_us": "100000\n"}, 3),
+    ({"cpu/cpu.cfs_quota_us": "-1\n", "cpu/cpu.cfs_period_us": "100000\n"}, None),
+    ({"cpu.max": "garbage\n"}, None),
+    ({}, None),
+])
+def test_a_containers_cpu_quota_bounds_one_process_per_core(tmp_path, files, expected):
+    """``jobs=0`` means one process per core the process may use: no more than its
+    container's CPU quota (os.cpu_count() sees the host's CPUs)."""
+    from mocapinterp import _blas
+
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    assert _blas._cgroup_quota(str(tmp_path)) == expected
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert _blas.cores(str(tmp_path)) == (min(allowed, expected) if expected else allowed)

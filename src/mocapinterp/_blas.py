@@ -30,12 +30,53 @@ def one_blas_thread():
 
 
 def workers(jobs: int) -> int:
-    """How many processes ``jobs`` asks for: 0 means one per core.
+    """How many processes ``jobs`` asks for: 0 means one per core (:func:`cores`).
 
     >>> workers(3)
     3
     """
-    return jobs or os.cpu_count() or 1
+    return jobs or cores()
+
+
+def cores(root: str = "/sys/fs/cgroup") -> int:
+    """The cores this process may use: the CPUs it is allowed to run on (its affinity),
+    and no more than its container's CPU quota (cgroup v2 ``cpu.max``, v1
+    ``cpu.cfs_quota_us`` / ``cpu.cfs_period_us``), rounded up. ``os.cpu_count()`` sees
+    the host's CPUs: in a container limited to 2 cores on a 64-core host, one process per
+    CPU would be 64 processes on 2 cores.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "cpu.max").write_text("150000 100000")  # 1.5 cores of time a period
+    >>> cores(str(d)) <= 2
+    True
+    """
+    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    quota = _cgroup_quota(root)
+    return max(1, min(n or 1, quota) if quota else (n or 1))
+
+
+def _cgroup_quota(root: str) -> int | None:
+    """The container's CPU quota in whole cores (rounded up), or None without one."""
+    import math
+
+    for path, period_path in ((f"{root}/cpu.max", None),
+                              (f"{root}/cpu/cpu.cfs_quota_us", f"{root}/cpu/cpu.cfs_period_us")):
+        try:
+            with open(path) as fh:
+                fields = fh.read().split()
+            if period_path is not None:
+                with open(period_path) as fh:
+                    fields = fields[:1] + fh.read().split()[:1]
+            quota, period = fields[0], float(fields[1])
+            if quota in ("max", "-1") or float(quota) <= 0 or period <= 0:
+                return None
+            return max(1, math.ceil(float(quota) / period))
+        except (OSError, ValueError, IndexError):
+            continue
+    return None
 
 
 _LIMITS: list = []
