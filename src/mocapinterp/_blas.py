@@ -53,9 +53,10 @@ def cores(root: str = "/sys/fs/cgroup") -> int:
     >>> cores(str(d)) <= 2
     True
     """
-    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    quota = _cgroup_quota(root)
-    return max(1, min(n or 1, quota) if quota else (n or 1))
+    n = (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+         else os.cpu_count()) or 1
+    quota = _cgroup_quota(root)  # whole cores, at least 1, or None
+    return min(n, quota) if quota else n
 
 
 def _cgroup_quota(root: str) -> int | None:

@@ -69,7 +69,7 @@ def nearest_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int, *,
     if not train.any() or idx.size == 0:
         return np.zeros(0, np.int64), np.zeros(n, bool)
     both = train[:, None] & vis[:, idx]
-    d = norm3(w[:, idx] - w[:, m][:, None]) if dist is None else dist[:, idx]
+    d = _distances_to(w, m, idx, dist)
     cnt = both.sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         dist = np.where(both, d, 0.0).sum(axis=0) / cnt  # mean distance where both visible
@@ -147,6 +147,13 @@ def marker_distances(w: np.ndarray, m: int) -> np.ndarray:
     return norm3(w - w[:, m][:, None])
 
 
+def _distances_to(w: np.ndarray, m: int, idx: np.ndarray, dist: np.ndarray | None
+                  ) -> np.ndarray:
+    """Markers ``idx``' distances to marker ``m`` per frame: from ``dist``
+    (:func:`marker_distances`) when it is given, else computed for them alone."""
+    return norm3(w[:, idx] - w[:, m][:, None]) if dist is None else dist[:, idx]
+
+
 def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mean and standard deviation of marker ``m``'s distance to each marker in ``idx``.
@@ -162,7 +169,7 @@ def distance_spread(w: np.ndarray, m: int, idx: np.ndarray, both: np.ndarray
     >>> float(mean[0]), round(float(sd[0]), 4), int(cnt[0])
     (2.0, 0.8165, 3)
     """
-    return _spread(norm3(w[:, idx] - w[:, m][:, None]), both)
+    return _spread(_distances_to(w, m, idx, None), both)
 
 
 def _spread(dist: np.ndarray, both: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -299,7 +306,7 @@ def rigid_donors(w: np.ndarray, vis: np.ndarray, m: int, gs: int, ge: int,
     donors = np.flatnonzero(cand) if train.any() else np.zeros(0, np.int64)
     both = vis[:, m][:, None] & vis[:, donors]
     both[gs:ge] = False
-    d = norm3(w[:, donors] - w[:, m][:, None]) if dist is None else dist[:, donors]
+    d = _distances_to(w, m, donors, dist)
     _mean, spread, cnt = _spread(d, both)
     spread[cnt < RIGID_MIN_SEEN] = np.inf
     # (cnt counts the marker's frames outside the gap where the donor is seen too)
