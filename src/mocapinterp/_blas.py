@@ -48,9 +48,9 @@ def cores(root: str = "/sys/fs/cgroup") -> int:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> _ = (d / "cpu.max").write_text("150000 100000")  # 1.5 cores of time a period
-    >>> cores(str(d)) <= 2
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     _ = (pathlib.Path(d) / "cpu.max").write_text("150000 100000")  # 1.5 cores a period
+    ...     cores(d) <= 2
     True
     """
     n = (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")

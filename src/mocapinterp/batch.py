@@ -126,8 +126,9 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     --------
     >>> import mocapinterp, tempfile
     >>> from pathlib import Path
-    >>> d = Path(tempfile.mkdtemp())
-    >>> rows = run_batch("fill", [mocapinterp.sample_path()], d, {"method": "cr"}, jobs=1)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     rows = run_batch("fill", [mocapinterp.sample_path()], Path(d), {"method": "cr"},
+    ...                      jobs=1)
     >>> rows[0]["status"], rows[0]["filled_gaps"]
     ('ok', 1)
     """

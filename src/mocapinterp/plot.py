@@ -80,8 +80,8 @@ def plot_trajectories(trajectories: Sequence[np.ndarray], names: Sequence[str],
     >>> import tempfile, os
     >>> t = np.linspace(0, 6, 50)
     >>> a = np.stack([t, np.sin(t), 0 * t], axis=1)
-    >>> p = plot_trajectories([a, a], ["a", "b"], os.path.join(tempfile.mkdtemp(), "f.png"))
-    >>> p.exists()
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     plot_trajectories([a, a], ["a", "b"], os.path.join(d, "f.png")).exists()
     True
     """
     if projection not in ("3d", "xy"):
@@ -156,7 +156,8 @@ def plot_error_curves(counts: np.ndarray, errors: Mapping[str, np.ndarray],
     --------
     >>> import tempfile, os
     >>> n = np.arange(50, 60)
-    >>> plot_error_curves(n, {"bp": 1e4 / n}, os.path.join(tempfile.mkdtemp(), "e.png")).exists()
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     plot_error_curves(n, {"bp": 1e4 / n}, os.path.join(d, "e.png")).exists()
     True
     """
     plt = _pyplot()
@@ -210,8 +211,9 @@ def plot_gaps(trial, path: str | os.PathLike, trial_after=None,
     >>> import tempfile, os
     >>> from mocapinterp import Trial
     >>> p = np.ones((30, 2, 3)); p[5:9, 1] = np.nan
-    >>> plot_gaps(Trial(p, np.ones((30, 2)), ["A", "B"], rate=10.0),
-    ...           os.path.join(tempfile.mkdtemp(), "gaps.png")).exists()
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     plot_gaps(Trial(p, np.ones((30, 2)), ["A", "B"], rate=10.0),
+    ...               os.path.join(d, "gaps.png")).exists()
     True
     """
     from ._validate import check_labels
@@ -335,7 +337,8 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
     >>> a = Trial(np.where((t > 5) & (t < 9), np.nan, 1)[:, None, None] * p,
     ...           np.ones((20, 1)), ["M"], rate=10.0)
     >>> b = Trial(p, np.ones((20, 1)), ["M"], rate=10.0)
-    >>> plot_fill(a, b, ["M"], os.path.join(tempfile.mkdtemp(), "fill.png")).exists()
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     plot_fill(a, b, ["M"], os.path.join(d, "fill.png")).exists()
     True
     """
     if isinstance(marker_labels, str):

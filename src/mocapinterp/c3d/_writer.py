@@ -567,9 +567,9 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
     --------
     >>> import mocapinterp, tempfile, os
     >>> t = mocapinterp.read(mocapinterp.sample_path())
-    >>> out = os.path.join(tempfile.mkdtemp(), "copy.c3d")
-    >>> mocapinterp.write(t, out)
-    >>> mocapinterp.read(out).points.shape
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     mocapinterp.write(t, os.path.join(d, "copy.c3d"))
+    ...     mocapinterp.read(os.path.join(d, "copy.c3d")).points.shape
     (450, 26, 3)
     """
     try:
