@@ -339,29 +339,74 @@ def test_distance_bound_is_a_lower_bound(shift, low, high):
     assert low <= b <= high
 
 
-@pytest.mark.parametrize("length", [5, 20])  # 0.05 s (EST_SIBLINGS_S) and 0.2 s
-def test_siblings_inform_the_estimate_but_not_the_choice(monkeypatch, length):
+@pytest.mark.parametrize("length", [1, 4, 5, 20])  # 0.01-0.2 s at 100 Hz
+def test_short_gaps_are_chosen_on_siblings_too(monkeypatch, length):
+    """Every gap's candidates are validated on its siblings as well (``SIBLINGS_S`` 0):
+    the fillers run on the siblings' cases, and the estimate names them."""
     truth = cluster()
     rng = np.random.default_rng(4)
     p = truth + rng.normal(scale=0.5, size=truth.shape)
-    p[150:150 + length, 1] = np.nan  # short: chosen on the marker's own cases
+    p[150:150 + length, 1] = np.nan
+    funcs = _run._funcs()
+    seen = set()
+
+    def spy(points, gaps, **kw):
+        seen.add(int(gaps.marker[0]))
+        return funcs["gcv"](points, gaps, **kw)
+
+    monkeypatch.setattr(_run, "_funcs", lambda: {**funcs, "gcv": spy})
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert seen - {1}  # a sibling's case, filled by a candidate
+    assert "3 nearest markers hidden over the same frames" in res.estimate_how[0]
+    assert "(estimate only)" not in res.estimate_how[0]
+    assert np.isfinite(res.estimate[0]) and res.estimate[0] > 0
+
+
+@pytest.mark.parametrize(("length", "only_estimate"), [(4, False), (5, True), (20, True)])
+def test_siblings_s_keeps_short_choices_on_the_marker_s_own_cases(monkeypatch, length,
+                                                                  only_estimate):
+    """With ``SIBLINGS_S`` 0.5 (before the twenty-first session) a short gap is chosen on
+    the marker's own cases; from ``EST_SIBLINGS_S`` (0.05 s) the siblings inform the
+    estimate only, and the fill is the same without them."""
+    monkeypatch.setattr(_params, "SIBLINGS_S", 0.5)
+    truth = cluster()
+    rng = np.random.default_rng(4)
+    p = truth + rng.normal(scale=0.5, size=truth.shape)
+    p[150:150 + length, 1] = np.nan
     with_sib = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     monkeypatch.setattr(_params, "EST_SIBLINGS", 0)
     without = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
     assert with_sib.used == without.used
     np.testing.assert_array_equal(with_sib.values, without.values)
-    assert "(estimate only)" in with_sib.estimate_how[0]
+    assert ("(estimate only)" in with_sib.estimate_how[0]) == only_estimate
     assert "nearest markers" not in without.estimate_how[0]
-    assert np.isfinite(with_sib.estimate[0]) and with_sib.estimate[0] > 0
 
 
-def test_no_estimate_siblings_below_est_siblings_s():
+def test_a_blend_hears_its_siblings_with_the_marker_filled(monkeypatch):
+    """``BLEND_EST_FILLED``: a blend's estimate takes its siblings with the marker as
+    the blend filled it; the fill itself is the same either way."""
     truth = cluster()
     rng = np.random.default_rng(4)
     p = truth + rng.normal(scale=0.5, size=truth.shape)
-    p[150:154, 1] = np.nan  # 0.04 s at 100 Hz: below EST_SIBLINGS_S
-    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
-    assert "nearest markers" not in res.estimate_how[0]
+    p[150:170, 1] = np.nan  # 0.2 s: blended
+    calls = []
+    real = _estimates._sibling_estimates
+
+    def spy(st, gap, cs, choice, fill, weights=None):
+        calls.append(weights is not None)
+        return real(st, gap, cs, choice, fill, weights)
+
+    monkeypatch.setattr(_estimates, "_sibling_estimates", spy)
+    filled = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert filled.used[0].startswith(A.BLEND_PREFIX)
+    assert "3 in the estimate with the marker as filled" in filled.estimate_how[0]
+    assert calls == [True]  # the blend's own weights fill the siblings
+    monkeypatch.setattr(_params, "BLEND_EST_FILLED", False)
+    hidden = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert hidden.used == filled.used
+    np.testing.assert_array_equal(hidden.values, filled.values)
+    assert "with the marker as filled" not in hidden.estimate_how[0]
+    assert calls == [True]  # no estimate-only siblings: the choice's own cases
 
 
 def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
@@ -483,9 +528,11 @@ def test_xpred_is_validated_with_its_donors_as_wide_as_it_learns_and_not_for_lon
     assert {n for n, _ in calls} == {6, 15}
     # the cases have the marker's possible donors (here the four markers; a sibling's
     # case of the choice lacks the gap's marker, missing there) and are as wide as
-    # xpred learns from: 2 s on each side at 100 Hz, within the trial
+    # xpred learns from: 2 s on each side at 100 Hz, within the trial. Five own cases
+    # a gap, and the real fills, have all four
     assert all(shape[1] >= 3 for _, shape in calls)
-    assert sum(shape[1] == 4 for _, shape in calls) >= 12
+    assert sum(shape[1] == 4 for _, shape in calls) >= 10
+    assert sum(shape[1] == 3 for _, shape in calls) >= 2  # the siblings' cases
     assert min(shape[0] for _, shape in calls) >= 2 * 200 - 100
     np.testing.assert_allclose(res.values[:6], truth[500:506, 0], atol=1e-3)
 
@@ -743,3 +790,30 @@ def test_racing_for_a_blend_drops_what_it_would_leave_out(errs, blend_race, expe
     e = np.array(errs)
     keep = _validation._race(e, np.ones(e.shape[1]), e.shape[0], False, blend_race)
     assert keep.tolist() == expected
+
+
+def test_sibling_cases_no_candidate_could_fill_are_left_out():
+    """Four markers on one straight line: the siblings' cases (two markers hidden) leave
+    the candidate racing kept without a cluster; those cases say nothing of which is
+    better, so the choice is made on the marker's own cases instead of none."""
+    t = np.linspace(0, 4, 200)[:, None]
+    p = np.stack([np.hstack([t, 0 * t, 0 * t]) + [i, 0, 0] for i in range(4)], 1)
+    p[100:110, 0] = np.nan
+    res = A.fill_auto(p, find_gaps(p), rate=50, jobs=1)
+    assert res.reasons == [None]
+    np.testing.assert_allclose(res.values[:, 0], t[100:110, 0], atol=1e-9)
+
+
+def test_without_unfilled_siblings_keeps_own_cases_and_filled_siblings():
+    inf = np.inf
+    errs = np.array([[inf, inf], [1.0, 2.0], [inf, 3.0], [inf, inf]])
+    fills = [["a0", "b0"], ["a1", "b1"], ["a2", "b2"], ["a3", "b3"]]
+    val = _validation._Validation(["a", "b"], errs, np.zeros((4, 2), bool), fills,
+                                  ["t0", "t1", "t2", "t3"], np.ones(2))
+    cs = _validation._Cases(np.zeros((2, 3), bool), np.array([10, 20]), 2,
+                            np.array([7, 8]), ["c0", "c1", "c2", "c3"], 2)
+    v2, cs2 = _validation._without_unfilled_siblings(val, cs)
+    assert cs2.cases == ["c0", "c1", "c2"] and cs2.sib.tolist() == [7]
+    assert cs2.n_own == 2 and v2.truths == ["t0", "t1", "t2"]
+    np.testing.assert_array_equal(v2.errs, errs[:3])
+    assert v2.fills == fills[:3]

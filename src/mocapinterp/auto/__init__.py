@@ -14,14 +14,15 @@ For each gap of length ``L`` of marker ``m``:
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
    or trailing real gap is validated on a leading or trailing validation gap (the data
    is cut at its start or end).
-3. *Siblings* (for gaps of ``SIBLINGS_S``, 0.5 s, or more, and whenever the marker's
-   own validation gaps are fewer than three or shorter than ``L``): up to three other
-   markers, the nearest to ``m`` at the gap's ends and visible over the gap, are hidden
-   over the real gap's own frames. These cases have exactly the real gap's window,
-   training frames and missing markers, which same-marker gaps elsewhere in a short
-   trial do not. For gaps of 0.5 s or more each candidate's sibling cases have the
-   marker itself filled by that candidate's fill of the real gap, as the real fill has
-   the sibling (its nearest neighbour) as a donor. A measured marker is only validated
+3. *Siblings* (for every gap since the twenty-first session: ``SIBLINGS_S`` 0; before,
+   from 0.5 s and wherever the marker's own validation gaps were fewer than three or
+   shorter than ``L``): up to three other markers, the nearest to ``m`` at the gap's
+   ends and visible over the gap, are hidden over the real gap's own frames. These
+   cases have exactly the real gap's window, training frames and missing markers, and
+   the same moment of the movement, which same-marker gaps elsewhere do not. For gaps
+   of 0.5 s or more each candidate's sibling cases have the marker itself filled by
+   that candidate's fill of the real gap, as the real fill has the sibling (its
+   nearest neighbour) as a donor. A measured marker is only validated
    on measured siblings: points that are exactly rigid with two or more others
    (segment axes, joint centres stored as points) are skipped.
 4. Every candidate method fills every validation case (*racing*: after two cases only
@@ -63,7 +64,8 @@ For each gap of length ``L`` of marker ``m``:
    carries that noise into the fill. ``used`` names the parts, heaviest first
    (``"blend:xpred+lpca+gcv"``; see ``used_parts``), ``estimate_how`` their weights;
    the estimate is the median of the blend's own validation errors, each case's blend
-   weighted by the other cases' errors.
+   weighted by the other cases' errors, over the marker's own cases and its siblings
+   filled again with the marker as the blend has it (``BLEND_EST_FILLED``).
 
 When there is no room for a same-length validation gap, shorter ones are tried, and
 their errors are scaled up to the real length by how each kind of method's error

@@ -73,6 +73,13 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
                     "estimate is the best other method's error on them, and may be far off"
                     if e_val.size else "; every case gave the choice its sibling's own "
                     "truth back: no estimate")
+    # a blend's siblings count in its estimate with the marker filled (BLEND_EST_FILLED):
+    # the estimate-only cases below take the place of the choice's sibling cases
+    filled_est = bool(P.BLEND_EST_FILLED and weights is not None and len(cs.sib))
+    e_all = e_val[~drop] if drop.any() else e_val  # (where those give nothing)
+    if filled_est:
+        drop = drop.copy()
+        drop[cs.n_own:] = True
     n_foreign = 0
     if only is not None:
         n_foreign = int((~only & ~drop).sum())
@@ -80,15 +87,18 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     if drop.any():
         e_val = e_val[~drop]
     n_est_sib = 0
-    if (P.EST_SIBLINGS and len(cs.sib) == 0 and st.siblings
+    if (P.EST_SIBLINGS and (len(cs.sib) == 0 or filled_est) and st.siblings
             and length >= round(P.EST_SIBLINGS_S * st.rate)):
-        # the choice was made on the marker's own cases; the estimate also hears from
-        # siblings hidden over the real gap's frames (filled by the choice only)
+        # the choice was made on the marker's own cases (or is a blend); the estimate
+        # also hears from siblings hidden over the real gap's frames, filled by the
+        # choice only, with the marker as its fill has it
         extra, echoes = _sibling_estimates(st, gap, cs, choice, fill, weights)
         n_echo += echoes
         if extra:
             e_val = np.concatenate([e_val, extra])
             n_est_sib = len(extra)
+        elif filled_est:  # none to hear: the choice's own sibling cases after all
+            e_val, filled_est = e_all, False
     est = P.CALIBRATION * P._ESTIMATORS[P.ESTIMATOR](e_val) if e_val.size else float("nan")
     note = "" if cs.vlen == length else (f" (only {cs.vlen}-frame gaps fit; scaled to the "
                                          "gap's length: uncertain)")
@@ -128,7 +138,9 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
         parts_how.append(f"{cs.n_own} hidden {cs.vlen}-frame gaps of this marker within "
                          f"{int(np.max(np.abs(cs.starts - s)))} frames")
     if len(cs.sib):
-        parts_how.append(f"{len(cs.sib)} nearest markers hidden over the same frames")
+        parts_how.append(f"{len(cs.sib)} nearest markers hidden over the same frames"
+                         + (f" ({n_est_sib} in the estimate with the marker as filled)"
+                            if filled_est and n_est_sib else ""))
     elif n_est_sib:
         parts_how.append(f"{n_est_sib} nearest markers hidden over the same frames "
                          "(estimate only)")

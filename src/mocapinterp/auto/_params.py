@@ -31,8 +31,18 @@ LONG_S = 0.5
 #: this share of the real gap's training frames (the marker visible in the fill's window)
 REPRESENTATIVE = 0.8
 #: gaps of at least this many seconds are also validated on sibling markers (and any
-#: gap whose own validation is weak)
-SIBLINGS_S = 0.5
+#: gap whose own validation is weak). 0 (twenty-first session; 0.5 before): every gap.
+#: A sibling is hidden over the real gap's own frames, the same moment of the
+#: movement, which the marker's own cases elsewhere are not. Per gap against 0.5 (the
+#: geometric mean of the per-gap RMSE ratios; seven gait trials, seeds 0-4, 30 per
+#: trial and length / fourteen other trials, seeds 1-4, 10 per trial and length):
+#: 1-4 frames x 0.979 / 0.981, 0.05 s x 0.971 / 0.982, 0.1-0.25 s x 0.980 / 0.981
+#: (pooled medians at 0.05 / 0.1 / 0.25 s 0.591 -> 0.588, 0.962 -> 0.937, 2.157 ->
+#: 2.101 mm on the seven, 0.331 -> 0.314, 0.551 -> 0.509, 1.877 -> 1.834 on the
+#: fourteen); estimates within x2 at 1-4 frames 63.2 -> 67.3 % / 70.0 -> 72.8 %, at
+#: 0.05 s 75.6 -> 75.8 / 76.1 -> 75.2 %. It costs about a fifth more time on the
+#: 100 x 20,000 benchmark (three more cases for the candidates still in the race)
+SIBLINGS_S = 0.0
 #: the gap lengths (seconds, [from, until); None: no bound) for which a candidate is
 #: tried, unless the candidates are given. Below 0.25 s ``lpca`` does what ``pca`` and
 #: ``rigid`` do and ``pattern`` is rarely chosen: leaving them out costs nothing at
@@ -165,6 +175,15 @@ ECHO_REL = 1e-9
 EST_SIBLINGS = 3
 EST_WITH_FILL = True
 EST_SIBLINGS_S = 0.05
+#: a blend's estimate (BLEND_FROM_S to BLEND_BELOW_S) hears its siblings with the marker
+#: as the real fill has it (estimate-only sibling cases, EST_WITH_FILL) in place of the
+#: sibling cases of the choice, where the marker is hidden. Measured once siblings
+#: were in every choice (SIBLINGS_S 0; fills unchanged), estimates within x2 at 0.1 /
+#: 0.25 s over the same draws: seven gait trials 79.1 -> 79.1 / 86.0 -> 87.3 %,
+#: fourteen others 78.4 -> 78.4 / 80.5 -> 83.2 % (before siblings were in the choice:
+#: 79.3 / 86.2 and 77.9 / 84.3 %). Below 0.1 s the choice's sibling cases did as well
+#: or better (1-4 frames 67.3 against 63.6 % on the seven) at no extra cost
+BLEND_EST_FILLED = True
 #: interior gaps from BLEND_FROM_S to under BLEND_BELOW_S seconds, on the usual
 #: evidence (three or more cases of the real length), are filled not by the single
 #: best candidate but by a blend of the validated ones, each weighted by (best mean

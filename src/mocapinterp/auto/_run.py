@@ -20,7 +20,7 @@ from ._cases import _candidate_set, _validation_cases
 from ._choice import _blend, _blend_case_errors, _blended, _choose, _mix, _plausibility, _weak
 from ._common import _Gap, _Outcome, _real_fills, _Setting, _unfilled
 from ._estimates import _estimate
-from ._validation import _scores, _validate
+from ._validation import _scores, _validate, _without_unfilled_siblings
 
 
 def _funcs() -> dict:
@@ -136,7 +136,7 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     cs = _validation_cases(st, gap)
     if isinstance(cs, str):
         return _unfilled(cs)
-    val = _validate(st, gap, cset, cs)
+    val, cs = _without_unfilled_siblings(_validate(st, gap, cset, cs), cs)
     names, per_gap, score = _scores(val, cs, gap.length)
     raw = per_gap
     if P.PLAUSIBLE and gap.length >= round(P.PLAUSIBLE_S * st.rate):

@@ -3,6 +3,8 @@ scores of the candidates and of the averages of the best two at a time."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..gaps import GapSet
@@ -98,6 +100,22 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
         val.fills.append(row)
     val.errs[:n_own] = val.errs[:n_own] * grow[None, :]
     return val
+
+
+def _without_unfilled_siblings(val: _Validation, cs: _Cases) -> tuple[_Validation, _Cases]:
+    """The validation without the sibling cases that no candidate still in the race could
+    fill (a sibling whose rigid cluster has the gap's marker in it, say, for the
+    multi-marker candidates that racing kept): they tell nothing of which candidate is
+    better, and would leave every candidate without a score."""
+    gone = ~np.isfinite(val.errs).any(axis=1)
+    gone[:cs.n_own] = False
+    if not gone.any():
+        return val, cs
+    keep = np.flatnonzero(~gone)
+    sib_keep = keep[keep >= cs.n_own] - cs.n_own
+    return (replace(val, errs=val.errs[keep], echo=val.echo[keep],
+                    fills=[val.fills[j] for j in keep], truths=[val.truths[j] for j in keep]),
+            replace(cs, cases=[cs.cases[j] for j in keep], sib=cs.sib[sib_keep]))
 
 
 def _scores(val: _Validation, cs: _Cases, length: int):
