@@ -339,10 +339,10 @@ def test_distance_bound_is_a_lower_bound(shift, low, high):
     assert low <= b <= high
 
 
-@pytest.mark.parametrize("length", [1, 4, 5, 20])  # 0.01-0.2 s at 100 Hz
+@pytest.mark.parametrize("length", [5, 20])  # 0.05 and 0.2 s at 100 Hz
 def test_short_gaps_are_chosen_on_siblings_too(monkeypatch, length):
-    """Every gap's candidates are validated on its siblings as well (``SIBLINGS_S`` 0):
-    the fillers run on the siblings' cases, and the estimate names them."""
+    """From ``SIBLINGS_S`` (0.05 s) a gap's candidates are validated on its siblings as
+    well: the fillers run on the siblings' cases, and the estimate names them."""
     truth = cluster()
     rng = np.random.default_rng(4)
     p = truth + rng.normal(scale=0.5, size=truth.shape)
@@ -360,6 +360,15 @@ def test_short_gaps_are_chosen_on_siblings_too(monkeypatch, length):
     assert "3 nearest markers hidden over the same frames" in res.estimate_how[0]
     assert "(estimate only)" not in res.estimate_how[0]
     assert np.isfinite(res.estimate[0]) and res.estimate[0] > 0
+
+
+def test_no_siblings_below_siblings_s():
+    truth = cluster()
+    rng = np.random.default_rng(4)
+    p = truth + rng.normal(scale=0.5, size=truth.shape)
+    p[150:154, 1] = np.nan  # 0.04 s at 100 Hz: below SIBLINGS_S and EST_SIBLINGS_S
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    assert "nearest markers" not in res.estimate_how[0]
 
 
 @pytest.mark.parametrize(("length", "only_estimate"), [(4, False), (5, True), (20, True)])

@@ -14,10 +14,11 @@ For each gap of length ``L`` of marker ``m``:
    pattern), so multi-marker methods cannot use donors the real gap lacks. A leading
    or trailing real gap is validated on a leading or trailing validation gap (the data
    is cut at its start or end).
-3. *Siblings* (for every gap since the twenty-first session: ``SIBLINGS_S`` 0; before,
-   from 0.5 s and wherever the marker's own validation gaps were fewer than three or
-   shorter than ``L``): up to three other markers, the nearest to ``m`` at the gap's
-   ends and visible over the gap, are hidden over the real gap's own frames. These
+3. *Siblings* (for gaps of ``SIBLINGS_S``, 0.05 s, or more since the twenty-first
+   session, 0.5 s before, and whenever the marker's own validation gaps are fewer
+   than three or shorter than ``L``): up to three other markers, the nearest to
+   ``m`` at the gap's ends and visible over the gap, are hidden over the real gap's
+   own frames. These
    cases have exactly the real gap's window, training frames and missing markers, and
    the same moment of the movement, which same-marker gaps elsewhere do not. For gaps
    of 0.5 s or more each candidate's sibling cases have the marker itself filled by

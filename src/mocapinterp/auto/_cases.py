@@ -283,8 +283,7 @@ def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
     if starts.size == 0:
         starts = validation_starts(own_ok, s, e, st.n_validation, length=1, margin=1)
     # siblings: the nearest other markers, hidden over the real gap's own frames (from
-    # SIBLINGS_S, now every gap, and where the marker's own validation gaps are few or
-    # short)
+    # SIBLINGS_S, 0.05 s, and where the marker's own validation gaps are few or short)
     own_weak = vlen < length or starts.size < P.WEAK_BELOW
     sib = (sibling_markers(points, st.valid, m, s, e, st.siblings, truth=st.truth_ok)
            if st.siblings and (own_weak or length >= round(P.SIBLINGS_S * st.rate)) else [])

@@ -31,18 +31,20 @@ LONG_S = 0.5
 #: this share of the real gap's training frames (the marker visible in the fill's window)
 REPRESENTATIVE = 0.8
 #: gaps of at least this many seconds are also validated on sibling markers (and any
-#: gap whose own validation is weak). 0 (twenty-first session; 0.5 before): every gap.
-#: A sibling is hidden over the real gap's own frames, the same moment of the
+#: gap whose own validation is weak). 0.05 since the twenty-first session (0.5 before):
+#: a sibling is hidden over the real gap's own frames, the same moment of the
 #: movement, which the marker's own cases elsewhere are not. Per gap against 0.5 (the
 #: geometric mean of the per-gap RMSE ratios; seven gait trials, seeds 0-4, 30 per
 #: trial and length / fourteen other trials, seeds 1-4, 10 per trial and length):
-#: 1-4 frames x 0.979 / 0.981, 0.05 s x 0.971 / 0.982, 0.1-0.25 s x 0.980 / 0.981
-#: (pooled medians at 0.05 / 0.1 / 0.25 s 0.591 -> 0.588, 0.962 -> 0.937, 2.157 ->
-#: 2.101 mm on the seven, 0.331 -> 0.314, 0.551 -> 0.509, 1.877 -> 1.834 on the
-#: fourteen); estimates within x2 at 1-4 frames 63.2 -> 67.3 % / 70.0 -> 72.8 %, at
-#: 0.05 s 75.6 -> 75.8 / 76.1 -> 75.2 %. It costs about a fifth more time on the
-#: 100 x 20,000 benchmark (three more cases for the candidates still in the race)
-SIBLINGS_S = 0.0
+#: 0.05 s x 0.971 / 0.982, 0.1-0.25 s x 0.980 / 0.981 (pooled medians at 0.05 / 0.1 /
+#: 0.25 s 0.591 -> 0.588, 0.962 -> 0.937, 2.157 -> 2.101 mm on the seven, 0.331 ->
+#: 0.314, 0.551 -> 0.509, 1.877 -> 1.834 on the fourteen); estimates within x2 at 0.05
+#: s 75.6 -> 75.8 / 76.1 -> 75.2 %. On the 100 x 20,000 benchmark it costs 13 % (61.6
+#: against 54.4 s, interleaved). 0 (every gap) was as good below 0.05 s (1-4 frames
+#: x 0.979 / 0.981, estimates within x2 63.2 -> 67.3 % / 70.0 -> 72.8 %), but those
+#: are errors of 0.1-0.4 mm, and the benchmark's gaps are mostly that short: 30 % more
+#: time (78.7 against 60.1 s)
+SIBLINGS_S = 0.05
 #: the gap lengths (seconds, [from, until); None: no bound) for which a candidate is
 #: tried, unless the candidates are given. Below 0.25 s ``lpca`` does what ``pca`` and
 #: ``rigid`` do and ``pattern`` is rarely chosen: leaving them out costs nothing at
