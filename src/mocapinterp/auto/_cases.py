@@ -175,8 +175,13 @@ def sibling_markers(points: np.ndarray, valid: np.ndarray, m: int, start: int, s
     # (segment axes, joint centres stored as points) are exactly rigid with two or more
     # other points, and their near-perfect fills say nothing of a measured marker's
     a, b = max(start - 2 * (stop - start) - margin, 0), min(stop + 2 * (stop - start) + margin, n)
-    computed = computed_points(points[a:b], valid[a:b], np.concatenate([[m], idx]))
-    idx = idx[computed[1:] == computed[0]]
+    w, v = points[a:b], valid[a:b]
+    # the marker and the nearest k first: usually they are all measured (or all
+    # computed), and the farther ones need no look (the same picks as flagging all)
+    computed = computed_points(w, v, np.concatenate([[m], idx[:k]]))
+    if not (computed[1:] == computed[0]).all() and idx.size > k:
+        computed = np.concatenate([computed, computed_points(w, v, idx[k:])])
+    idx = idx[:computed.size - 1][computed[1:] == computed[0]]
     return idx[:k].astype(np.int64)
 
 
