@@ -18,14 +18,14 @@ For each gap of length ``L`` of marker ``m``:
    session, 0.5 s before, and whenever the marker's own validation gaps are fewer
    than three or shorter than ``L``): up to three other markers, the nearest to
    ``m`` at the gap's ends and visible over the gap, are hidden over the real gap's
-   own frames. These
-   cases have exactly the real gap's window, training frames and missing markers, and
-   the same moment of the movement, which same-marker gaps elsewhere do not. For gaps
-   of 0.5 s or more each candidate's sibling cases have the marker itself filled by
-   that candidate's fill of the real gap, as the real fill has the sibling (its
-   nearest neighbour) as a donor. A measured marker is only validated
-   on measured siblings: points that are exactly rigid with two or more others
-   (segment axes, joint centres stored as points) are skipped.
+   own frames. These cases have exactly the real gap's window, training frames and
+   missing markers, and the same moment of the movement, which same-marker gaps
+   elsewhere do not. For gaps of 0.5 s or more each candidate's sibling cases have
+   the marker itself filled by that candidate's fill of the real gap, as the real
+   fill has the sibling (its nearest neighbour) as a donor. A sibling case that no
+   candidate still in the race could fill is left out. A measured marker is only
+   validated on measured siblings: points that are exactly rigid with two or more
+   others (segment axes, joint centres stored as points) are skipped.
 4. Every candidate method fills every validation case (*racing*: after two cases only
    the four best so far, and the incumbent unless it is hopeless on a short gap, go
    on; on a gap to be blended, none over ``BLEND_RACE``, 2.5, times the leader's mean
