@@ -117,7 +117,12 @@ def nearest_candidates(w: np.ndarray, m: int, gs: int, ge: int,
     if idx.size > MAX_CANDIDATES:
         ends = [f for f in (gs - 1, ge) if 0 <= f < n and near[f - lo, m]]
         if ends:
-            d = np.mean([norm3(w[f, idx] - w[f, m]) for f in ends], axis=0)
+            # the mean over the one or two ends, as np.mean computes it (sum / count),
+            # without np.mean's list-to-array overhead (half this function's time)
+            wm = w[:, m]
+            d = norm3(w[ends[0], idx] - wm[ends[0]])
+            if len(ends) == 2:
+                d = (d + norm3(w[ends[1], idx] - wm[ends[1]])) / 2.0
             idx = idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]
         else:  # the marker is not seen next to the gap: no nearest, keep them all
             idx = np.flatnonzero(np.arange(w.shape[1]) != m)
