@@ -3,6 +3,7 @@ cases and their results (small frozen records), and the real gap's fills and err
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -111,4 +112,7 @@ def _echo(err: float, truth: np.ndarray) -> bool:
 
 
 def _rmse(x: np.ndarray, y: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.sum((x - y) ** 2, axis=1))))
+    # (the mean as numpy takes it, sum / count, without np.mean's overhead: bitwise the
+    # same, in half the time; it is called for every candidate on every case)
+    d = x - y
+    return math.sqrt(float((d * d).sum(axis=1).sum()) / d.shape[0])
