@@ -388,6 +388,36 @@ def test_xpred_passes_over_a_donor_missing_in_the_gap():
                                fill_xpred(without, gap, rate=100.0).values, atol=1e-9)
 
 
+@pytest.mark.parametrize("rate, thinned", [(100.0, False), (1000.0, True)])
+def test_xpred_learns_from_every_second_window_when_there_are_many(monkeypatch, rate,
+                                                                   thinned):
+    """``XPRED_THIN_ABOVE``: at 1000 Hz the 2 s on each side hold ~4,000 whole windows,
+    and xpred learns from every second one; at 100 Hz (~400) from all. A straight
+    constant-speed line stays exact either way."""
+    from mocapinterp.multi import _pred
+
+    n = int(6 * rate)
+    t = np.arange(n, dtype=float)[:, None] / rate
+    p = np.stack([t * [30.0, -20.0, 5.0] + [0.0, 0.0, 100.0 * j] for j in range(4)], 1)
+    s = n // 2
+    truth = p[s:s + 5, 0].copy()
+    p[s:s + 5, 0] = np.nan
+    rows = []
+    real = _pred.learn_weights
+
+    def spy(x, y, q, **kw):
+        rows.append(x.shape[0])
+        return real(x, y, q, **kw)
+
+    monkeypatch.setattr(_pred, "learn_weights", spy)
+    res = fill_xpred(p, find_gaps(p), rate=rate)
+    np.testing.assert_allclose(res.values, truth, atol=1e-6)
+    windows = rows[0] // 3  # three axes an example each
+    # all the windows of 2 x 2 s less the gap's neighbourhood: 360 at 100 Hz; at 1000 Hz
+    # half of 3,960
+    assert windows == (1980 if thinned else 360)
+
+
 @settings(max_examples=25, deadline=None)
 @given(v=st.lists(st.floats(-30, 30), min_size=3, max_size=3),
        start=st.integers(60, 500), length=st.integers(1, 40))

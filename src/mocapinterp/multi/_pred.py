@@ -120,6 +120,10 @@ XPRED_RIDGE = 0.1
 #: donors' weights in check where there are few (with 4, as ``linpred`` needs: x 0.75
 #: against ``linpred`` at 0.25 s, where 2 gives x 0.73)
 XPRED_EXAMPLES = 2
+#: with more than XPRED_THIN_ABOVE whole windows to learn from, every second one is
+#: taken: neighbouring windows overlap in all but one frame, and the learning's time
+#: grows with their number
+XPRED_THIN_ABOVE = 400
 
 
 def _xpred_one(w, vis, m, gs, ge, rate):
@@ -150,6 +154,8 @@ def _xpred_one(w, vis, m, gs, ge, rate):
         else:
             cols = None
         if cols is not None:
+            if pos.size > XPRED_THIN_ABOVE:
+                pos = pos[::2]
             # the examples and, last, the gap itself (whose marker samples inside are
             # not read): the marker's k + k outer samples, the donors' inner ones, each
             # relative to the mean of its two samples next to the middle; rows are
