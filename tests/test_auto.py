@@ -418,29 +418,6 @@ def test_a_blend_hears_its_siblings_with_the_marker_filled(monkeypatch):
     assert calls == [True]  # no estimate-only siblings: the choice's own cases
 
 
-def test_a_short_blend_hears_the_choices_sibling_cases(monkeypatch):
-    """Below ``BLEND_EST_FILLED_S`` a blend's estimate takes the choice's own sibling
-    cases: no siblings are filled again."""
-    truth = cluster()
-    rng = np.random.default_rng(4)
-    p = truth + rng.normal(scale=0.5, size=truth.shape)
-    p[150:162, 1] = np.nan  # 0.12 s: blended, under BLEND_EST_FILLED_S
-    assert _params.BLEND_FROM_S <= 0.12 < _params.BLEND_EST_FILLED_S
-    calls = []
-    real = _estimates._sibling_estimates
-
-    def spy(*args, **kw):
-        calls.append(1)
-        return real(*args, **kw)
-
-    monkeypatch.setattr(_estimates, "_sibling_estimates", spy)
-    filled = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
-    assert filled.used[0].startswith(A.BLEND_PREFIX)
-    assert calls == []
-    assert "3 nearest markers hidden over the same frames," in filled.estimate_how[0]
-    assert "with the marker as filled" not in filled.estimate_how[0]
-
-
 def test_sibling_cases_of_a_long_gap_see_the_marker_filled(monkeypatch):
     """A sibling's validation case gets the gap's marker filled by the candidate's own
     fill of the real gap (the real fill has the sibling as a donor)."""

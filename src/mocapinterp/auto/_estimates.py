@@ -75,8 +75,7 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
                     "truth back: no estimate")
     # a blend's siblings count in its estimate with the marker filled (BLEND_EST_FILLED):
     # the estimate-only cases below take the place of the choice's sibling cases
-    filled_est = bool(P.BLEND_EST_FILLED and weights is not None and len(cs.sib)
-                      and length >= round(P.BLEND_EST_FILLED_S * st.rate))
+    filled_est = bool(P.BLEND_EST_FILLED and weights is not None and len(cs.sib))
     e_all = e_val[~drop] if drop.any() else e_val  # (where those give nothing)
     if filled_est:
         drop = drop.copy()

@@ -186,10 +186,6 @@ EST_SIBLINGS_S = 0.05
 #: 79.3 / 86.2 and 77.9 / 84.3 %). Below 0.1 s the choice's sibling cases did as well
 #: or better (1-4 frames 67.3 against 63.6 % on the seven) at no extra cost
 BLEND_EST_FILLED = True
-#: ... for blended gaps of at least BLEND_EST_FILLED_S seconds: at 0.1 s the estimates
-#: were the same either way (above), and the refilled siblings cost a third of a
-#: blended gap's time
-BLEND_EST_FILLED_S = 0.15
 #: interior gaps from BLEND_FROM_S to under BLEND_BELOW_S seconds, on the usual
 #: evidence (three or more cases of the real length), are filled not by the single
 #: best candidate but by a blend of the validated ones, each weighted by (best mean
