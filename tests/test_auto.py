@@ -278,6 +278,65 @@ def test_auto_stays_in_a_pool_worker_of_the_caller():
     assert n >= 200 and reasons == [None] * n
 
 
+def jittery(shared: bool, n_frames=400, seed=0):
+    """The rigid cluster, each marker shaken each frame by 1 mm: the same shake for all
+    (``shared``, as markers computed from one noisy segment pose) or each its own."""
+    rng = np.random.default_rng(seed)
+    p = cluster(n_frames, seed)
+    shake = rng.normal(size=(n_frames, 1 if shared else p.shape[1], 3))
+    return p + shake
+
+
+@pytest.mark.parametrize("case, low, high", [
+    ("shared", 0.99, 1.0),
+    ("own", -0.3, 0.3),
+    ("marker unseen at the ends", None, None),
+    ("no other marker", None, None),
+])
+def test_shared_jitter(case, low, high):
+    p = jittery(case == "shared")
+    valid = ~np.isnan(p).any(axis=2)
+    if case == "marker unseen at the ends":
+        valid[199:203, 1] = False
+    if case == "no other marker":
+        p, valid = p[:, 1:2], valid[:, 1:2]
+    m = 0 if case == "no other marker" else 1
+    c = _cases.shared_jitter(p, valid, m, 200, 202, 100.0)
+    if low is None:
+        assert np.isnan(c)
+    else:
+        assert low <= c <= high
+
+
+@pytest.mark.parametrize("shared, length, setting, tried", [
+    (True, 3, {}, True),                                  # the cluster shakes with it
+    (False, 3, {}, False),                                # its shake is its own
+    (False, 5, {}, True),                                 # 0.05 s: always tried
+    (False, 3, {"LPCA_SHARED_MIN": None}, True),          # the rule turned off
+    (False, 3, {"explicit": True}, True),                 # the caller's candidates
+])
+def test_lpca_is_tried_on_the_shortest_gaps_where_the_cluster_shares_the_jitter(
+        monkeypatch, shared, length, setting, tried):
+    p = jittery(shared)
+    p[200:200 + length, 1] = np.nan
+    for k, v in setting.items():
+        if k != "explicit":
+            monkeypatch.setattr(_params, k, v)
+    seen = []
+    real = _run._validate
+
+    def spy(st, gap, cset, cs):
+        seen.append(list(cset))
+        return real(st, gap, cset, cs)
+
+    monkeypatch.setattr(_run, "_validate", spy)
+    cands = ("lpca", "xpred", "gcv", "linear") if setting.get("explicit") else None
+    res = A.fill_auto(p, find_gaps(p), rate=100.0, jobs=1, candidates=cands)
+    assert ("lpca" in seen[0]) == tried
+    assert "xpred" in seen[0]
+    assert set(A.used_parts(res.used[0])) <= set(seen[0])
+
+
 def test_unknown_candidate_is_refused():
     p = cluster(n_frames=50)
     with pytest.raises(ValueError, match="unknown candidate 'nope'"):

@@ -44,7 +44,9 @@ For each gap of length ``L`` of marker ``m``:
    (``CANDIDATES``: lpca, pca, rigid, pattern, lpred, xpred, gcv, hermite, spline,
    linear; each over the gap lengths in ``LENGTHS``: below 0.25 s without pca, rigid
    and pattern, below 0.1 s without lpred, from 0.5 s without xpred and lpred, which
-   are validated on cases as wide as they learn from) is kept unless
+   are validated on cases as wide as they learn from; below ``LPCA_SHARED_BELOW_S``,
+   0.05 s, lpca only where the marker's nearest markers share its frame-to-frame
+   jitter, ``shared_jitter``) is kept unless
    another has a mean
    validation RMSE lower by more than ``tolerance`` (10 %) and is better on at least
    ``wins`` (60 %) of the cases; with weak evidence (fewer than three cases of the
@@ -90,13 +92,14 @@ measured when it was set.
 
 from __future__ import annotations
 
-from ._cases import matched_margin, sibling_markers, validation_starts
+from ._cases import matched_margin, shared_jitter, sibling_markers, validation_starts
 from ._choice import blend_weights, used_parts
 from ._params import BLEND_PREFIX, CALIBRATION, CANDIDATES
 from ._run import fill_auto
 
 __all__ = ["BLEND_PREFIX", "CANDIDATES", "CALIBRATION", "blend_weights", "fill_auto",
-           "matched_margin", "sibling_markers", "used_parts", "validation_starts"]
+           "matched_margin", "shared_jitter", "sibling_markers", "used_parts",
+           "validation_starts"]
 
 
 def _register() -> None:

@@ -12,6 +12,7 @@ from ..interp._single import linpred_bounds, side_run
 from ..multi import MULTI_METHODS
 from ..multi._common import INTERIOR_ONLY
 from ..multi._donors import computed_points, nearest_candidates, window_bounds
+from ..multi._kabsch import norm3
 from . import _params as P
 from ._common import _Cases, _Gap, _Setting
 
@@ -258,15 +259,74 @@ def _tried(name: str, length: int, rate: float) -> bool:
     return (lo is None or length >= lo * rate) and (hi is None or length < hi * rate)
 
 
+def shared_jitter(points: np.ndarray, valid: np.ndarray, m: int, s: int, e: int,
+                  rate: float, n_near: int = 3) -> float:
+    """How much of marker ``m``'s frame-to-frame motion near the gap ``[s, e)`` its
+    nearest markers share: the largest correlation, over the ``n_near`` markers nearest
+    to it at the gap's first end, of its second differences with theirs (the three axes
+    pooled, frames where all are seen) over the window of the multi-marker fills
+    (``window_bounds``); NaN where it cannot be measured (fewer than 10 frames, no
+    marker seen at the gap's ends).
+
+    Examples
+    --------
+    Two markers that jitter together, and a third whose jitter is its own:
+
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> shake = rng.normal(size=(200, 3))
+    >>> p = np.stack([shake, shake + 50, rng.normal(size=(200, 3)) + 100], 1)
+    >>> valid = np.ones((200, 3), bool)
+    >>> round(shared_jitter(p, valid, 0, 100, 102, 100.0), 3)
+    1.0
+    >>> bool(shared_jitter(p, valid, 2, 100, 102, 100.0) < 0.2)
+    True
+    """
+    n = points.shape[0]
+    ends = [f for f in (s - 1, e) if 0 <= f < n and valid[f, m]]
+    if not ends:
+        return float("nan")
+    seen = valid[ends].all(axis=0)
+    seen[m] = False
+    idx = np.flatnonzero(seen)
+    if idx.size == 0:
+        return float("nan")
+    idx = idx[np.argsort(norm3(points[ends[0], idx] - points[ends[0], m]),
+                         kind="stable")[:n_near]]
+    a, b = window_bounds(n, s, e, rate)
+    w = points[a:b][:, np.concatenate([[m], idx])]
+    d2 = w[2:] - 2.0 * w[1:-1] + w[:-2]  # frames x (1 + n_near) x 3
+    ok = ~missing3(d2)
+    best = float("nan")
+    for j in range(1, idx.size + 1):  # (three markers at most)
+        both = ok[:, 0] & ok[:, j]
+        if both.sum() < 10:
+            continue
+        x = d2[both, 0].ravel()
+        y = d2[both, j].ravel()
+        x = x - x.mean()
+        y = y - y.mean()
+        den = float(np.sqrt((x @ x) * (y @ y)))
+        if den > 0 and not best >= float(x @ y) / den:
+            best = float(x @ y) / den
+    return best
+
+
 def _candidate_set(st: _Setting, gap: _Gap) -> list[str]:
     """The candidates tried on ``gap``: ``LENGTHS`` decides for an interior gap (unless
     the caller chose them); a leading or trailing gap, extrapolated on request, tries
     every candidate that extrapolates (LENGTHS was measured on interior gaps: where
     lpca has no cluster of three, pca and pattern may still fill a short one)."""
     multi = set(MULTI_METHODS)
-    return [c for c in st.cands
-            if (gap.kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
-            and (st.explicit or gap.kind != "interior" or _tried(c, gap.length, st.rate))]
+    out = [c for c in st.cands
+           if (gap.kind == "interior" or (c in multi and c not in INTERIOR_ONLY))
+           and (st.explicit or gap.kind != "interior" or _tried(c, gap.length, st.rate))]
+    if (P.LPCA_SHARED_MIN is not None and not st.explicit and gap.kind == "interior"
+            and "lpca" in out and gap.length < round(P.LPCA_SHARED_BELOW_S * st.rate)
+            and shared_jitter(st.points, st.valid, gap.marker, gap.start, gap.stop,
+                              st.rate) < P.LPCA_SHARED_MIN):
+        out.remove("lpca")  # (NaN: not measurable, lpca stays)
+    return out
 
 
 def _validation_cases(st: _Setting, gap: _Gap) -> _Cases | str:
