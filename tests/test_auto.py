@@ -308,6 +308,18 @@ def test_shared_jitter(case, low, high):
         assert low <= c <= high
 
 
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n_markers=st.integers(1, 6),
+       start=st.integers(0, 60), length=st.integers(1, 5), holes=st.floats(0.0, 0.5))
+def test_shared_jitter_is_a_correlation_or_nan(seed, n_markers, start, length, holes):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(80, n_markers, 3)).cumsum(axis=0)
+    p[rng.random((80, n_markers)) < holes] = np.nan
+    valid = ~np.isnan(p).any(axis=2)
+    c = _cases.shared_jitter(p, valid, 0, start, min(start + length, 80), 100.0)
+    assert np.isnan(c) or -1.0 - 1e-12 <= c <= 1.0 + 1e-12
+
+
 @pytest.mark.parametrize("shared, length, setting, tried", [
     (True, 3, {}, True),                                  # the cluster shakes with it
     (False, 3, {}, False),                                # its shake is its own
