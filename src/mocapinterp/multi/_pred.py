@@ -122,7 +122,10 @@ XPRED_RIDGE = 0.1
 XPRED_EXAMPLES = 2
 #: with more than XPRED_THIN_ABOVE whole windows to learn from, every second one is
 #: taken: neighbouring windows overlap in all but one frame, and the learning's time
-#: grows with their number
+#: grows with their number. Measured in auto (twenty-second session, 0.05 / 0.1 s):
+#: BKINtechnologies (1000 Hz, ~4,000 windows) 35 % less time, fills x 0.992 / 0.970;
+#: seven gait trials (seeds 0-4) x 1.0015, fourteen others (seeds 1-4) x 0.9986. At
+#: 200 (which halves 100 Hz windows too): 1-4 frames x 1.015 / 1.022
 XPRED_THIN_ABOVE = 400
 
 
@@ -199,7 +202,8 @@ def fill_xpred(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     frames and one on each side, its targets the marker's middle ``L``; each axis is an
     example, each trajectory is taken relative to the mean of its two samples next to
     the middle, and each example is weighted by its likeness to the gap, as in
-    :func:`~mocapinterp.interp._single.fill_linpred`. The donors' inputs carry a ridge
+    :func:`~mocapinterp.interp._single.fill_linpred` (from more than 400 such
+    stretches, every second one: ``XPRED_THIN_ABOVE``). The donors' inputs carry a ridge
     (``XPRED_RIDGE``), so they count as far as they explain what the marker's own
     neighbours do not: the motion the neighbours share with the marker (its segment's,
     the whole body's), not their own noise. With fewer examples than 2 per weight
