@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 
 
@@ -61,8 +62,6 @@ def cores(root: str = "/sys/fs/cgroup") -> int:
 
 def _cgroup_quota(root: str) -> int | None:
     """The container's CPU quota in whole cores (rounded up), or None without one."""
-    import math
-
     for path, period_path in ((f"{root}/cpu.max", None),
                               (f"{root}/cpu/cpu.cfs_quota_us", f"{root}/cpu/cpu.cfs_period_us")):
         try:

@@ -119,10 +119,9 @@ def nearest_candidates(w: np.ndarray, m: int, gs: int, ge: int,
         if ends:
             # the mean over the one or two ends, as np.mean computes it (sum / count),
             # without np.mean's list-to-array overhead (half this function's time)
-            wm = w[:, m]
-            d = norm3(w[ends[0], idx] - wm[ends[0]])
+            d = norm3(w[ends[0], idx] - w[ends[0], m])
             if len(ends) == 2:
-                d = (d + norm3(w[ends[1], idx] - wm[ends[1]])) / 2.0
+                d = (d + norm3(w[ends[1], idx] - w[ends[1], m])) / 2.0
             idx = idx[np.argsort(d, kind="stable")[:MAX_CANDIDATES]]
         else:  # the marker is not seen next to the gap: no nearest, keep them all
             idx = np.flatnonzero(np.arange(w.shape[1]) != m)
