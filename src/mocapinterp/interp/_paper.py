@@ -49,16 +49,11 @@ and at the gap's middle); ``cmp`` (as printed) does reproduce it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 import numpy as np
 
+from ..fill import FillerResult
 from ..gaps import GapSet
 from ._evaluator import HERMITE_M, evaluate, hermite
-
-if TYPE_CHECKING:  # pragma: no cover
-    from ..fill import FillerResult
 
 __all__ = [
     "BP_M",
@@ -257,23 +252,6 @@ def zero_denominators(points: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- filling
-@dataclass
-class _LocalResult:  # the FillerResult contract, used only if mocapinterp.fill is absent
-    values: np.ndarray
-    reasons: list
-    estimate: np.ndarray | None = None
-    estimate_how: list | None = None
-    used: list | None = None
-
-
-def _result(**kw):
-    try:
-        from ..fill import FillerResult
-    except ImportError:  # pragma: no cover - fill.py not importable
-        return _LocalResult(**kw)
-    return FillerResult(**kw)
-
-
 def _neighbour_reasons(points: np.ndarray, gaps: GapSet) -> tuple[np.ndarray, list]:
     """Which gaps have two valid samples on each side, and a reason for those that do not."""
     n_frames = points.shape[0]
@@ -350,7 +328,7 @@ def fill_paper(points: np.ndarray, gaps: GapSet, *, rate: float = 0.0,
     total = int(gaps.length.sum())
     values = np.full((total, 3), np.nan)
     if len(gaps) == 0:
-        return _result(values=values, reasons=[])
+        return FillerResult(values=values, reasons=[])
     good, reasons = _neighbour_reasons(points, gaps)
     frames, _, g = gaps.sample_index()
     sel = good[g]
@@ -370,7 +348,7 @@ def fill_paper(points: np.ndarray, gaps: GapSet, *, rate: float = 0.0,
             for k in np.flatnonzero(zero.any(axis=1)):
                 reasons[int(gi[k])] = "CMP tangent undefined: |P[i+1] - P[i-1]| = 0 at a gap end"
                 values[sel & (g == gi[k])] = np.nan
-    return _result(values=values, reasons=reasons)
+    return FillerResult(values=values, reasons=reasons)
 
 
 def _make_filler(name: str):

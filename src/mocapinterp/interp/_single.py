@@ -30,10 +30,10 @@ Every method reproduces a straight constant-speed line exactly.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..fill import FillerResult
 from ..gaps import GapSet, missing3
 
 __all__ = [
@@ -85,26 +85,6 @@ def hermite_segments(p0: np.ndarray, p1: np.ndarray, m0: np.ndarray, m1: np.ndar
     h01 = -2 * u3 + 3 * u2
     h11 = u3 - u2
     return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1
-
-
-# --------------------------------------------------------------------------------------
-# result type: the lead's FillerResult when it exists, else an identical local one
-
-
-try:
-    from ..fill import FillerResult  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - fill.py not written yet
-
-    @dataclass
-    class FillerResult:  # type: ignore[no-redef]
-        """Stand-in for :class:`mocapinterp.fill.FillerResult` (same fields)."""
-
-        values: np.ndarray
-        reasons: list
-        estimate: np.ndarray | None = None
-        estimate_how: list | None = None
-        used: list | None = None
-        extra: dict = field(default_factory=dict)
 
 
 # --------------------------------------------------------------------------------------
