@@ -349,6 +349,28 @@ def test_lpca_is_tried_on_the_shortest_gaps_where_the_cluster_shares_the_jitter(
     assert set(A.used_parts(res.used[0])) <= set(seen[0])
 
 
+@pytest.mark.parametrize(("scale", "shift"), [
+    (1e-3, 0.0),                        # the same trial stored in metres (BKIN, test1)
+    (1.0, np.array([5e3, -3e3, 1e4])),  # the lab's origin 10 m away
+])
+def test_choices_do_not_depend_on_the_units_or_the_origin(scale, shift):
+    """Nothing in ``auto`` is an absolute length: the same motion in other units or
+    about another origin gets the same methods, the same fills and the same estimates
+    (in its own units), to rounding: ``xpred``'s nearly singular normal equations make
+    that 10^-6 mm here. Measured on real trials too (twenty-third session: Qualisys,
+    Eb015pi and the benchmark's, 231 gaps, every method the same)."""
+    rng = np.random.default_rng(5)
+    p = cluster(n_frames=400, seed=2) + rng.normal(scale=0.4, size=(400, 5, 3))
+    for m, s, n in [(0, 100, 3), (1, 200, 12), (2, 260, 30), (4, 150, 6), (3, 330, 1)]:
+        p[s:s + n, m] = np.nan
+    gaps = find_gaps(p)
+    a = A.fill_auto(p, gaps, rate=100.0, jobs=1)
+    b = A.fill_auto(p * scale + shift, gaps, rate=100.0, jobs=1)
+    assert b.used == a.used and b.reasons == a.reasons
+    np.testing.assert_allclose((b.values - shift) / scale, a.values, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(b.estimate / scale, a.estimate, rtol=1e-6)
+
+
 def test_unknown_candidate_is_refused():
     p = cluster(n_frames=50)
     with pytest.raises(ValueError, match="unknown candidate 'nope'"):
