@@ -369,6 +369,61 @@ def test_choices_do_not_depend_on_the_units_or_the_origin(scale, shift):
     assert b.used == a.used and b.reasons == a.reasons
     np.testing.assert_allclose((b.values - shift) / scale, a.values, rtol=0, atol=1e-5)
     np.testing.assert_allclose(b.estimate / scale, a.estimate, rtol=1e-6)
+    np.testing.assert_allclose(b.estimate_range / scale, a.estimate_range, rtol=1e-6)
+
+
+_LN2 = float(np.log(2.0))
+
+
+@pytest.mark.parametrize(("estimate", "errors", "expected"), [
+    # one case: the prior's spread alone, 0.5 in log scale, sqrt(1 + 1) for n = 1
+    (1.0, [1.0], np.exp(np.array([-1, 1]) * 1.2815516 * 0.5 * np.sqrt(2.0))),
+    # three cases a factor 2 apart each way: their variance (ln 2)^2 for 2 degrees of
+    # freedom pooled with the prior's 0.25 for 4
+    (2.0, [1.0, 2.0, 4.0], 2.0 * np.exp(np.array([-1, 1]) * 1.2815516 * np.sqrt(
+        (2 * _LN2**2 + 4 * 0.25) / 6) * np.sqrt(4 / 3))),
+    # identical cases: narrower than the prior, never zero width
+    (3.0, [3.0] * 8, 3.0 * np.exp(np.array([-1, 1]) * 1.2815516 * np.sqrt(1 / 11)
+                                 * np.sqrt(9 / 8))),
+    (0.0, [0.0, 0.0, 1e-3], (0.0, 1e-3)),  # exact validation fills: (0, the largest)
+    (float("nan"), [1.0, 2.0], (np.nan, np.nan)),
+    (1.0, [], (np.nan, np.nan)),  # no cases: no range
+])
+def test_estimate_range(estimate, errors, expected):
+    got = _estimates.estimate_range(estimate, np.array(errors, float))
+    np.testing.assert_allclose(got, expected, rtol=1e-6)
+
+
+@settings(max_examples=80, deadline=None)
+@given(errors=st.lists(st.floats(1e-3, 1e3), min_size=1, max_size=12),
+       scale=st.floats(1e-3, 1e3), level=st.floats(0.5, 0.95))
+def test_estimate_range_brackets_the_estimate_and_scales_with_it(errors, scale, level):
+    e = np.array(errors)
+    est = float(np.median(e))
+    lo, hi = _estimates.estimate_range(est, e, level=level)
+    assert 0 < lo < est < hi
+    assert lo * hi == pytest.approx(est**2, rel=1e-9)  # symmetric in log scale
+    lo2, hi2 = _estimates.estimate_range(est * scale, e * scale, level=level)
+    assert (lo2, hi2) == (pytest.approx(lo * scale, rel=1e-9), pytest.approx(hi * scale,
+                                                                             rel=1e-9))
+    lo3, hi3 = _estimates.estimate_range(est, e, level=min(0.99, level + 0.04))
+    assert lo3 < lo and hi3 > hi  # a higher level, a wider range
+
+
+def test_every_estimate_comes_with_its_range():
+    rng = np.random.default_rng(3)
+    p = cluster(n_frames=400, seed=1) + rng.normal(scale=0.3, size=(400, 5, 3))
+    for m, s, n in [(0, 100, 3), (1, 200, 12), (2, 260, 30), (4, 0, 10)]:
+        p[s:s + n, m] = np.nan
+    p[:, 3] = np.nan  # never seen: unfilled, no estimate, no range
+    gaps = find_gaps(p)
+    r = A.fill_auto(p, gaps, rate=100.0, jobs=1)
+    assert r.estimate_range.shape == (len(gaps), 2)
+    has = np.isfinite(r.estimate)
+    assert has.sum() >= 3
+    lo, hi = r.estimate_range[has].T
+    assert (lo < r.estimate[has]).all() and (r.estimate[has] < hi).all()
+    assert np.isnan(r.estimate_range[~has]).all()
 
 
 def test_unknown_candidate_is_refused():

@@ -255,7 +255,8 @@ def test_fill_names_the_fills_that_may_be_far_off(capsys, tmp_path):
     line = next(x for x in out.splitlines() if "estimated error over 10 mm" in x)
     assert code == 0 and line.startswith("  1 filled gap has an estimated error over 10 mm "
                                          "(the worst: A 150..250, ")
-    assert line.endswith(" mm); --max-error MM leaves such gaps unfilled")
+    assert line.endswith("); --max-error MM leaves such gaps unfilled")
+    assert " mm, 80 % range " in line  # the estimate's range beside it
     code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "g.c3d"),
                        "--max-error", "100000")
     assert code == 0 and "estimated error over" not in out  # the user set the bar

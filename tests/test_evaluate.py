@@ -130,6 +130,22 @@ def test_stats_of_known_errors():
     assert 1.0 <= lo <= 2.5 <= hi <= 4.0
     lo, hi = row["estimate_within_2x_ci"]
     assert 0.0 <= lo <= 2 / 3 <= hi <= 1.0
+    assert "estimate_in_range" not in row  # no method here gave a range
+
+
+@pytest.mark.parametrize(("ranges", "inside", "width"), [
+    ([(0.5, 2.0), (1.0, 4.0), (3.5, 4.0), (4.5, 18.0)], 0.5, 4.0),  # 1 and 2 inside
+    ([(0.5, 2.0), (float("nan"),) * 2, (1.0, 3.0), (3.0, 12.0)], 1.0, 4.0),  # nan: unranged
+])
+def test_share_of_actual_errors_inside_their_range(ranges, inside, width):
+    recs = [dict(file="f", method="auto", length=1, rmse=float(r), max_error=r,
+                 estimate=float(r), estimate_low=lo, estimate_high=hi, used=None,
+                 seconds=0.0) for r, (lo, hi) in zip([1, 2, 3, 4], ranges, strict=True)]
+    (row,) = E.summarise(recs)["pooled"]
+    assert row["estimate_in_range"] == pytest.approx(inside)
+    assert row["estimate_range_width"] == pytest.approx(width)
+    lo, hi = row["estimate_in_range_ci"]
+    assert 0.0 <= lo <= inside <= hi <= 1.0
 
 
 @pytest.mark.parametrize(("values", "groups", "stat", "expected"), [
@@ -343,7 +359,8 @@ def test_auto_on_a_real_trial_it_has_never_seen():
     rows = {x["method"]: x for x in r["pooled"]}
     assert rows["auto"]["n_unfilled"] == 0
     assert rows["auto"]["median"] <= rows["linear"]["median"]
-    assert "estimate_within_2x" in rows["auto"]
+    assert "estimate_within_2x" in rows["auto"] and "estimate_in_range" in rows["auto"]
+    assert "estimate_in_range" not in rows["linear"]
 
 
 @pytest.mark.parametrize(("value", "expected"), [

@@ -149,8 +149,13 @@ def test_estimates_and_max_error_are_in_mm_whatever_the_units():
     _, report = fill(metres, "auto")
     from mocapinterp.auto import fill_auto
     from mocapinterp.gaps import find_gaps
-    raw = fill_auto(p, find_gaps(p), rate=100.0, jobs=1).estimate[0]  # in metres
+    res = fill_auto(p, find_gaps(p), rate=100.0, jobs=1)
+    raw = res.estimate[0]  # in metres
     assert report[0].filled and report[0].estimated_rmse == pytest.approx(1000 * raw)
+    lo, hi = 1000 * res.estimate_range[0]  # its range too
+    assert report[0].estimated_rmse_low == pytest.approx(lo)
+    assert report[0].estimated_rmse_high == pytest.approx(hi)
+    assert lo <= report[0].estimated_rmse <= hi
     mm = report[0].estimated_rmse
     _, kept = fill(metres, "auto", max_error=2 * mm)
     _, left = fill(metres, "auto", max_error=mm / 2)
@@ -182,7 +187,8 @@ def test_report_text_json_and_csv():
 
     from mocapinterp.fill import REPORT_FIELDS, FillRecord, report_text
 
-    recs = [FillRecord("PV2", 3, 9, 6, "interior", "xpred", True, None, 0.84, "validation"),
+    recs = [FillRecord("PV2", 3, 9, 6, "interior", "xpred", True, None, 0.84, "validation",
+                       0.4, 1.9),
             FillRecord("PV2", 20, 25, 5, "interior", "auto", True, None, float("nan"), "none"),
             FillRecord("LFT1", 0, 25, 25, "leading", None, False, "leading gap")]
     rows = _json.loads(report_text(recs))  # strict JSON: no NaN
@@ -191,6 +197,9 @@ def test_report_text_json_and_csv():
     table = list(_csv.DictReader(io.StringIO(report_text(recs, "csv"))))
     assert list(table[0]) == REPORT_FIELDS
     assert [r["estimated_rmse"] for r in table] == ["0.84", "", ""]
+    assert [(r["estimated_rmse_low"], r["estimated_rmse_high"]) for r in table] == [
+        ("0.4", "1.9"), ("", ""), ("", "")]
+    assert rows[0]["estimated_rmse_high"] == 1.9 and rows[1]["estimated_rmse_low"] is None
     assert table[2]["reason"] == "leading gap" and table[2]["method"] == ""
     with pytest.raises(ValueError, match="kind"):
         report_text(recs, "xml")

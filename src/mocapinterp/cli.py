@@ -100,6 +100,20 @@ LEFT_LISTED = 12
 DOUBTFUL_MM = 10.0
 
 
+def _range_text(r) -> str:
+    """', 80 % range 12-60' for a record with an estimate's range; '' without one.
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> _range_text(FillRecord("A", 0, 50, 50, "interior", "lpca", True, None, 27.4,
+    ...                        estimated_rmse_low=12.1, estimated_rmse_high=61.9))
+    ', 80 % range 12.1-61.9'
+    """
+    lo, hi = r.estimated_rmse_low, r.estimated_rmse_high
+    return "" if lo is None or hi is None else f", 80 % range {lo:.3g}-{hi:.3g}"
+
+
 def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     """What ``fill`` says of the fills that may be far off: those whose estimated error
     is over DOUBTFUL_MM, and those of a method that estimates but could not here.
@@ -127,8 +141,8 @@ def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
         w = max(big, key=lambda r: r.estimate_mm)
         lines.append(f"  {len(big)} filled gap{'s have' if len(big) > 1 else ' has'} an "
                      f"estimated error over {DOUBTFUL_MM:g} mm (the worst: {w.marker} "
-                     f"{w.start}..{w.stop}, {w.estimate_mm:.3g} mm); --max-error MM "
-                     "leaves such gaps unfilled")
+                     f"{w.start}..{w.stop}, {w.estimate_mm:.3g} mm{_range_text(w)}); "
+                     "--max-error MM leaves such gaps unfilled")
     unsure = [r for r in filled if r.estimated_rmse is not None and r.estimate_mm is None]
     if unsure:
         lines.append(f"  {len(unsure)} filled gap{'s have' if len(unsure) > 1 else ' has'} "

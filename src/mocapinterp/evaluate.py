@@ -214,10 +214,12 @@ def score_gaps(trial: EvalTrial, gaps: GapSet, methods: dict[str, Callable]) -> 
                 res = func(points, one, rate=trial.rate, labels=trial.labels, **extra[name])
                 vals = np.asarray(res.values, dtype=float)
                 est = None if res.estimate is None else float(np.asarray(res.estimate)[0])
+                rng = (None if res.estimate_range is None
+                       else np.asarray(res.estimate_range, dtype=float).reshape(-1, 2)[0])
                 used = None if not res.used else res.used[0]
             except (ValueError, np.linalg.LinAlgError) as exc:  # a method that refuses
                 vals = np.full_like(truth, np.nan)
-                est, used = None, f"error: {exc}"
+                est, rng, used = None, None, f"error: {exc}"
             dt = time.perf_counter() - t0
             err = np.linalg.norm(vals - truth, axis=1) * scale
             rmse = float(np.sqrt(np.mean(err**2)))
@@ -227,6 +229,8 @@ def score_gaps(trial: EvalTrial, gaps: GapSet, methods: dict[str, Callable]) -> 
                 marker_index=m, start=s,
                 rmse=rmse, max_error=float(np.max(err)),
                 estimate=(est * scale if est is not None else float("nan")),
+                estimate_low=(float(rng[0]) * scale if rng is not None else float("nan")),
+                estimate_high=(float(rng[1]) * scale if rng is not None else float("nan")),
                 used=used, seconds=dt,
             ))
         points[s:e, m] = truth
@@ -239,8 +243,9 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     """Hide, fill and score artificial gaps in one trial; one record per (gap, method).
 
     Returns a list of dicts with keys ``file, method, length, marker, marker_index,
-    start, rmse, max_error, estimate, used, seconds`` (errors in mm; NaN when the method
-    did not fill the gap; ``marker_index`` tells apart markers that share a label).
+    start, rmse, max_error, estimate, estimate_low, estimate_high, used, seconds``
+    (errors in mm; NaN when the method did not fill the gap, or gives no estimate or
+    range; ``marker_index`` tells apart markers that share a label).
     The gaps of each length are :func:`hidden_gaps`, scored by :func:`score_gaps`.
     """
     records: list[dict] = []
@@ -363,6 +368,15 @@ def _stats(recs: list[dict]) -> dict:
         out["estimate_within_2x"] = float(np.mean(within))
         out["estimate_within_2x_ci"] = bootstrap_interval(within, files[has], "mean")
         out["estimate_median_ratio"] = float(np.median(ratio))
+    lo = np.array([x.get("estimate_low", np.nan) for x in recs], float)
+    hi = np.array([x.get("estimate_high", np.nan) for x in recs], float)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & ok
+    if ranged.any():
+        inside = (r[ranged] >= lo[ranged]) & (r[ranged] <= hi[ranged])
+        out["estimate_in_range"] = float(np.mean(inside))
+        out["estimate_in_range_ci"] = bootstrap_interval(inside, files[ranged], "mean")
+        out["estimate_range_width"] = float(np.median(hi[ranged] / np.maximum(lo[ranged],
+                                                                                1e-12)))
     out["seconds"] = float(sum(x["seconds"] for x in recs))
     return out
 
@@ -640,18 +654,21 @@ def format_table(result: dict) -> str:
                                                     if np.isfinite(r["median"]) else 1e99))
     lines.append(f"{'length':>8} {'method':<10} {'n':>5} {'unfilled':>8} {'median':>8} "
                  f"{'95% CI':>11} {'mean':>8} {'p90':>8} {'med.max':>8} {'est<=2x':>8} "
-                 f"{'95% CI':>8}")
+                 f"{'95% CI':>8} {'in 80%':>7} {'95% CI':>8}")
     against = result.get("against")
     if against:
         lines[-1] += f" {'x ' + against:>8} {'95% CI':>11} {'better':>7}"
     for r in rows:
         est = r.get("estimate_within_2x")
+        inr = r.get("estimate_in_range")
         line = (
             f"{str(r['length']) + unit:>8} {r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
             f"{_fmt(r['median']):>8} {_fmt_ci(r.get('median_ci')):>11} {_fmt(r['mean']):>8} "
             f"{_fmt(r['p90']):>8} {_fmt(r['median_max']):>8} "
             f"{('-' if est is None else f'{100 * est:.0f}%'):>8} "
-            f"{_fmt_ci(r.get('estimate_within_2x_ci'), 100, 0):>8}")
+            f"{_fmt_ci(r.get('estimate_within_2x_ci'), 100, 0):>8} "
+            f"{('-' if inr is None else f'{100 * inr:.0f}%'):>7} "
+            f"{_fmt_ci(r.get('estimate_in_range_ci'), 100, 0):>8}")
         if against:
             better = r.get("better", float("nan"))
             line += (f" {_fmt(r.get('ratio', float('nan')), 3):>8} "
@@ -659,8 +676,10 @@ def format_table(result: dict) -> str:
                      f"{('-' if not np.isfinite(better) else f'{100 * better:.0f}%'):>7}")
         lines.append(line)
     lines.append("3-D RMSE per gap in mm; est<=2x: share of gaps whose own error estimate is "
-                 "within a factor 2 of the actual RMSE; 95% CI: where another draw of gaps "
-                 "from the same files could put the figure (bootstrap)")
+                 "within a factor 2 of the actual RMSE; in 80%: share of gaps whose actual "
+                 "RMSE is inside the 80 % range given with the estimate; 95% CI: where "
+                 "another draw of gaps from the same files could put the figure "
+                 "(bootstrap)")
     if against:
         lines.append(f"x {against}: geometric mean over the gaps of the RMSE / {against}'s "
                      f"RMSE on the same gap; better: share of gaps with the lower RMSE")
@@ -670,16 +689,20 @@ def format_table(result: dict) -> str:
 def _csv(result: dict) -> str:
     cols = ["scope", "file", "method", "length", "n", "n_unfilled", "median", "median_ci_low",
             "median_ci_high", "mean", "p90", "median_max", "estimate_within_2x",
-            "estimate_within_2x_ci_low", "estimate_within_2x_ci_high", "against", "ratio",
-            "ratio_ci_low", "ratio_ci_high", "better"]
+            "estimate_within_2x_ci_low", "estimate_within_2x_ci_high", "estimate_in_range",
+            "estimate_in_range_ci_low", "estimate_in_range_ci_high", "estimate_range_width",
+            "against", "ratio", "ratio_ci_low", "ratio_ci_high", "better"]
     lines = [",".join(cols)]
     for scope, rows in (("pooled", result["pooled"]), ("file", result["per_file"])):
         for r in rows:
             mci = r.get("median_ci", ("", ""))
             eci = r.get("estimate_within_2x_ci", ("", ""))
+            rci = r.get("estimate_in_range_ci", ("", ""))
             vals = [scope, r.get("file", ""), r["method"], r["length"], r["n"], r["n_unfilled"],
                     r["median"], mci[0], mci[1], r["mean"], r["p90"], r["median_max"],
-                    r.get("estimate_within_2x", ""), eci[0], eci[1], r.get("against", ""),
+                    r.get("estimate_within_2x", ""), eci[0], eci[1],
+                    r.get("estimate_in_range", ""), rci[0], rci[1],
+                    r.get("estimate_range_width", ""), r.get("against", ""),
                     r.get("ratio", ""), *r.get("ratio_ci", ("", "")), r.get("better", "")]
             lines.append(",".join(str(v) for v in vals))
     return "\n".join(lines)
@@ -735,6 +758,14 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     if rated:  # how often a method's own estimate was within a factor 2 of its error
         ax2 = axes[0, 1]
         _lines_with_intervals(ax2, rated, "estimate_within_2x", 100.0)
+        ranged = [r for r in rated if np.isfinite(r.get("estimate_in_range", np.nan))]
+        for mth in sorted({r["method"] for r in ranged}):  # dashed: the 80 % ranges
+            mine = sorted((r for r in ranged if r["method"] == mth),
+                          key=lambda r: r["length"])
+            ax2.plot([r["length"] for r in mine],
+                     [100 * r["estimate_in_range"] for r in mine], ls="--", marker=".",
+                     label=f"{mth}: actual inside its 80 % range")
+        ax2.axhline(80, color="0.6", lw=0.8)
         ax2.set_ylim(0, 100)
         ax2.set(xlabel=unit, ylabel="estimates within x2 of the actual RMSE (%)")
         ax2.legend(fontsize=8)

@@ -57,6 +57,10 @@ class FillerResult:
         Per gap: how ``estimate`` was obtained.
     used : list of (str or None) or None
         Per gap: the method actually used (for methods that choose, like ``auto``).
+    estimate_range : ndarray, shape (n gaps, 2), or None
+        Per gap: the low and high ends of a range that should hold the fill's actual
+        RMSE four times in five (``auto``: measured 81-94 % on real trials), in the
+        trial's units (NaN if unknown).
     """
 
     values: np.ndarray
@@ -64,6 +68,7 @@ class FillerResult:
     estimate: np.ndarray | None = None
     estimate_how: list | None = None
     used: list | None = None
+    estimate_range: np.ndarray | None = None
 
 
 Filler = Callable[..., FillerResult]
@@ -153,8 +158,9 @@ def default_method() -> str:
 
 @dataclass
 class FillRecord:
-    """One row of the fill report: what happened to one gap (``estimated_rmse`` in
-    millimetres, whatever the trial's units)."""
+    """One row of the fill report: what happened to one gap (``estimated_rmse`` and its
+    range, ``estimated_rmse_low`` to ``estimated_rmse_high``, which should hold the
+    actual RMSE four times in five, in millimetres whatever the trial's units)."""
 
     marker: str
     start: int
@@ -166,6 +172,8 @@ class FillRecord:
     reason: str | None = None
     estimated_rmse: float | None = None
     estimate_how: str | None = None
+    estimated_rmse_low: float | None = None
+    estimated_rmse_high: float | None = None
     first_frame: int = field(default=1, repr=False)
 
     @property
@@ -186,7 +194,8 @@ class FillRecord:
 
 #: the columns of a CSV report, in order (:func:`report_text`)
 REPORT_FIELDS = ["marker", "start", "stop", "start_frame", "stop_frame", "length", "kind",
-                 "filled", "method", "estimated_rmse", "estimate_how", "reason"]
+                 "filled", "method", "estimated_rmse", "estimated_rmse_low",
+                 "estimated_rmse_high", "estimate_how", "reason"]
 
 
 def report_text(report: Sequence[FillRecord], kind: str = "json") -> str:
@@ -199,8 +208,8 @@ def report_text(report: Sequence[FillRecord], kind: str = "json") -> str:
     >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84,
     ...                 "validation")]
     >>> print(report_text(r, "csv"), end="")
-    marker,start,stop,start_frame,stop_frame,length,kind,filled,method,estimated_rmse,estimate_how,reason
-    PV2,343,355,344,356,12,interior,True,xpred,0.84,validation,
+    marker,start,stop,start_frame,stop_frame,length,kind,filled,method,estimated_rmse,estimated_rmse_low,estimated_rmse_high,estimate_how,reason
+    PV2,343,355,344,356,12,interior,True,xpred,0.84,,,validation,
     """
     check_choice("kind", kind, ("json", "csv"))
     rows = json_ready([r.as_dict() for r in report])  # no estimate (NaN): null, empty
@@ -336,6 +345,7 @@ def fill(
     filled_mask = trial.filled.copy()
     residuals = trial.residuals.copy()
     estimate = np.full(n, np.nan)
+    est_range = np.full((n, 2), np.nan)
     how = np.full(n, None, dtype=object)
     used = np.full(n, None, dtype=object)
     idx = np.flatnonzero(eligible)
@@ -364,6 +374,8 @@ def fill(
         # trial's units
         est = (np.asarray(res.estimate, dtype=np.float64) * mm_per_unit(trial.units)
                if res.estimate is not None else np.full(len(batch), np.nan))
+        rng = (np.asarray(res.estimate_range, dtype=np.float64) * mm_per_unit(trial.units)
+               if res.estimate_range is not None else np.full((len(batch), 2), np.nan))
         if max_error is not None:
             worse = ok & ~(est <= max_error)
             for j in np.flatnonzero(worse):
@@ -382,6 +394,7 @@ def fill(
         residuals[frames[take], mk[take]] = 0.0
         reasons[idx] = why
         estimate[idx] = est
+        est_range[idx] = rng
         if res.estimate_how is not None:
             how[idx] = np.array(res.estimate_how, dtype=object)
         used[idx] = np.array(res.used, dtype=object) if res.used is not None else method
@@ -392,11 +405,13 @@ def fill(
         FillRecord(marker=labels[m], start=a, stop=b, length=b - a, kind=k,
                    method=u if e else None, filled=d, reason=r,
                    estimated_rmse=x if x == x else None, estimate_how=h,
+                   estimated_rmse_low=lo if lo == lo else None,
+                   estimated_rmse_high=hi if hi == hi else None,
                    first_frame=trial.first_frame)
-        for m, a, b, k, u, e, d, r, x, h in zip(
+        for m, a, b, k, u, e, d, r, x, h, (lo, hi) in zip(
             gaps.marker.tolist(), gaps.start.tolist(), gaps.stop.tolist(), kinds.tolist(),
             used.tolist(), eligible.tolist(), done.tolist(), reasons.tolist(),
-            estimate.tolist(), how.tolist(), strict=True)
+            estimate.tolist(), how.tolist(), est_range.tolist(), strict=True)
     ]
     out = trial.replace(points=points, filled=filled_mask, residuals=residuals)
     return out, report

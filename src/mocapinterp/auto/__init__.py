@@ -58,7 +58,8 @@ For each gap of length ``L`` of marker ``m``:
    sibling case that gave some candidate its own truth back (``ECHO_REL``) is left
    out of the choice and the estimate.
    The chosen candidate fills the real gap; its estimated RMSE is the median of its
-   validation RMSEs (times ``CALIBRATION``, 1.0).
+   validation RMSEs (times ``CALIBRATION``, 1.0), with an 80 % range for it from their
+   scatter (``estimate_range``).
 7. An interior gap from ``BLEND_FROM_S`` (0.1 s) to under ``BLEND_BELOW_S`` (0.5 s),
    validated on three or more cases of its length, is filled instead by a *blend* of
    the validated candidates, each weighted by (the best mean validation RMSE / its
@@ -94,11 +95,12 @@ from __future__ import annotations
 
 from ._cases import matched_margin, shared_jitter, sibling_markers, validation_starts
 from ._choice import blend_weights, used_parts
+from ._estimates import estimate_range
 from ._params import BLEND_PREFIX, CALIBRATION, CANDIDATES
 from ._run import fill_auto
 
-__all__ = ["BLEND_PREFIX", "CANDIDATES", "CALIBRATION", "blend_weights", "fill_auto",
-           "matched_margin", "shared_jitter", "sibling_markers", "used_parts",
+__all__ = ["BLEND_PREFIX", "CANDIDATES", "CALIBRATION", "blend_weights", "estimate_range",
+           "fill_auto", "matched_margin", "shared_jitter", "sibling_markers", "used_parts",
            "validation_starts"]
 
 

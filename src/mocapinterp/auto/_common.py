@@ -68,13 +68,13 @@ class _Validation:
     fails: list = field(default_factory=list)
 
 
-#: one gap's outcome: (fill or None, reason or None, estimate, how it was estimated,
-#: the method used)
+#: one gap's outcome: (fill or None, reason or None, estimate, its range (low, high),
+#: how it was estimated, the method used)
 _Outcome = tuple
 
 
 def _unfilled(reason: str) -> _Outcome:
-    return None, reason, np.nan, None, None
+    return None, reason, np.nan, (np.nan, np.nan), None, None
 
 
 def _real_fill(func, points, one, rate, labels):

@@ -3,6 +3,8 @@ with estimate-only siblings, and how it was made (``estimate_how``)."""
 
 from __future__ import annotations
 
+from statistics import NormalDist
+
 import numpy as np
 
 from ..gaps import GapSet
@@ -11,6 +13,45 @@ from . import _params as P
 from ._cases import _sibling_window, _wide_case, sibling_markers
 from ._choice import _mix
 from ._common import _Cases, _echo, _Gap, _real_fill, _real_fills, _rmse, _Setting, _Validation
+
+
+def estimate_range(estimate: float, errors: np.ndarray, *, level: float | None = None
+                   ) -> tuple[float, float]:
+    """A prediction range for a fill's RMSE from its validation ``errors``: log-normal
+    around ``estimate``, as wide as the errors' scatter (their logarithm's standard
+    deviation, shrunk toward ``RANGE_PRIOR_SD`` as if that were ``RANGE_PRIOR_N`` more
+    cases) and the few cases allow, at ``level`` (default ``RANGE_LEVEL``, 80 %).
+
+    The range is for one new gap like the cases (a prediction, not a confidence
+    interval for the median): half-width ``z * s * sqrt(1 + 1/n)`` in log scale, with
+    ``z`` the normal quantile. With no errors, or no finite estimate, it is (NaN, NaN);
+    an estimate of 0 (exact validation fills) gives (0, the largest error).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lo, hi = estimate_range(2.0, np.array([1.0, 2.0, 4.0]))
+    >>> round(lo, 3), round(hi, 3)  # the cases scatter by a factor of 2 each way
+    (0.858, 4.661)
+    >>> lo, hi = estimate_range(2.0, np.array([2.0]))  # one case: the prior's spread
+    >>> round(hi / 2.0, 3) == round(2.0 / lo, 3)
+    True
+    >>> estimate_range(float("nan"), np.array([1.0, 2.0]))
+    (nan, nan)
+    """
+    errors = np.asarray(errors, dtype=float)
+    errors = errors[np.isfinite(errors)]
+    if errors.size == 0 or not np.isfinite(estimate) or estimate < 0:
+        return float("nan"), float("nan")
+    if estimate == 0:
+        return 0.0, float(errors.max())
+    n = errors.size
+    le = np.log(np.maximum(errors, 1e-12))
+    ss = float(np.sum((le - le.mean()) ** 2))  # (n - 1) x the sample variance
+    s = np.sqrt((ss + P.RANGE_PRIOR_N * P.RANGE_PRIOR_SD**2) / (n - 1 + P.RANGE_PRIOR_N))
+    z = NormalDist().inv_cdf(0.5 + (P.RANGE_LEVEL if level is None else level) / 2)
+    half = z * s * np.sqrt(1.0 + 1.0 / n)
+    return float(estimate * np.exp(-half)), float(estimate * np.exp(half))
 
 
 def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
@@ -54,10 +95,10 @@ def _sibling_estimates(st: _Setting, gap: _Gap, cs: _Cases, choice: str,
 def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str,
               e_val: np.ndarray, fill: np.ndarray, prior: bool,
               only: np.ndarray | None = None,
-              weights: np.ndarray | None = None) -> tuple[float, str]:
+              weights: np.ndarray | None = None) -> tuple[float, str, tuple[float, float]]:
     """Step 6's estimate of the chosen ``fill``'s RMSE from its validation errors
-    ``e_val`` (on the cases ``only``, when the choice was made on those), and how it
-    was made."""
+    ``e_val`` (on the cases ``only``, when the choice was made on those), how it was
+    made, and its range (``estimate_range``) from the errors it was made of."""
     m, s, length = gap.marker, gap.start, gap.length
     fed_back = val.echo[:, [val.cset.index(p_) for p_ in choice.split("+")]].any(axis=1)
     n_echo = int(fed_back.sum()) if fed_back.any() and not fed_back.all() else 0
@@ -148,7 +189,7 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
         note += ("; a blend weighted by validation error: " + ", ".join(
             f"{p_} {wt:.2f}" for p_, wt in zip(choice.split("+"), weights, strict=True)))
     return est, (f"validation: {' and '.join(parts_how)}, {P.ESTIMATOR} x {P.CALIBRATION}"
-                 f"{note}")
+                 f"{note}"), estimate_range(est, e_val)
 
 
 def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -> float:

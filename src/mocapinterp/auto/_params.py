@@ -12,6 +12,21 @@ CANDIDATES = ("lpca", "pca", "rigid", "pattern", "lpred", "xpred", "gcv", "hermi
 #: multiplies the validation RMSE (picking the best of several candidates on the same
 #: validation gaps could make it optimistic; measured, it is not: 1.0)
 CALIBRATION = 1.0
+#: the range given with each estimate (``estimate_range``): a RANGE_LEVEL (80 %)
+#: prediction range for the fill's RMSE, log-normal around the estimate, its spread the
+#: validation errors' own (log scale) shrunk toward RANGE_PRIOR_SD as if that prior were
+#: RANGE_PRIOR_N more cases. RANGE_PRIOR_SD is the validation errors' typical spread: the
+#: median per-gap standard deviation of their logarithm was 0.52 on the seven gait
+#: trials and 0.58 on fourteen others (twenty-fourth session; 5 to 8 cases a gap). The
+#: measured coverage (the actual RMSE inside the range), seeds 0-1 / 1-2, 420 / 280 gaps
+#: per length (360 / 240 at 2 s), at 0.05 / 0.1 / 0.25 / 0.5 / 1 / 2 s: seven trials
+#: 84.3 / 84.8 / 88.1 / 94.0 / 93.1 / 86.4 %, fourteen 81.4 / 82.5 / 85.0 / 90.0 / 89.2 /
+#: 86.2 % (per trial 77.5-92.5 %), the median range (high / low) 3.9-5.3 wide; the
+#: estimate within x2 (a fixed range 4 wide) held 77.1-94.5 % and 73.9-86.4 %. The
+#: validation errors' own spread alone (no prior) covered 75.6-90.2 %, 78.8-88.1 %
+RANGE_LEVEL = 0.8
+RANGE_PRIOR_SD = 0.5
+RANGE_PRIOR_N = 4
 _MARGIN = 3
 #: a validation gap gets as many valid samples on each side as the real gap has, up to
 #: MATCH_MARGIN (``linpred`` reads 8; see ``matched_margin``): with only _MARGIN, the

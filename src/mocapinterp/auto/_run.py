@@ -61,8 +61,9 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     """Fill each gap with the candidate that did best on same-length gaps hidden nearby.
 
     Returns a :class:`~mocapinterp.fill.FillerResult` whose ``used`` names the method
-    chosen per gap (``"a+b"`` for the average of two), ``estimate`` its estimated RMSE
-    and ``estimate_how`` how that was measured.
+    chosen per gap (``"a+b"`` for the average of two), ``estimate`` its estimated RMSE,
+    ``estimate_range`` an 80 % range for it (:func:`estimate_range`) and
+    ``estimate_how`` how that was measured.
 
     ``measured`` (frames x markers, optional) marks the samples that were measured, not
     interpolated by another tool (residual above 0 in a C3D file): validation gaps and
@@ -123,7 +124,9 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         [r for p in parts for r in p.reasons],
         estimate=np.concatenate([p.estimate for p in parts]),
         estimate_how=[r for p in parts for r in p.estimate_how],
-        used=[r for p in parts for r in p.used])
+        used=[r for p in parts for r in p.used],
+        estimate_range=(np.concatenate([p.estimate_range for p in parts]) if parts
+                        else np.zeros((0, 2))))
 
 
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
@@ -161,9 +164,9 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
             fill = _mix(weights, fills)
             choice = "+".join(parts)
             e_val = _blend_case_errors(val, cs, gap.length, parts, weights)
-            est, how = _estimate(st, gap, cs, val, choice, e_val, fill, False,
-                                 weights=weights)
-            return fill, None, est, how, P.BLEND_PREFIX + choice
+            est, how, rng = _estimate(st, gap, cs, val, choice, e_val, fill, False,
+                                      weights=weights)
+            return fill, None, est, rng, how, P.BLEND_PREFIX + choice
     if not np.isfinite(score[0]) and clean.any() and not clean.all():
         only = clean  # the estimate too is made on these cases
         pg_c = [pg[clean] for pg in per_gap]
@@ -193,8 +196,8 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     fill = np.mean(vals, axis=0)
     prior = prior and best == int(np.flatnonzero(np.isfinite(score))[0])
     # the validation errors themselves (the plausibility bound is for choosing)
-    est, how = _estimate(st, gap, cs, val, names[best], raw[best], fill, prior, only)
-    return fill, None, est, how, names[best]
+    est, how, rng = _estimate(st, gap, cs, val, names[best], raw[best], fill, prior, only)
+    return fill, None, est, rng, how, names[best]
 
 
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
@@ -217,6 +220,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
     offsets = np.concatenate([[0], np.cumsum(gaps.length)])
     out = np.full((int(offsets[-1]), 3), np.nan)
     est = np.full(len(gaps), np.nan)
+    est_range = np.full((len(gaps), 2), np.nan)
     reasons: list[str | None] = []
     how: list[str | None] = []
     used: list[str | None] = []
@@ -224,7 +228,7 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         m = int(gaps.marker[i])
         gap = _Gap(m, labels[m] if labels else str(m), int(gaps.start[i]), int(gaps.stop[i]),
                    str(kind), gaps.select([i]))
-        fill, reason, est[i], h, u = _fill_one(st, gap)
+        fill, reason, est[i], est_range[i], h, u = _fill_one(st, gap)
         if fill is not None:
             out[offsets[i]:offsets[i + 1]] = fill
         reasons.append(reason)
@@ -232,4 +236,5 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         used.append(u)
         if progress is not None:
             progress(i + 1, len(gaps))
-    return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used)
+    return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used,
+                        estimate_range=est_range)
