@@ -317,9 +317,9 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
         PNG to write.
     report : sequence of FillRecord, optional
         The fill's report (:func:`mocapinterp.fill`). With it, each filled gap is
-        shaded, its method and estimated RMSE are named in the row's title, and the
-        fill carries a band of ± the estimate / √3 on each axis (the per-axis share of
-        the 3-D RMSE, were it spread evenly over the axes).
+        shaded, its method and estimated RMSE (with its 80 % range) are named in the
+        row's title, and the fill carries a band of ± the estimate / √3 on each axis
+        (the per-axis share of the 3-D RMSE, were it spread evenly over the axes).
     overview : bool
         Draw, above the rows, every marker's samples frame by frame: measured, filled
         and still missing (:func:`gap_map`), the markers drawn below in bold.
@@ -399,23 +399,26 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
 
 
 def _gap_summary(gaps: Sequence, shown: int = 2) -> str:
-    """'343..355 xpred ±0.8 mm; ...' for a marker's filled gaps (the first ``shown``;
-    0-based samples, stop exclusive, as the command line's messages have them; the
-    report's estimates are in mm).
+    """'343..355 xpred ±0.8 mm (0.4-1.9); ...' for a marker's filled gaps (the first
+    ``shown``; 0-based samples, stop exclusive, as the command line's messages have them;
+    the report's estimates, and their 80 % range where there is one, in mm).
 
     Examples
     --------
     >>> from mocapinterp.fill import FillRecord
-    >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84),
+    >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84,
+    ...                 estimated_rmse_low=0.41, estimated_rmse_high=1.9),
     ...      FillRecord("PV2", 400, 402, 2, "interior", "gcv", True)]
     >>> _gap_summary(r)
-    '343..355 xpred ±0.84 mm; 400..402 gcv'
+    '343..355 xpred ±0.84 mm (0.41-1.9); 400..402 gcv'
     >>> _gap_summary(r, shown=1)
-    '343..355 xpred ±0.84 mm; +1 more'
+    '343..355 xpred ±0.84 mm (0.41-1.9); +1 more'
     """
     parts = []
     for r in gaps[:shown]:
         est = "" if r.estimate_mm is None else f" ±{r.estimate_mm:.2g} mm"
+        if est and r.estimated_rmse_low is not None and r.estimated_rmse_high is not None:
+            est += f" ({r.estimated_rmse_low:.2g}-{r.estimated_rmse_high:.2g})"
         parts.append(f"{r.start}..{r.stop} {r.method}{est}")
     more = f"; +{len(gaps) - shown} more" if len(gaps) > shown else ""
     return "; ".join(parts) + more
