@@ -101,6 +101,16 @@ def test_batch_summary_names_each_trials_worst_estimate(tmp_path, sample_path):
     report = json.loads((out / "a.report.json").read_text())
     est = [r["estimated_rmse"] for r in report if r["filled"]]
     assert est and float(row["worst_estimate_mm"]) == pytest.approx(max(est), rel=1e-2)
+    # --max-error-on high reaches every trial's fill: the bar between the estimate and
+    # its range's high end leaves PV2's gap
+    (pv2,) = [r for r in report if r["marker"] == "PV2" and r["filled"]]
+    bar = str((pv2["estimated_rmse"] + pv2["estimated_rmse_high"]) / 2)
+    out2 = tmp_path / "out2"
+    assert main(["batch", "fill", str(src), "--out-dir", str(out2), "--jobs", "1",
+                 "--max-error", bar, "--max-error-on", "high"]) == 0
+    report2 = json.loads((out2 / "a.report.json").read_text())
+    (left,) = [r for r in report2 if r["marker"] == "PV2" and r["start"] == pv2["start"]]
+    assert not left["filled"] and "80 % range" in left["reason"]
 
 
 @pytest.mark.parametrize(("files", "expected"), [

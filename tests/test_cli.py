@@ -260,3 +260,9 @@ def test_fill_names_the_fills_that_may_be_far_off(capsys, tmp_path):
     code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "g.c3d"),
                        "--max-error", "100000")
     assert code == 0 and "estimated error over" not in out  # the user set the bar
+    report = tmp_path / "r.json"
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "h.c3d"),
+                       "--max-error", "100000", "--max-error-on", "high", "--report",
+                       str(report))
+    (rec,) = [r for r in json.loads(report.read_text()) if r["marker"] == "A"]
+    assert code == 0 and rec["filled"] == (rec["estimated_rmse_high"] <= 100000)

@@ -161,6 +161,16 @@ def test_estimates_and_max_error_are_in_mm_whatever_the_units():
     _, left = fill(metres, "auto", max_error=mm / 2)
     assert kept[0].filled and not left[0].filled
     assert left[0].reason == f"estimated error {mm:.3g} mm exceeds max_error {mm / 2:g} mm"
+    # against the high end of the estimate's range: a bar between the two leaves it
+    bar = (mm + report[0].estimated_rmse_high) / 2
+    _, kept = fill(metres, "auto", max_error=bar)
+    _, left = fill(metres, "auto", max_error=bar, max_error_on="high")
+    assert kept[0].filled and not left[0].filled
+    assert left[0].reason == (f"estimated error {mm:.3g} mm, up to "
+                              f"{report[0].estimated_rmse_high:.3g} mm (80 % range), exceeds "
+                              f"max_error {bar:g} mm")
+    with pytest.raises(ValueError, match="max_error_on"):
+        fill(metres, "auto", max_error=bar, max_error_on="low")
 
 
 def test_auto_gives_the_same_fill_with_one_process_or_two():

@@ -162,7 +162,7 @@ def _options(args: argparse.Namespace) -> dict:
             args.max_gap = int(args.max_gap)
         check_positive_float("max_error", args.max_error, allow_none=True)
         return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error,
-                "extrapolate": args.extrapolate}
+                "max_error_on": args.max_error_on, "extrapolate": args.extrapolate}
     if args.op == "resample":
         from .resample import PAPER_METHODS
 
@@ -222,6 +222,8 @@ def add_commands(subparsers) -> None:
                    help="fill: longest gap to fill: frames, or a duration (0.2s, 200ms), "
                         "which each trial turns into frames at its own rate")
     p.add_argument("--max-error", type=float, metavar="MM", help="fill: largest estimate")
+    p.add_argument("--max-error-on", choices=("estimate", "high"), default="estimate",
+                   help="fill: --max-error against the estimate or its 80 %% range's high end")
     p.add_argument("--extrapolate", action="store_true",
                    help="fill: also leading/trailing gaps (methods that use other markers)")
     p.add_argument("--frames", type=int, metavar="N", help="resample: frame count")

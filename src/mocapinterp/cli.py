@@ -280,8 +280,8 @@ def cmd_fill(args: argparse.Namespace) -> int:
     show = _Progress(args.file) if sys.stderr.isatty() else None
     try:
         out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
-                           max_error=args.max_error, extrapolate=args.extrapolate,
-                           progress=show, jobs=args.jobs)
+                           max_error=args.max_error, max_error_on=args.max_error_on,
+                           extrapolate=args.extrapolate, progress=show, jobs=args.jobs)
     finally:  # an error's line then starts on a clean line
         if show is not None:
             show.done()
@@ -390,6 +390,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-error", type=float, metavar="MM",
                    help="leave gaps whose estimated RMSE (in mm, whatever the file's "
                         "units) is larger")
+    s.add_argument("--max-error-on", choices=("estimate", "high"), default="estimate",
+                   help="what --max-error is compared with: the estimate (default) or the "
+                        "high end of its 80 %% range")
     s.add_argument("--extrapolate", action="store_true",
                    help="also fill leading/trailing gaps (methods that use other markers, except "
                         "lpred and xpred)")

@@ -229,6 +229,7 @@ def fill(
     max_gap: int | str | None = None,
     markers: Sequence[str] | None = None,
     max_error: float | None = None,
+    max_error_on: str = "estimate",
     extrapolate: bool = False,
     progress: Callable[[int, int], None] | None = None,
     jobs: int | None = None,
@@ -251,6 +252,11 @@ def fill(
         Leave a gap unfilled when the method's own error estimate is larger, in
         millimetres whatever the trial's units. Gaps without an estimate are left
         unfilled too: the option asks for evidence.
+    max_error_on : {"estimate", "high"}
+        What ``max_error`` is compared with: the estimate itself (default), or the high
+        end of its 80 % range (``estimated_rmse_high``: fill only where the error is
+        unlikely to be over ``max_error``); a gap without a range then counts as one
+        without an estimate.
     extrapolate : bool
         Also fill leading and trailing gaps. Only multi-marker methods can do
         this; the filled samples are flagged like any other.
@@ -302,6 +308,7 @@ def fill(
                              f"{trial.rate:g} Hz")
         gap_text = f"frames, {seconds:g} s at {trial.rate:g} Hz"
     max_error = check_positive_float("max_error", max_error, allow_none=True)
+    check_choice("max_error_on", max_error_on, ("estimate", "high"))
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
@@ -377,10 +384,20 @@ def fill(
         rng = (np.asarray(res.estimate_range, dtype=np.float64) * mm_per_unit(trial.units)
                if res.estimate_range is not None else np.full((len(batch), 2), np.nan))
         if max_error is not None:
-            worse = ok & ~(est <= max_error)
+            bar = est if max_error_on == "estimate" else rng[:, 1]
+            worse = ok & ~(bar <= max_error)
             for j in np.flatnonzero(worse):
-                why[j] = (f"estimated error {est[j]:.3g} mm exceeds max_error {max_error:g} mm"
-                          if np.isfinite(est[j]) else "no error estimate (max_error asks for one)")
+                if not np.isfinite(bar[j]):
+                    why[j] = ("no error estimate (max_error asks for one)"
+                              if max_error_on == "estimate" or not np.isfinite(est[j]) else
+                              "no range for the error estimate (max_error_on='high' asks "
+                              "for one)")
+                elif max_error_on == "estimate":
+                    why[j] = (f"estimated error {est[j]:.3g} mm exceeds max_error "
+                              f"{max_error:g} mm")
+                else:
+                    why[j] = (f"estimated error {est[j]:.3g} mm, up to {bar[j]:.3g} mm (80 % "
+                              f"range), exceeds max_error {max_error:g} mm")
             ok &= ~worse
         # A filler must not claim a gap it left with NaN in it.
         bad = np.zeros(len(batch), dtype=bool)
