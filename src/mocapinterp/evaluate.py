@@ -740,7 +740,8 @@ def _lines_with_intervals(ax, rows: list[dict], key: str, scale: float = 1.0) ->
 def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     """Median RMSE against gap length, one line per method (log-log) with its 95 %
     bootstrap interval shaded, and, for the methods that estimate their own error
-    (``auto``), the share of estimates within a factor 2 beside it; written atomically."""
+    (``auto``), the share of estimates within a factor 2 beside it, with (dashed) the
+    share of actual errors inside the estimates' 80 % ranges; written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -759,15 +760,17 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
         ax2 = axes[0, 1]
         _lines_with_intervals(ax2, rated, "estimate_within_2x", 100.0)
         ranged = [r for r in rated if np.isfinite(r.get("estimate_in_range", np.nan))]
+        colour = {ln.get_label(): ln.get_color() for ln in ax2.get_lines()}
         for mth in sorted({r["method"] for r in ranged}):  # dashed: the 80 % ranges
             mine = sorted((r for r in ranged if r["method"] == mth),
                           key=lambda r: r["length"])
             ax2.plot([r["length"] for r in mine],
                      [100 * r["estimate_in_range"] for r in mine], ls="--", marker=".",
-                     label=f"{mth}: actual inside its 80 % range")
+                     color=colour.get(mth), label=f"{mth}: actual inside its 80 % range")
         ax2.axhline(80, color="0.6", lw=0.8)
         ax2.set_ylim(0, 100)
-        ax2.set(xlabel=unit, ylabel="estimates within x2 of the actual RMSE (%)")
+        ax2.set(xlabel=unit, ylabel="estimates within x2 of the actual RMSE (%)"
+                + (";\ndashed: actual RMSE inside the 80 % range (%)" if ranged else ""))
         ax2.legend(fontsize=8)
     fig.tight_layout()
     path = Path(path)
