@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import os
 from importlib.resources import files
@@ -289,6 +291,21 @@ def test_cli_json_csv_table_and_plot(tmp_path, capsys):
     args = _parser().parse_args(base + ["--plot", str(png)])
     with pytest.raises(ValueError, match="exists \\(use --force to replace it\\)"):
         args.func(args)
+
+
+def test_csv_and_table_carry_the_share_inside_the_80_percent_range(capsys):
+    base = ["evaluate", str(SAMPLE), "--frames", "3", "--methods", "auto", "linear",
+            "--per-length", "4"]
+    args = _parser().parse_args(base + ["--csv"])
+    args.func(args)
+    rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
+    auto = [r for r in rows if r["method"] == "auto"]
+    assert auto and all(0.0 <= float(r["estimate_in_range"]) <= 1.0 for r in auto)
+    assert all(float(r["estimate_range_width"]) > 1.0 for r in auto)
+    assert all(r["estimate_in_range"] == "" for r in rows if r["method"] == "linear")
+    args = _parser().parse_args(base)
+    args.func(args)
+    assert "in 80%" in capsys.readouterr().out
 
 
 def test_evaluate_refuses_a_plot_over_an_input(tmp_path, capsys):
