@@ -248,6 +248,8 @@ def test_two_processes_give_the_same_result():
     one = A.fill_auto(p, gaps, rate=100.0, jobs=1, progress=lambda *a: calls[1].append(a))
     two = A.fill_auto(p, gaps, rate=100.0, jobs=2, progress=lambda *a: calls[2].append(a))
     np.testing.assert_array_equal(one.values, two.values)
+    np.testing.assert_array_equal(one.estimate_range, two.estimate_range)
+    assert one.estimate_range.shape == (len(gaps), 2)
     assert one.used == two.used and one.reasons == two.reasons
     # progress: (done, total) in this process, never backwards, ending with all done
     n = len(gaps)
