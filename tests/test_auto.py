@@ -396,6 +396,36 @@ def test_estimate_range(estimate, errors, expected):
     np.testing.assert_allclose(got, expected, rtol=1e-6)
 
 
+def test_estimate_range_adds_what_the_cases_cannot_show():
+    e = np.array([1.0, 2.0, 4.0])
+    s2 = (2 * _LN2**2 + 4 * 0.25) / 6 * (4 / 3)
+    got = _estimates.estimate_range(2.0, e, extra_sd=0.7)
+    np.testing.assert_allclose(got, 2.0 * np.exp(np.array([-1, 1]) * 1.2815516
+                                                 * np.sqrt(s2 + 0.49)), rtol=1e-6)
+
+
+def test_own_cases_alone_give_a_wider_range(monkeypatch):
+    """A 3-frame gap at 100 Hz is under SIBLINGS_S: its evidence is the marker's own
+    cases at other moments, and its range carries RANGE_OWN_ONLY_SD; a 0.1 s gap has
+    siblings over its own frames and does not."""
+    rng = np.random.default_rng(4)
+    p = cluster(n_frames=400, seed=3) + rng.normal(scale=0.3, size=(400, 5, 3))
+    p[200:203, 0] = np.nan
+    p[120:130, 1] = np.nan
+    gaps = find_gaps(p)
+    wide = A.fill_auto(p, gaps, rate=100.0, jobs=1)
+    monkeypatch.setattr(_params, "RANGE_OWN_ONLY_SD", 0.0)
+    plain = A.fill_auto(p, gaps, rate=100.0, jobs=1)
+    np.testing.assert_array_equal(wide.estimate, plain.estimate)
+    width = wide.estimate_range[:, 1] / wide.estimate_range[:, 0]
+    width0 = plain.estimate_range[:, 1] / plain.estimate_range[:, 0]
+    short = int(np.flatnonzero(gaps.length == 3)[0])
+    longer = int(np.flatnonzero(gaps.length == 10)[0])
+    assert "nearest markers" not in wide.estimate_how[short]
+    assert "nearest markers" in wide.estimate_how[longer]
+    assert width[short] > width0[short] and width[longer] == width0[longer]
+
+
 @settings(max_examples=80, deadline=None)
 @given(errors=st.lists(st.floats(1e-3, 1e3), min_size=1, max_size=12),
        scale=st.floats(1e-3, 1e3), level=st.floats(0.5, 0.95))

@@ -59,7 +59,7 @@ class FillerResult:
         Per gap: the method actually used (for methods that choose, like ``auto``).
     estimate_range : ndarray, shape (n gaps, 2), or None
         Per gap: the low and high ends of a range that should hold the fill's actual
-        RMSE four times in five (``auto``: measured 81-94 % on real trials), in the
+        RMSE four times in five (``auto``: measured 78-95 % on real trials), in the
         trial's units (NaN if unknown).
     """
 

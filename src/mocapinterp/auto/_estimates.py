@@ -15,16 +15,18 @@ from ._choice import _mix
 from ._common import _Cases, _echo, _Gap, _real_fill, _real_fills, _rmse, _Setting, _Validation
 
 
-def estimate_range(estimate: float, errors: np.ndarray, *, level: float | None = None
-                   ) -> tuple[float, float]:
+def estimate_range(estimate: float, errors: np.ndarray, *, level: float | None = None,
+                   extra_sd: float = 0.0) -> tuple[float, float]:
     """A prediction range for a fill's RMSE from its validation ``errors``: log-normal
     around ``estimate``, as wide as the errors' scatter (their logarithm's standard
     deviation, shrunk toward ``RANGE_PRIOR_SD`` as if that were ``RANGE_PRIOR_N`` more
     cases) and the few cases allow, at ``level`` (default ``RANGE_LEVEL``, 80 %).
 
     The range is for one new gap like the cases (a prediction, not a confidence
-    interval for the median): half-width ``z * s * sqrt(1 + 1/n)`` in log scale, with
-    ``z`` the normal quantile. With no errors, or no finite estimate, it is (NaN, NaN);
+    interval for the median): half-width ``z * sqrt(s**2 * (1 + 1/n) + extra_sd**2)`` in
+    log scale, with ``z`` the normal quantile; ``extra_sd`` is what the real gap may
+    differ by that the cases do not show (``RANGE_OWN_ONLY_SD``, where they are all
+    at other moments). With no errors, or no finite estimate, it is (NaN, NaN);
     an estimate of 0 (exact validation fills) gives (0, the largest error).
 
     Examples
@@ -38,6 +40,9 @@ def estimate_range(estimate: float, errors: np.ndarray, *, level: float | None =
     True
     >>> estimate_range(float("nan"), np.array([1.0, 2.0]))
     (nan, nan)
+    >>> lo2, hi2 = estimate_range(2.0, np.array([1.0, 2.0, 4.0]), extra_sd=0.7)
+    >>> bool(lo2 < 0.858 and hi2 > 4.661)  # wider by what the cases cannot show
+    True
     """
     errors = np.asarray(errors, dtype=float)
     errors = errors[np.isfinite(errors)]
@@ -50,7 +55,7 @@ def estimate_range(estimate: float, errors: np.ndarray, *, level: float | None =
     ss = float(np.sum((le - le.mean()) ** 2))  # (n - 1) x the sample variance
     s = np.sqrt((ss + P.RANGE_PRIOR_N * P.RANGE_PRIOR_SD**2) / (n - 1 + P.RANGE_PRIOR_N))
     z = NormalDist().inv_cdf(0.5 + (P.RANGE_LEVEL if level is None else level) / 2)
-    half = z * s * np.sqrt(1.0 + 1.0 / n)
+    half = z * np.sqrt(s**2 * (1.0 + 1.0 / n) + extra_sd**2)
     return float(estimate * np.exp(-half)), float(estimate * np.exp(half))
 
 
@@ -188,8 +193,11 @@ def _estimate(st: _Setting, gap: _Gap, cs: _Cases, val: _Validation, choice: str
     if weights is not None:
         note += ("; a blend weighted by validation error: " + ", ".join(
             f"{p_} {wt:.2f}" for p_, wt in zip(choice.split("+"), weights, strict=True)))
+    # evidence from the marker's own cases alone: they are all at other moments
+    own_only = not (len(cs.sib) or n_est_sib)
+    rng = estimate_range(est, e_val, extra_sd=P.RANGE_OWN_ONLY_SD if own_only else 0.0)
     return est, (f"validation: {' and '.join(parts_how)}, {P.ESTIMATOR} x {P.CALIBRATION}"
-                 f"{note}"), estimate_range(est, e_val)
+                 f"{note}"), rng
 
 
 def _fill_spread(fill, parts, others, cache, funcs, points, one, rate, labels) -> float:

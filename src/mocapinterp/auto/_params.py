@@ -27,6 +27,19 @@ CALIBRATION = 1.0
 RANGE_LEVEL = 0.8
 RANGE_PRIOR_SD = 0.5
 RANGE_PRIOR_N = 4
+#: ... and where the evidence is the marker's own cases alone (no sibling hidden over the
+#: real gap's frames: gaps under SIBLINGS_S, 1-4 frames at 100 Hz), its variance in log
+#: scale gets RANGE_OWN_ONLY_SD ** 2 more: those cases lie at other moments, and a gap
+#: this short is as unlucky as the jitter of its own few samples, which siblings over
+#: the same frames share and other moments do not. Measured (twenty-fourth session,
+#: seed 1, 1 / 2 / 3 / 4 frames, 140 gaps each): the actual error's spread around the
+#: estimate (sd of its log) 1.07 / 0.90 / 0.81 / 0.86 on own cases alone against 0.60-
+#: 0.65 with siblings, while the cases' own spread was 0.44-0.57 either way. Without the
+#: term the range held 63 / 68 / 75 / 71 % on the seven trials and 64 / 70 / 74 / 73 % on
+#: fourteen others; set on the seven, 0.6 gave 76 / 83 / 81 / 81 % (fourteen 78 / 81 /
+#: 80 / 79 %) and 0.7 78 / 86 / 81 / 84 % (fourteen 79 / 82 / 81 / 79 %; 80.3 % over the
+#: four lengths), the median range 9-10 wide (high / low)
+RANGE_OWN_ONLY_SD = 0.7
 _MARGIN = 3
 #: a validation gap gets as many valid samples on each side as the real gap has, up to
 #: MATCH_MARGIN (``linpred`` reads 8; see ``matched_margin``): with only _MARGIN, the
