@@ -387,10 +387,10 @@ def fill(
             bar = est if max_error_on == "estimate" else rng[:, 1]
             worse = ok & ~(bar <= max_error)
             for j in np.flatnonzero(worse):
-                if not np.isfinite(bar[j]):
-                    why[j] = ("no error estimate (max_error asks for one)"
-                              if max_error_on == "estimate" or not np.isfinite(est[j]) else
-                              "no range for the error estimate (max_error_on='high' asks "
+                if not np.isfinite(est[j]):
+                    why[j] = "no error estimate (max_error asks for one)"
+                elif not np.isfinite(bar[j]):
+                    why[j] = ("no range for the error estimate (max_error_on='high' asks "
                               "for one)")
                 elif max_error_on == "estimate":
                     why[j] = (f"estimated error {est[j]:.3g} mm exceeds max_error "

@@ -125,8 +125,7 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
         estimate=np.concatenate([p.estimate for p in parts]),
         estimate_how=[r for p in parts for r in p.estimate_how],
         used=[r for p in parts for r in p.used],
-        estimate_range=(np.concatenate([p.estimate_range for p in parts]) if parts
-                        else np.zeros((0, 2))))
+        estimate_range=np.concatenate([p.estimate_range for p in parts]))
 
 
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
