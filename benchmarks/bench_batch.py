@@ -5,9 +5,11 @@ about 1 % of the samples missing in short gaps, each file with its own seed) in 
 temporary folder, then fills every interior gap of every file and writes it back, in
 one run:
 
-- ours: ``mocapinterp batch fill DIR --out-dir OUT --method cr`` with ``--jobs 1``
-  and ``--jobs 2`` (a process per core, one BLAS thread each; every filled sample
-  flagged, residual 0, a report per trial and ``summary.csv``);
+- ours: ``mocapinterp batch fill DIR --out-dir OUT --method cr --no-estimate`` with
+  ``--jobs 1`` and ``--jobs 2`` (a process per core, one BLAS thread each; every filled
+  sample flagged, residual 0, a report per trial and ``summary.csv``; like the peers,
+  no error estimates), and the default, which also estimates every fill's error as
+  ``auto`` does, with ``--jobs 2`` (its own row: the peers have nothing like it);
 - ezc3d + scipy: a loop that reads each file with ezc3d, fills each gap with a scipy
   ``CubicSpline`` through its two samples on each side (the four samples ``cr`` reads;
   the curve is the cubic through them, not Catmull-Rom's) and writes the file with
@@ -56,11 +58,11 @@ def make_files(folder: Path, n: int, n_markers: int, n_frames: int) -> list[Path
     return paths
 
 
-def ours(src: Path, out: Path, jobs: int) -> float:
+def ours(src: Path, out: Path, jobs: int, estimate: bool = False) -> float:
     """Wall time of ``mocapinterp batch fill`` in a fresh process."""
     shutil.rmtree(out, ignore_errors=True)
     cmd = [sys.executable, "-m", "mocapinterp", "batch", "fill", str(src), "--out-dir", str(out),
-           "--method", "cr", "--jobs", str(jobs)]
+           "--method", "cr", "--jobs", str(jobs)] + ([] if estimate else ["--no-estimate"])
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
@@ -163,8 +165,10 @@ def main(argv: list[str] | None = None) -> int:
         size = sum(p.stat().st_size for p in paths) / 1e6
         print(f"{size:.0f} MB of C3D in {src}")
         for jobs in (1, 2):
-            rows.append((f"mocapinterp batch fill --method cr --jobs {jobs}",
+            rows.append((f"mocapinterp batch fill --method cr --no-estimate --jobs {jobs}",
                          ours(src, tmp / f"ours{jobs}", jobs)))
+        t_est = ours(src, tmp / "ours_est", 2, estimate=True)
+        print(f"  (with every fill's error estimated, the default, --jobs 2: {t_est:.1f} s)")
         print(f"  (peak memory of a batch process: {peak_mb(resource.RUSAGE_CHILDREN):.0f} MB)")
         if available("ezc3d"):
             rows.append(("ezc3d read + scipy CubicSpline per gap + ezc3d write, 1 process",

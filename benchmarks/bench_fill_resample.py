@@ -6,8 +6,10 @@ Compared, in one run on the same synthetic trial (``_synthetic.synthetic_points`
 fill
     * ours, array level: ``mocapinterp.interp.fill_paper`` (method ``cr``, every
       interior gap at once, vectorised across gaps);
-    * ours, trial level: ``mocapinterp.fill(trial, "cr")`` (gap selection,
-      report, flags);
+    * ours, trial level: ``mocapinterp.fill(trial, "cr", estimate=False)`` (gap
+      selection, report, flags; like the peers, no error estimates), and the default
+      ``mocapinterp.fill(trial, "cr")``, which also estimates each fill's error as
+      ``auto`` does (the peers have nothing like it: its own row, no ratio to them);
     * kineticstoolkit ``TimeSeries.fill_missing_samples(0, method="cubic")``;
     * scipy ``CubicSpline`` through the same four samples, one gap at a time.
 resample (100 Hz -> 200 Hz)
@@ -99,8 +101,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import mocapinterp
 
-        t, _ = best_of(lambda: mocapinterp.fill(trial, "cr"), args.repeats)
-        rows.append(("fill", "ours mocapinterp.fill (trial, cr)", t))
+        t, _ = best_of(lambda: mocapinterp.fill(trial, "cr", estimate=False), args.repeats)
+        rows.append(("fill", "ours mocapinterp.fill (trial, cr, estimate=False)", t))
+        t0 = time.perf_counter()
+        mocapinterp.fill(trial, "cr")
+        print(f"  mocapinterp.fill (trial, cr) with its error estimates: "
+              f"{time.perf_counter() - t0:.2f} s (every core)")
     except (AttributeError, ImportError) as exc:  # pragma: no cover
         print(f"  (mocapinterp.fill not available: {exc})")
     t, _ = best_of(lambda: scipy_per_gap(pts, inner), 1)

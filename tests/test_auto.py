@@ -1006,3 +1006,53 @@ def test_without_unfilled_siblings_keeps_own_cases_and_filled_siblings():
     assert cs2.n_own == 2 and v2.truths == ["t0", "t1", "t2"]
     np.testing.assert_array_equal(v2.errs, errs[:3])
     assert v2.fills == fills[:3]
+
+
+def _gappy_sines(n_gaps=6):
+    """Five noisy sine markers with interior gaps of 3 to 8 frames spread over them."""
+    rng = np.random.default_rng(11)
+    t = np.arange(800.0)[:, None]
+    p = np.stack([np.hstack([t + 40 * k, 60 * np.sin(t / 25 + k), 20 * np.cos(t / 40) + k])
+                  for k in range(5)], 1) + rng.normal(scale=0.2, size=(800, 5, 3))
+    for i in range(n_gaps):
+        s = 100 + 110 * i
+        p[s:s + 3 + i, i % 5] = np.nan
+    return p
+
+
+@pytest.mark.parametrize("method", ["cr", "pchip", "lpca"])
+def test_estimate_fills_is_autos_estimate_of_the_given_fills(method):
+    """estimate_fills validates the given method alone, as auto validates its choice: on
+    auto's own cases with that one candidate, the estimate is auto's, and the fills come
+    back as given, the same with one process or two."""
+    from mocapinterp.fill import fillers
+
+    p = _gappy_sines()
+    g = find_gaps(p)
+    res = fillers()[method](p, g, rate=100.0)
+    one = A.estimate_fills(p, g, method, res.values, rate=100.0, jobs=1)
+    two = A.estimate_fills(p, g, method, res.values, rate=100.0, jobs=2)
+    assert np.array_equal(one.values, res.values)
+    assert np.array_equal(one.estimate, two.estimate)
+    assert np.array_equal(one.estimate_range, two.estimate_range)
+    assert one.estimate_how == two.estimate_how and one.used == [method] * len(g)
+    assert np.isfinite(one.estimate).all() and (one.estimate > 0).all()
+    lo, hi = one.estimate_range.T
+    assert (lo < one.estimate).all() and (one.estimate < hi).all()
+    if method in _run._funcs():  # an auto candidate: auto restricted to it estimates alike
+        auto = A.fill_auto(p, g, rate=100.0, candidates=(method,), jobs=1)
+        np.testing.assert_allclose(auto.values, res.values, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(auto.estimate, one.estimate, rtol=1e-12)
+
+
+def test_estimate_fills_leaves_what_it_cannot_estimate():
+    p = _gappy_sines(2)
+    g = find_gaps(p)
+    values = np.zeros((int(g.length.sum()), 3))
+    values[:3] = np.nan  # the first gap's fill is not finite: no estimate
+    e = A.estimate_fills(p, g, "linear", values, rate=100.0)
+    assert np.isnan(e.estimate[0]) and e.estimate_how[0] is None
+    assert np.isnan(e.estimate_range[0]).all()
+    assert np.isfinite(e.estimate[1]) and e.estimate_how[1].startswith("validation:")
+    with pytest.raises(ValueError, match=r"values must be \(samples of the gaps, 3\) = \(7, 3\)"):
+        A.estimate_fills(p, g, "linear", values[:5], rate=100.0)

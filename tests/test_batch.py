@@ -31,7 +31,8 @@ def test_batch_fill_goes_on_past_a_bad_file(tmp_path, sample_path, capsys):
     assert [r["status"] for r in rows] == ["ok", "ok", "error", "ok"]
     ok = [r for r in rows if r["status"] == "ok"]
     assert all(r["filled_gaps"] == "1" and r["filled_samples"] == "12" for r in ok)
-    assert all(r["worst_estimate_mm"] == "" for r in ok)  # cr makes no estimate
+    # cr makes no estimate of its own: fill makes it, the same in every trial
+    assert len({r["worst_estimate_mm"] for r in ok}) == 1 and float(ok[0]["worst_estimate_mm"]) > 0
     for name in ("a.c3d", "b.c3d", "c.c3d", "a.report.json"):
         assert (out / name).exists()
     filled = mocapinterp.read(out / "a.c3d")
@@ -111,6 +112,20 @@ def test_batch_summary_names_each_trials_worst_estimate(tmp_path, sample_path):
     report2 = json.loads((out2 / "a.report.json").read_text())
     (left,) = [r for r in report2 if r["marker"] == "PV2" and r["start"] == pv2["start"]]
     assert not left["filled"] and "80 % range" in left["reason"]
+    # any method's fills are estimated, unless --no-estimate says not to
+    out3 = tmp_path / "out3"
+    assert main(["batch", "fill", str(src), "--out-dir", str(out3), "--jobs", "1",
+                 "--method", "pchip"]) == 0
+    (row3,) = csv.DictReader((out3 / "summary.csv").open())
+    assert float(row3["worst_estimate_mm"]) > 0
+    out4 = tmp_path / "out4"
+    assert main(["batch", "fill", str(src), "--out-dir", str(out4), "--jobs", "1",
+                 "--method", "pchip", "--no-estimate"]) == 0
+    (row4,) = csv.DictReader((out4 / "summary.csv").open())
+    report4 = json.loads((out4 / "a.report.json").read_text())
+    assert row4["worst_estimate_mm"] == "" and all(r["estimated_rmse"] is None for r in report4)
+    assert main(["batch", "fill", str(src), "--out-dir", str(tmp_path / "out5"),
+                 "--method", "pchip", "--no-estimate", "--max-error", "3"]) == 2
 
 
 @pytest.mark.parametrize(("files", "expected"), [

@@ -106,6 +106,15 @@ def test_fill_writes_a_csv_report_by_its_name(capsys, sample_path, tmp_path):
     rows = list(csv.DictReader(rep.open()))
     assert code == 0 and len(rows) == 12
     assert [r["start_frame"] for r in rows if r["filled"] == "True"] == ["344"]
+    # cr's fill has an estimate, made as auto makes its own; --no-estimate skips it
+    (done,) = [r for r in rows if r["filled"] == "True"]
+    assert float(done["estimated_rmse_low"]) < float(done["estimated_rmse"]) < float(
+        done["estimated_rmse_high"])
+    assert done["estimate_how"].startswith("validation: 5 hidden 12-frame gaps")
+    code, _, _ = run(capsys, "fill", str(sample_path), "-o", str(tmp_path / "g.c3d"),
+                     "--method", "cr", "--no-estimate", "--report", str(rep), "--force")
+    (bare,) = [r for r in csv.DictReader(rep.open()) if r["filled"] == "True"]
+    assert code == 0 and bare["estimated_rmse"] == "" and bare["estimate_how"] == ""
 
 
 def test_fill_sums_up_the_model_outputs_it_leaves(capsys, tmp_path):
@@ -170,6 +179,8 @@ def test_a_fill_past_the_integer_range_needs_storage_float(capsys, tmp_path):
     (["resample", "{s}", "-o", "{o}", "--rate", "0"], "rate must be a finite number"),
     (["resample", "{s}", "-o", "{o}", "--frames", "1"], "frames"),
     (["gaps", "{s}", "--marker", "XX"], "no marker 'XX'"),
+    (["fill", "{s}", "-o", "{o}", "--method", "cr", "--no-estimate", "--max-error", "2"],
+     "max_error needs the error estimates"),
     (["info", "{d}"], "is a directory"),
 ])
 def test_one_line_errors(capsys, sample_path, tmp_path, argv, needle):

@@ -243,6 +243,19 @@ def test_evaluate_the_bundled_trial():
     assert [x["rmse"] for x in again["records"]] == [x["rmse"] for x in r["records"]]
 
 
+def test_estimates_are_scored_for_every_method_when_asked():
+    r = E.evaluate([SAMPLE], lengths=[0.1], methods=["linear", "lpca"], per_length=6)
+    assert all(np.isnan(x["estimate"]) for x in r["records"])
+    assert all("estimate_within_2x" not in x for x in r["pooled"])
+    e = E.evaluate([SAMPLE], lengths=[0.1], methods=["linear", "lpca"], per_length=6,
+                   estimates=True, jobs=2)
+    assert [x["rmse"] for x in e["records"]] == [x["rmse"] for x in r["records"]]
+    assert all(np.isfinite(x["estimate"]) and x["estimate_low"] < x["estimate"]
+               < x["estimate_high"] for x in e["records"])
+    for row in e["pooled"]:  # the estimates of these fills are honest on this trial
+        assert row["estimate_within_2x"] >= 0.5 and row["estimate_in_range"] >= 0.5
+
+
 @pytest.mark.parametrize(("kw", "msg"), [
     (dict(methods=["nope"]), "unknown method 'nope'"),
     (dict(per_length=0), "per_length must be at least 1"),

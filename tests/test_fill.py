@@ -73,9 +73,70 @@ def test_refusals(kwargs, message):
 
 
 def test_max_error_needs_an_estimate():
-    out, report = fill(line_trial(), "linear", max_error=5.0)
-    assert not report[0].filled
-    assert "no error estimate" in report[0].reason
+    # the marker is seen on frames 0-1 and 4-5 only: no stretch to hide a validation gap in
+    p = np.full((6, 1, 3), np.nan)
+    p[[0, 1, 4, 5], 0] = np.arange(4.0)[:, None]
+    t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["A"], rate=100.0)
+    _, report = fill(t, "cr")
+    assert report[0].filled and report[0].estimated_rmse is None
+    assert report[0].estimate_how == ("no estimate: no valid stretch of this marker to "
+                                      "validate a fill on")
+    out, report = fill(t, "cr", max_error=5.0)
+    assert not report[0].filled and np.isnan(out.points[2:4, 0]).all()
+    assert report[0].reason == "no error estimate (max_error asks for one)"
+    with pytest.raises(ValueError, match="max_error needs the error estimates"):
+        fill(line_trial(), "linear", max_error=5.0, estimate=False)
+    with pytest.raises(TypeError, match="estimate must be True or False"):
+        fill(line_trial(), "linear", estimate="no")
+
+
+def _sines_trial():
+    p = noisy_sines_with_gap()
+    return Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), [f"M{i}" for i in range(4)],
+                 rate=100.0)
+
+
+def _truth_of_noisy_sines():
+    # noisy_sines_with_gap's samples before the gap was made
+    rng = np.random.default_rng(3)
+    t = np.arange(600.0)[:, None]
+    p = np.stack([np.hstack([t, np.sin(t / 30) * 50, 0 * t + k]) for k in range(4)], 1)
+    return p + rng.normal(scale=0.3, size=p.shape)
+
+
+@pytest.mark.parametrize("method", ["cr", "linear", "pchip", "gcv", "linpred", "xpred",
+                                    "rigid", "pca", "lpca"])
+def test_every_method_gets_an_estimate_as_auto_makes_it(method):
+    """Methods that do not estimate their fills get auto's estimate of them: the same
+    fill as without, and an estimate within x2 of the actual error of this noisy gap,
+    inside its range, made as the report says."""
+    trial = _sines_trial()
+    out, report = fill(trial, method)
+    bare, plain = fill(trial, method, estimate=False)
+    assert np.array_equal(out.points, bare.points, equal_nan=True)
+    assert plain[0].estimated_rmse is None and plain[0].estimate_how is None
+    r = report[0]
+    truth = _truth_of_noisy_sines()[300:306, 0]
+    actual = float(np.sqrt(np.mean(np.sum((out.points[300:306, 0] - truth) ** 2, axis=1))))
+    assert r.filled and r.method == method
+    assert actual / 2 <= r.estimated_rmse <= 2 * actual
+    assert r.estimated_rmse_low < r.estimated_rmse < r.estimated_rmse_high
+    assert r.estimated_rmse_low <= actual <= r.estimated_rmse_high
+    assert r.estimate_how.startswith("validation: 5 hidden 6-frame gaps of this marker "
+                                     "within ")
+    assert "3 nearest markers hidden over the same frames" in r.estimate_how
+
+
+def test_max_error_works_with_any_method():
+    trial = _sines_trial()
+    _, report = fill(trial, "pchip")
+    mm = report[0].estimated_rmse
+    _, kept = fill(trial, "pchip", max_error=2 * mm)
+    out, left = fill(trial, "pchip", max_error=mm / 2)
+    assert kept[0].filled and not left[0].filled and np.isnan(out.points[300:306, 0]).all()
+    assert left[0].reason == f"estimated error {mm:.3g} mm exceeds max_error {mm / 2:g} mm"
+    _, high = fill(trial, "pchip", max_error=mm * 1.01, max_error_on="high")
+    assert not high[0].filled and "(80 % range)" in high[0].reason
 
 
 def test_never_visible_marker():
@@ -222,7 +283,11 @@ def test_fill_passes_progress_to_a_method_that_reports_it(sample_path):
     assert calls and calls[-1][0] == calls[-1][1]  # the interior gaps auto was given
     calls.clear()
     mocapinterp.fill(trial, method="cr", progress=lambda d, t: calls.append((d, t)))
-    assert calls == []  # cr does not report (and is not asked to)
+    assert calls and calls[-1][0] == calls[-1][1]  # its fills' estimates report
+    calls.clear()
+    mocapinterp.fill(trial, method="cr", estimate=False,
+                     progress=lambda d, t: calls.append((d, t)))
+    assert calls == []  # cr itself does not report (and is not asked to)
 
 
 @pytest.mark.parametrize(("value", "expected"), [

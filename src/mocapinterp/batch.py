@@ -161,8 +161,11 @@ def _options(args: argparse.Namespace) -> dict:
         if isinstance(check_max_gap("max_gap", args.max_gap), int):  # else a duration's text
             args.max_gap = int(args.max_gap)
         check_positive_float("max_error", args.max_error, allow_none=True)
+        if args.max_error is not None and args.no_estimate:
+            raise ValueError("--max-error needs the error estimates: drop --no-estimate")
         return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error,
-                "max_error_on": args.max_error_on, "extrapolate": args.extrapolate}
+                "max_error_on": args.max_error_on, "extrapolate": args.extrapolate,
+                "estimate": not args.no_estimate}
     if args.op == "resample":
         from .resample import PAPER_METHODS
 
@@ -226,6 +229,8 @@ def add_commands(subparsers) -> None:
                    help="fill: --max-error against the estimate or its 80 %% range's high end")
     p.add_argument("--extrapolate", action="store_true",
                    help="fill: also leading/trailing gaps (methods that use other markers)")
+    p.add_argument("--no-estimate", action="store_true",
+                   help="fill: no error estimates for a method other than auto (faster)")
     p.add_argument("--frames", type=int, metavar="N", help="resample: frame count")
     p.add_argument("--rate", type=float, metavar="HZ", help="resample: new rate")
     p.add_argument("--storage", choices=_STORAGES, default=None,

@@ -131,6 +131,10 @@ def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     ' 0..50, 27.4 mm); --max-error MM leaves such gaps unfilled'
     >>> _doubtful_lines(r, 30.0)  # the bar is set: nothing more to say
     []
+    >>> r = [FillRecord("A", 2, 4, 2, "interior", "cr", True, None, None, "no estimate: "
+    ...                 "no valid stretch")]
+    >>> _doubtful_lines(r, None)[0][:72]
+    '  1 filled gap has no error estimate (e.g. A 2..4: no estimate: no valid'
     """
     if max_error is not None:
         return []
@@ -143,7 +147,9 @@ def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
                      f"estimated error over {DOUBTFUL_MM:g} mm (the worst: {w.marker} "
                      f"{w.start}..{w.stop}, {w.estimate_mm:.3g} mm{_range_text(w)}); "
                      "--max-error MM leaves such gaps unfilled")
-    unsure = [r for r in filled if r.estimated_rmse is not None and r.estimate_mm is None]
+    # an estimate was sought and could not be made (``estimate_how`` says why); with
+    # --no-estimate none was sought
+    unsure = [r for r in filled if r.estimate_mm is None and r.estimate_how is not None]
     if unsure:
         lines.append(f"  {len(unsure)} filled gap{'s have' if len(unsure) > 1 else ' has'} "
                      f"no error estimate (e.g. {unsure[0].marker} {unsure[0].start}.."
@@ -281,7 +287,8 @@ def cmd_fill(args: argparse.Namespace) -> int:
     try:
         out, report = fill(t, method=args.method, max_gap=args.max_gap, markers=args.markers,
                            max_error=args.max_error, max_error_on=args.max_error_on,
-                           extrapolate=args.extrapolate, progress=show, jobs=args.jobs)
+                           extrapolate=args.extrapolate, estimate=not args.no_estimate,
+                           progress=show, jobs=args.jobs)
     finally:  # an error's line then starts on a clean line
         if show is not None:
             show.done()
@@ -396,12 +403,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--extrapolate", action="store_true",
                    help="also fill leading/trailing gaps (methods that use other markers, except "
                         "lpred and xpred)")
+    s.add_argument("--no-estimate", action="store_true",
+                   help="do not estimate the errors of a method other than auto (faster; "
+                        "by default every fill is estimated as auto does)")
     s.add_argument("--report", metavar="R.json",
                    help="write one record per gap: JSON, or CSV for a name ending in .csv")
     s.add_argument("--plot", metavar="P.png", help="picture of what was filled")
     s.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="processes for auto (0: one per core; default: one per core for "
-                        "200 gaps or more); the numbers do not depend on it")
+                   help="processes for auto and the estimates (0: one per core; default: "
+                        "one per core for 200 gaps or more); the numbers do not depend on it")
     _storage_option(s)
     s.add_argument("--force", action="store_true", help="replace existing outputs")
     s.set_defaults(func=cmd_fill)

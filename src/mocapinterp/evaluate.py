@@ -42,7 +42,7 @@ from ._blas import one_blas_thread, workers
 from ._json import json_ready
 from ._validate import check_int, check_positive_float
 from .auto import BLEND_PREFIX
-from .fill import accepts_measured, measured_samples
+from .fill import accepts_measured, estimating, measured_samples
 from .gaps import GapSet
 from .trial import mm_per_unit
 
@@ -283,6 +283,7 @@ class _Task(NamedTuple):
     per_length: int
     seed: int
     margin: int
+    estimates: bool = False
 
 
 def _task(t: _Task) -> list[dict]:
@@ -293,7 +294,8 @@ def _task(t: _Task) -> list[dict]:
     gaps = hidden_gaps(trial, t.length, per_length=t.per_length, seed=t.seed,
                        margin=t.margin, labels_for_seed=t.seed_name)
     return score_gaps(trial, gaps.select(np.arange(t.lo, t.hi)),
-                      {m: reg[m] for m in t.methods})
+                      {m: estimating(m, reg[m]) if t.estimates else reg[m]
+                       for m in t.methods})
 
 
 def _pool(n: int):
@@ -457,7 +459,7 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None, 
 def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | None = None,
              frames: Sequence[int] | None = None, methods: Sequence[str] | None = None,
              per_length: int = 30, seed: int = 0, margin: int = 3,
-             against: str | None = None, jobs: int = 1,
+             against: str | None = None, jobs: int = 1, estimates: bool = False,
              progress: Callable[[int, int], None] | None = None) -> dict:
     """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records",
     "notes"}``.
@@ -470,8 +472,11 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     by gap (see :func:`summarise`). ``jobs`` worker processes share the work (0: one
     per core), a few gaps of one file and length at a time; the numbers are the same
     with any ``jobs`` (every fill runs with one BLAS thread), only the order in which
-    the work is done differs. ``progress``, if given, is called as ``progress(done,
-    total)`` (gaps) in this process as the work goes on.
+    the work is done differs. ``estimates`` gives the methods that make no estimate of
+    their own (all but ``auto``) the one ``fill`` gives them (:func:`~mocapinterp.fill.
+    estimating`), so that their estimates are scored too; it costs their validation
+    fills. ``progress``, if given, is called as ``progress(done, total)`` (gaps) in this
+    process as the work goes on.
 
     Examples
     --------
@@ -537,7 +542,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
             for lo in range(0, n, TASK_GAPS):
                 tasks.append(_Task(str(f), trial.name, seed_name, length, lo,
                                    min(lo + TASK_GAPS, n), list(chosen), per_length, seed,
-                                   margin))
+                                   margin, estimates))
                 where.append((key_of, file_index))
         note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
                                     if f_ not in found],
@@ -793,7 +798,7 @@ def _handler(args: argparse.Namespace) -> int:
         res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
                        frames=args.frames, methods=args.methods, per_length=args.per_length,
                        seed=args.seed, margin=args.margin, against=args.against,
-                       jobs=args.jobs, progress=show)
+                       jobs=args.jobs, estimates=args.estimates, progress=show)
     finally:
         if show is not None:
             show.done()
@@ -837,6 +842,9 @@ def add_commands(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=0, metavar="N",
                    help="worker processes (default: 0, one per core); the numbers do not "
                         "depend on it")
+    p.add_argument("--estimates", action="store_true",
+                   help="also estimate the fills of the methods other than auto, as fill "
+                        "does, and score those estimates (slower)")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON output")
     out.add_argument("--csv", action="store_true", help="CSV output (pooled and per file)")

@@ -34,6 +34,7 @@ __all__ = [
     "FillRecord",
     "FillerResult",
     "available_methods",
+    "estimating",
     "fill",
     "register_filler",
     "report_text",
@@ -231,6 +232,7 @@ def fill(
     max_error: float | None = None,
     max_error_on: str = "estimate",
     extrapolate: bool = False,
+    estimate: bool = True,
     progress: Callable[[int, int], None] | None = None,
     jobs: int | None = None,
 ) -> tuple[Trial, list[FillRecord]]:
@@ -260,11 +262,19 @@ def fill(
     extrapolate : bool
         Also fill leading and trailing gaps. Only multi-marker methods can do
         this; the filled samples are flagged like any other.
+    estimate : bool
+        Give every fill an error estimate (default). ``auto`` makes its own; for any
+        other method its fills are estimated the same way
+        (:func:`mocapinterp.auto.estimate_fills`: the method refills gaps of the same
+        length hidden in the marker's own data and in its nearest markers, and the
+        median error there is the estimate, with an 80 % range). False skips that for
+        the other methods (faster; no estimates, so no ``max_error``).
     progress : callable, optional
         ``progress(done, total)``, called as the gaps are filled by a method that
-        reports it (``auto``); the command line shows it on a terminal.
+        reports it (``auto``), or estimated; the command line shows it on a terminal.
     jobs : int, optional
-        Processes for a method that can share its work (``auto``; 0: one per core).
+        Processes for a method that can share its work (``auto``, and the estimates
+        of the others; 0: one per core).
         Default: the method's own choice (``auto``: one per core for 200 gaps or more,
         else this process, and always this process inside a pool worker of
         ``multiprocessing`` or ``concurrent.futures``). The numbers do not depend on it.
@@ -309,6 +319,11 @@ def fill(
         gap_text = f"frames, {seconds:g} s at {trial.rate:g} Hz"
     max_error = check_positive_float("max_error", max_error, allow_none=True)
     check_choice("max_error_on", max_error_on, ("estimate", "high"))
+    if not isinstance(estimate, (bool, np.bool_)):
+        raise TypeError(f"estimate must be True or False, got {estimate!r}")
+    if max_error is not None and not estimate:
+        raise ValueError("max_error needs the error estimates: they cannot be turned off "
+                         "with it (estimate=False, --no-estimate)")
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
@@ -351,7 +366,7 @@ def fill(
     points = trial.points.copy()
     filled_mask = trial.filled.copy()
     residuals = trial.residuals.copy()
-    estimate = np.full(n, np.nan)
+    estimates = np.full(n, np.nan)
     est_range = np.full((n, 2), np.nan)
     how = np.full(n, None, dtype=object)
     used = np.full(n, None, dtype=object)
@@ -361,22 +376,29 @@ def fill(
         # the filler sees the measured markers only: computed points are no donors
         cols = np.flatnonzero(is_marker)
         renum = np.cumsum(is_marker) - 1
+        func = estimating(method, spec.func) if estimate else spec.func
         extra = {}
-        if accepts_measured(spec.func):  # where the data is a measured truth (auto)
+        if accepts_measured(func):  # where the data is a measured truth (the estimates)
             extra["measured"] = measured_samples(trial)[:, cols]
-        if progress is not None and _accepts(spec.func, "progress"):
+        if progress is not None and _accepts(func, "progress"):
             extra["progress"] = progress
-        if jobs is not None and _accepts(spec.func, "jobs"):
+        if jobs is not None and _accepts(func, "jobs"):
             extra["jobs"] = jobs
-        res = spec.func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
-                                                      batch.stop, batch.n_frames),
-                        rate=trial.rate, labels=[trial.labels[c] for c in cols], **extra)
+        res = func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
+                                                 batch.stop, batch.n_frames),
+                   rate=trial.rate, labels=[trial.labels[c] for c in cols], **extra)
         values = np.asarray(res.values, dtype=np.float64)
         if values.shape != (int(batch.length.sum()), 3):
             raise RuntimeError(f"method {method!r} returned {values.shape} values")
         frames, mk, g = batch.sample_index()
         why = np.array(res.reasons, dtype=object)
         ok = np.equal(why, None)
+        # A filler must not claim a gap it left with NaN in it.
+        bad = np.zeros(len(batch), dtype=bool)
+        np.logical_or.at(bad, g, np.isnan(values).any(axis=1))
+        for j in np.flatnonzero(ok & bad):
+            why[j] = f"method {method!r} produced no value for some samples"
+        ok &= ~bad
         # the estimates in millimetres (the report's and max_error's unit), whatever the
         # trial's units
         est = (np.asarray(res.estimate, dtype=np.float64) * mm_per_unit(trial.units)
@@ -399,18 +421,12 @@ def fill(
                     why[j] = (f"estimated error {est[j]:.3g} mm, up to {bar[j]:.3g} mm (80 % "
                               f"range), exceeds max_error {max_error:g} mm")
             ok &= ~worse
-        # A filler must not claim a gap it left with NaN in it.
-        bad = np.zeros(len(batch), dtype=bool)
-        np.logical_or.at(bad, g, np.isnan(values).any(axis=1))
-        for j in np.flatnonzero(ok & bad):
-            why[j] = f"method {method!r} produced no value for some samples"
-        ok &= ~bad
         take = ok[g]
         points[frames[take], mk[take]] = values[take]
         filled_mask[frames[take], mk[take]] = True
         residuals[frames[take], mk[take]] = 0.0
         reasons[idx] = why
-        estimate[idx] = est
+        estimates[idx] = est
         est_range[idx] = rng
         if res.estimate_how is not None:
             how[idx] = np.array(res.estimate_how, dtype=object)
@@ -428,10 +444,62 @@ def fill(
         for m, a, b, k, u, e, d, r, x, h, (lo, hi) in zip(
             gaps.marker.tolist(), gaps.start.tolist(), gaps.stop.tolist(), kinds.tolist(),
             used.tolist(), eligible.tolist(), done.tolist(), reasons.tolist(),
-            estimate.tolist(), how.tolist(), est_range.tolist(), strict=True)
+            estimates.tolist(), how.tolist(), est_range.tolist(), strict=True)
     ]
     out = trial.replace(points=points, filled=filled_mask, residuals=residuals)
     return out, report
+
+
+def estimating(method: str, func: Filler | None = None) -> Filler:
+    """``method``'s filler (or ``func``), giving an error estimate for each of its fills
+    where it gives none itself: :func:`mocapinterp.auto.estimate_fills`, the estimate
+    ``auto`` would make, with its 80 % range and how it was made. A method that
+    estimates its own fills (``auto``) is left as it is; so is a gap it could not fill.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> t = np.arange(400.0)
+    >>> p = np.stack([np.sin(t / 9), np.cos(t / 7), t / 50], 1)[:, None] * 100
+    >>> p[200:205] = np.nan
+    >>> r = estimating("pchip")(p, find_gaps(p), rate=100)
+    >>> bool(r.estimate[0] > 0), r.estimate_how[0].startswith("validation:")
+    (True, True)
+    """
+    _load_methods()
+    func = _REGISTRY[method].func if func is None else func
+
+    def run(points: np.ndarray, gaps: GapSet, *, rate: float, labels: list[str] | None = None,
+            measured: np.ndarray | None = None, progress: Callable | None = None,
+            jobs: int | None = None) -> FillerResult:
+        kw: dict = {}
+        for name, value in (("measured", measured), ("progress", progress), ("jobs", jobs)):
+            if value is not None and _accepts(func, name):
+                kw[name] = value
+        res = func(points, gaps, rate=rate, labels=labels, **kw)
+        if res.estimate is not None or len(gaps) == 0:
+            return res
+        from .auto import estimate_fills
+
+        values = np.asarray(res.values, dtype=np.float64)
+        g = gaps.sample_index()[2]
+        ok = np.equal(np.array(res.reasons, dtype=object), None)
+        np.logical_and.at(ok, g, np.isfinite(values).all(axis=1))
+        est = np.full(len(gaps), np.nan)
+        rng = np.full((len(gaps), 2), np.nan)
+        how = np.full(len(gaps), None, dtype=object)
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            e = estimate_fills(points, gaps.select(idx), method, values[ok[g]], rate=rate,
+                               labels=labels, measured=measured, jobs=jobs,
+                               progress=progress)
+            est[idx], rng[idx] = e.estimate, e.estimate_range
+            how[idx] = np.array(e.estimate_how, dtype=object)
+        return FillerResult(res.values, res.reasons, estimate=est, estimate_how=list(how),
+                            used=res.used, estimate_range=rng)
+
+    return run
 
 
 def measured_samples(trial: Trial) -> np.ndarray:

@@ -97,11 +97,11 @@ from ._cases import matched_margin, shared_jitter, sibling_markers, validation_s
 from ._choice import blend_weights, used_parts
 from ._estimates import estimate_range
 from ._params import BLEND_PREFIX, CALIBRATION, CANDIDATES
-from ._run import fill_auto
+from ._run import estimate_fills, fill_auto
 
-__all__ = ["BLEND_PREFIX", "CANDIDATES", "CALIBRATION", "blend_weights", "estimate_range",
-           "fill_auto", "matched_margin", "shared_jitter", "sibling_markers", "used_parts",
-           "validation_starts"]
+__all__ = ["BLEND_PREFIX", "CANDIDATES", "CALIBRATION", "blend_weights", "estimate_fills",
+           "estimate_range", "fill_auto", "matched_margin", "shared_jitter", "sibling_markers",
+           "used_parts", "validation_starts"]
 
 
 def _register() -> None:

@@ -20,7 +20,7 @@ from ._cases import _candidate_set, _validation_cases
 from ._choice import _blend, _blend_case_errors, _blended, _choose, _mix, _plausibility, _weak
 from ._common import _Gap, _Outcome, _real_fills, _Setting, _unfilled
 from ._estimates import _estimate
-from ._validation import _scores, _validate, _without_unfilled_siblings
+from ._validation import _keep_cases, _scores, _validate, _without_unfilled_siblings
 
 
 def _funcs() -> dict:
@@ -49,7 +49,11 @@ def _serial_one_thread(points, gaps, kw, progress=None) -> FillerResult:
 def _chunk(args):
     lo, hi = args
     d = _SHARED
-    return _serial_one_thread(d["points"], d["gaps"].select(np.arange(lo, hi)), d["kw"])
+    kw = d["kw"]
+    if kw.get("given") is not None:  # estimate_fills: this chunk's share of the fills
+        off = d["offsets"]
+        kw = dict(kw, given=kw["given"][off[lo]:off[hi]])
+    return _serial_one_thread(d["points"], d["gaps"].select(np.arange(lo, hi)), kw)
 
 
 def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
@@ -89,6 +93,55 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     """
     kw = dict(rate=rate, labels=labels, candidates=candidates, n_validation=n_validation,
               tolerance=tolerance, wins=wins, siblings=siblings, measured=measured)
+    return _run_gaps(points, gaps, kw, jobs, progress)
+
+
+def estimate_fills(points: np.ndarray, gaps: GapSet, method: str, values: np.ndarray, *,
+                   rate: float = 100.0, labels: list[str] | None = None,
+                   n_validation: int = 5, siblings: int = 3, jobs: int | None = None,
+                   measured: np.ndarray | None = None,
+                   progress: Callable[[int, int], None] | None = None) -> FillerResult:
+    """Error estimates for another method's fills, made as ``auto`` makes its own.
+
+    ``values`` are ``method``'s fills of ``gaps`` (concatenated in gap order, as a
+    :class:`~mocapinterp.fill.FillerResult` holds them). Each gap gets ``auto``'s
+    validation cases (same-length gaps hidden in the marker's own data where it moves
+    alike, and its nearest markers hidden over the gap's own frames), filled by
+    ``method`` alone; the median of those errors is the estimate, with the 80 % range of
+    :func:`estimate_range` and ``estimate_how``. The fills themselves are returned as
+    given. A gap whose values are not all finite, or where ``method`` could fill none
+    of its validation gaps, gets no estimate (NaN; ``estimate_how`` says why).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> from mocapinterp.fill import fillers
+    >>> t = np.arange(400.0)
+    >>> p = np.stack([np.sin(t / 9), np.cos(t / 7), t / 50], 1)[:, None] * 100
+    >>> truth = p[200:205, 0].copy(); p[200:205] = np.nan
+    >>> g = find_gaps(p)
+    >>> r = fillers()["cr"](p, g, rate=100)
+    >>> actual = np.sqrt(np.mean(np.sum((r.values - truth) ** 2, axis=1)))
+    >>> e = estimate_fills(p, g, "cr", r.values, rate=100)
+    >>> round(float(actual), 2), round(float(e.estimate[0]), 2)  # Catmull-Rom is 6 off
+    (6.11, 5.52)
+    >>> e.estimate_how[0]
+    'validation: 5 hidden 5-frame gaps of this marker within 180 frames, median x 1.0'
+    """
+    values = np.asarray(values, dtype=float)
+    if values.shape != (int(gaps.length.sum()), 3):
+        raise ValueError(f"values must be (samples of the gaps, 3) = "
+                         f"({int(gaps.length.sum())}, 3), got {values.shape}")
+    kw = dict(rate=rate, labels=labels, candidates=(method,), n_validation=n_validation,
+              tolerance=0.1, wins=0.6, siblings=siblings, measured=measured, given=values)
+    return _run_gaps(points, gaps, kw, jobs, progress)
+
+
+def _run_gaps(points: np.ndarray, gaps: GapSet, kw: dict, jobs: int | None,
+              progress: Callable[[int, int], None] | None) -> FillerResult:
+    """``_fill_auto_serial`` over ``gaps``, in this process or shared between ``jobs``
+    processes (None: one per core for 200 gaps or more, and not inside a pool worker)."""
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
     if jobs is None:  # more processes pay off only for many gaps, and not inside a pool
         # worker, ours or the caller's (multiprocessing), whose core is already taken
@@ -104,7 +157,8 @@ def fill_auto(points: np.ndarray, gaps: GapSet, *, rate: float = 100.0,
     n_chunks = 16 * jobs
     edges = np.searchsorted(work, np.linspace(0, work[-1], n_chunks + 1)[1:-1])
     bounds = np.unique(np.concatenate([[0], edges, [len(gaps)]]))
-    _SHARED.update(points=np.asarray(points, dtype=float), gaps=gaps, kw=kw)
+    _SHARED.update(points=np.asarray(points, dtype=float), gaps=gaps, kw=kw,
+                   offsets=np.concatenate([[0], np.cumsum(gaps.length)]))
     try:
         # a worker that dies raises BrokenProcessPool here instead of hanging the pool;
         # the gaps are then done in this process
@@ -202,11 +256,19 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
 def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                       candidates, n_validation: int, tolerance: float, wins: float,
                       siblings: int = 0, measured: np.ndarray | None = None,
-                      progress: Callable[[int, int], None] | None = None) -> FillerResult:
+                      progress: Callable[[int, int], None] | None = None,
+                      given: np.ndarray | None = None) -> FillerResult:
+    """``auto`` on each gap, or (``given``: the fills of ``candidates[0]``) its estimate
+    of those fills' errors."""
     points = np.asarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
     funcs = _funcs()
+    if given is not None and candidates[0] not in funcs:
+        # estimate_fills of a method that is no candidate of auto's (the paper's)
+        from ..fill import fillers
+
+        funcs[candidates[0]] = fillers()[candidates[0]]
     cands = tuple(P.CANDIDATES if candidates is None else candidates)
     for c in cands:
         if c not in funcs:
@@ -227,7 +289,11 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
         m = int(gaps.marker[i])
         gap = _Gap(m, labels[m] if labels else str(m), int(gaps.start[i]), int(gaps.stop[i]),
                    str(kind), gaps.select([i]))
-        fill, reason, est[i], est_range[i], h, u = _fill_one(st, gap)
+        if given is not None:
+            fill, reason, u = given[offsets[i]:offsets[i + 1]], None, cands[0]
+            est[i], est_range[i], h = _estimate_given(st, gap, fill)
+        else:
+            fill, reason, est[i], est_range[i], h, u = _fill_one(st, gap)
         if fill is not None:
             out[offsets[i]:offsets[i + 1]] = fill
         reasons.append(reason)
@@ -237,3 +303,28 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
             progress(i + 1, len(gaps))
     return FillerResult(out, reasons, estimate=est, estimate_how=how, used=used,
                         estimate_range=est_range)
+
+
+def _estimate_given(st: _Setting, gap: _Gap, fill: np.ndarray
+                    ) -> tuple[float, tuple[float, float], str | None]:
+    """The estimate of ``fill``, the given method's (``st.cands[0]``) fill of ``gap``:
+    its errors on the gap's validation cases (those it could fill), as ``auto``
+    estimates its own choice."""
+    method = st.cands[0]
+    none = (np.nan, (np.nan, np.nan))
+    if not np.isfinite(fill).all():
+        return *none, None
+    cs = _validation_cases(st, gap)
+    if isinstance(cs, str):
+        return *none, "no estimate: " + cs.removeprefix("auto: ")
+    val = _validate(st, gap, [method], cs)
+    done = np.isfinite(val.errs[:, 0])
+    if not done.any():
+        return *none, f"no estimate: {method} could fill none of its validation gaps"
+    n_left = int((~done).sum())
+    val, cs = _keep_cases(val, cs, done)
+    est, how, rng = _estimate(st, gap, cs, val, method, val.errs[:, 0], fill, False)
+    if n_left:
+        how += (f"; {n_left} validation case{'s' if n_left > 1 else ''} that {method} "
+                "could not fill left out")
+    return est, rng, how

@@ -109,13 +109,20 @@ def _without_unfilled_siblings(val: _Validation, cs: _Cases) -> tuple[_Validatio
     better, and would leave every candidate without a score."""
     gone = ~np.isfinite(val.errs).any(axis=1)
     gone[:cs.n_own] = False
-    if not gone.any():
+    return _keep_cases(val, cs, ~gone)
+
+
+def _keep_cases(val: _Validation, cs: _Cases, keep: np.ndarray) -> tuple[_Validation, _Cases]:
+    """The validation and its cases with only the cases where ``keep`` (a mask over
+    them, own cases first) is true."""
+    if keep.all():
         return val, cs
-    keep = np.flatnonzero(~gone)
-    sib_keep = keep[keep >= cs.n_own] - cs.n_own
-    return (replace(val, errs=val.errs[keep], echo=val.echo[keep],
-                    fills=[val.fills[j] for j in keep], truths=[val.truths[j] for j in keep]),
-            replace(cs, cases=[cs.cases[j] for j in keep], sib=cs.sib[sib_keep]))
+    idx = np.flatnonzero(keep)
+    own = keep[:cs.n_own]
+    return (replace(val, errs=val.errs[idx], echo=val.echo[idx],
+                    fills=[val.fills[j] for j in idx], truths=[val.truths[j] for j in idx]),
+            replace(cs, cases=[cs.cases[j] for j in idx], starts=cs.starts[own],
+                    sib=cs.sib[keep[cs.n_own:]], n_own=int(own.sum())))
 
 
 def _scores(val: _Validation, cs: _Cases, length: int):
