@@ -383,8 +383,10 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
                                     label="estimated error" if k == 0 else None)
             if new.any():
                 ax.plot(t[new], after[new, c], ".", color="C3", ms=3, label="filled")
-            if c == 0 and gaps:  # which gaps, by what, how uncertain: from the left edge
-                ax.set_title(f"{label} X: {_gap_summary(gaps)}", fontsize=7, loc="left")
+            if c == 0 and gaps:  # which gaps, by what, how uncertain: from the left edge,
+                # a line each (one line ran into the next plot's title)
+                ax.set_title(f"{label} X: {_gap_summary(gaps, sep=chr(10))}", fontsize=7,
+                             loc="left")
             else:
                 ax.set_title(f"{label} {axis_name}", fontsize=9)
             if row == len(idx) - 1:
@@ -398,10 +400,11 @@ def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
     return out
 
 
-def _gap_summary(gaps: Sequence, shown: int = 2) -> str:
+def _gap_summary(gaps: Sequence, shown: int = 2, sep: str = "; ") -> str:
     """'343..355 xpred ±0.8 mm (0.4-1.9); ...' for a marker's filled gaps (the first
-    ``shown``; 0-based samples, stop exclusive, as the command line's messages have them;
-    the report's estimates, and their 80 % range where there is one, in mm).
+    ``shown``, joined by ``sep``; 0-based samples, stop exclusive, as the command line's
+    messages have them; the report's estimates, and their 80 % range where there is one,
+    in mm).
 
     Examples
     --------
@@ -421,4 +424,4 @@ def _gap_summary(gaps: Sequence, shown: int = 2) -> str:
             est += f" ({r.estimated_rmse_low:.2g}-{r.estimated_rmse_high:.2g})"
         parts.append(f"{r.start}..{r.stop} {r.method}{est}")
     more = f"; +{len(gaps) - shown} more" if len(gaps) > shown else ""
-    return "; ".join(parts) + more
+    return sep.join(parts) + more
