@@ -277,3 +277,25 @@ def test_fill_names_the_fills_that_may_be_far_off(capsys, tmp_path):
                        str(report))
     (rec,) = [r for r in json.loads(report.read_text()) if r["marker"] == "A"]
     assert code == 0 and rec["filled"] == (rec["estimated_rmse_high"] <= 100000)
+
+
+def test_fill_names_the_fills_it_could_not_estimate(capsys, tmp_path):
+    import numpy as np
+
+    import mocapinterp
+
+    # B, alone, is seen on frames 0-1 and 4-5 only: no stretch of it to hide a validation
+    # gap in, and no other marker to hide over its frames ((0, 0, 0) would read missing)
+    pts = np.arange(6.0)[:, None, None] * [1.0, 2.0, 0.0] + 10.0
+    pts[2:4, 0] = np.nan
+    src = tmp_path / "short.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0),
+                                        ["B"], rate=100.0), src)
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"), "--method",
+                       "cr")
+    assert code == 0 and ("  1 filled gap has no error estimate (e.g. B 2..4: no estimate: "
+                          "no valid stretch of this marker to validate a fill on); "
+                          "--max-error MM leaves them unfilled") in out.splitlines()
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "g.c3d"), "--method",
+                       "cr", "--no-estimate")
+    assert code == 0 and "no error estimate" not in out  # none was asked for
