@@ -317,7 +317,8 @@ def _estimate_given(st: _Setting, gap: _Gap, fill: np.ndarray
     cs = _validation_cases(st, gap)
     if isinstance(cs, str):
         return *none, "no estimate: " + cs.removeprefix("auto: ")
-    val = _validate(st, gap, [method], cs)
+    # (from 0.5 s the sibling cases have the marker as this fill has it: SIB_WITH_FILL)
+    val = _validate(st, gap, [method], cs, real={method: fill})
     done = np.isfinite(val.errs[:, 0])
     if not done.any():
         return *none, f"no estimate: {method} could fill none of its validation gaps"

@@ -41,8 +41,10 @@ def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool,
     return keep
 
 
-def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validation:
-    """Every candidate on every validation case, with racing (step 4)."""
+def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases,
+              real: dict | None = None) -> _Validation:
+    """Every candidate on every validation case, with racing (step 4). ``real``: fills
+    of the real gap already made, by method (``estimate_fills``' given fill)."""
     multi = set(MULTI_METHODS)
     length, vlen, n_own = gap.length, cs.vlen, cs.n_own
     # shorter validation gaps than the real one: each candidate's errors are scaled by
@@ -52,6 +54,8 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases) -> _Validati
                      if vlen < length else 1.0 for c in cset])
     val = _Validation(cset, np.full((len(cs.cases), len(cset)), np.inf),
                       np.zeros((len(cs.cases), len(cset)), bool), [], [], grow)
+    if real:
+        val.real.update(real)
     with_fill = bool(P.SIB_WITH_FILL and len(cs.sib)
                      and length >= round(P.PLAUSIBLE_S * st.rate))
     if with_fill:
