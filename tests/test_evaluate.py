@@ -262,6 +262,7 @@ def test_estimates_are_scored_for_every_method_when_asked():
     (dict(lengths=[-1.0]), "lengths must be a finite number greater than 0"),
     (dict(lengths=[0.1], frames=[3]), "not both"),
     (dict(jobs=-1), "jobs must be at least 0"),
+    (dict(estimates="yes"), "estimates must be True or False, got 'yes'"),
 ])
 def test_bad_parameters(kw, msg):
     with pytest.raises(ValueError, match=msg):

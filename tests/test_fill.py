@@ -86,8 +86,10 @@ def test_max_error_needs_an_estimate():
     assert report[0].reason == "no error estimate (max_error asks for one)"
     with pytest.raises(ValueError, match="max_error needs the error estimates"):
         fill(line_trial(), "linear", max_error=5.0, estimate=False)
-    with pytest.raises(TypeError, match="estimate must be True or False"):
+    with pytest.raises(ValueError, match="estimate must be True or False, got 'no'"):
         fill(line_trial(), "linear", estimate="no")
+    with pytest.raises(ValueError, match="extrapolate must be True or False, got 1"):
+        fill(line_trial(), "linear", extrapolate=1)
 
 
 def _sines_trial():

@@ -12,11 +12,23 @@ import math
 from collections.abc import Iterable, Sequence
 
 __all__ = [
+    "check_bool",
     "check_choice",
     "check_int",
     "check_labels",
     "check_positive_float",
 ]
+
+
+def check_bool(name: str, value: object) -> bool:
+    """``value`` must be True or False (numpy's too), not a truthy stand-in.
+
+    >>> check_bool("extrapolate", False)
+    False
+    """
+    if not isinstance(value, bool) and type(value).__name__ != "bool_":
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def check_choice(name: str, value: str, choices: Iterable[str]) -> str:

@@ -40,7 +40,7 @@ import numpy as np
 
 from ._blas import one_blas_thread, workers
 from ._json import json_ready
-from ._validate import check_int, check_positive_float
+from ._validate import check_bool, check_int, check_positive_float
 from .auto import BLEND_PREFIX
 from .fill import accepts_measured, estimating, measured_samples
 from .gaps import GapSet
@@ -494,6 +494,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     margin = check_int("margin", margin, minimum=1)
     seed = check_int("seed", seed)
     jobs = check_int("jobs", jobs, minimum=0)
+    estimates = check_bool("estimates", estimates)
     if frames is not None and lengths is not None:
         raise ValueError("give lengths (seconds) or frames, not both")
     if frames is not None:

@@ -21,6 +21,7 @@ import numpy as np
 
 from ._json import json_ready
 from ._validate import (
+    check_bool,
     check_choice,
     check_int,
     check_labels,
@@ -319,8 +320,8 @@ def fill(
         gap_text = f"frames, {seconds:g} s at {trial.rate:g} Hz"
     max_error = check_positive_float("max_error", max_error, allow_none=True)
     check_choice("max_error_on", max_error_on, ("estimate", "high"))
-    if not isinstance(estimate, (bool, np.bool_)):
-        raise TypeError(f"estimate must be True or False, got {estimate!r}")
+    extrapolate = check_bool("extrapolate", extrapolate)
+    estimate = check_bool("estimate", estimate)
     if max_error is not None and not estimate:
         raise ValueError("max_error needs the error estimates: they cannot be turned off "
                          "with it (estimate=False, --no-estimate)")
