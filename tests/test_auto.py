@@ -1008,6 +1008,37 @@ def test_without_unfilled_siblings_keeps_own_cases_and_filled_siblings():
     assert v2.fills == fills[:3]
 
 
+def test_keep_cases_drops_own_cases_too():
+    errs = np.array([[1.0], [np.inf], [2.0], [np.inf], [3.0]])
+    val = _validation._Validation(["a"], errs, np.zeros((5, 1), bool), list("abcde"),
+                                  list("ABCDE"), np.ones(1))
+    cs = _validation._Cases(np.zeros((2, 3), bool), np.array([10, 20, 30]), 2,
+                            np.array([7, 8]), ["c0", "c1", "c2", "c3", "c4"], 3)
+    v2, cs2 = _validation._keep_cases(val, cs, np.isfinite(errs[:, 0]))
+    assert cs2.n_own == 2 and cs2.starts.tolist() == [10, 30] and cs2.sib.tolist() == [8]
+    assert cs2.cases == ["c0", "c2", "c4"] and v2.fills == list("ace")
+    np.testing.assert_array_equal(v2.errs, [[1.0], [2.0], [3.0]])
+
+
+@pytest.mark.parametrize(("length", "kind", "chosen"), [
+    # a challenger 5 % better on average and on 3 of 5 cases: chosen on a short interior
+    # gap (under INCUMBENT_FROM_S: no margin for the incumbent), not on a longer one or
+    # an edge gap, where it must be 10 % better
+    (4, "interior", 1), (9, "interior", 1), (10, "interior", 0), (60, "interior", 0),
+    (4, "leading", 0),
+])
+def test_the_incumbents_margin_holds_from_a_tenth_of_a_second(length, kind, chosen):
+    inc = np.array([1.0, 1.0, 1.0, 1.0, 1.0])
+    chal = np.array([0.9, 0.9, 0.9, 1.025, 1.025])  # mean 0.95
+    score = np.array([inc.mean(), chal.mean()])
+    st = _run._Setting(np.zeros((200, 2, 3)), np.ones((200, 2), bool), np.ones((200, 2), bool),
+                       {}, ("lpca", "xpred"), False, 100.0, None, 5, 0.1, 0.6, 3)
+    gap = _run._Gap(0, "M", 100, 100 + length, kind, None)
+    cs = _validation._Cases(np.zeros((length, 2), bool), np.array([10, 30, 50, 70, 150]),
+                            length, np.array([1]), [None] * 6, 5)
+    assert _choice._choose(st, gap, cs, score, [inc, chal]) == (chosen, False)
+
+
 def _gappy_sines(n_gaps=6):
     """Five noisy sine markers with interior gaps of 3 to 8 frames spread over them."""
     rng = np.random.default_rng(11)

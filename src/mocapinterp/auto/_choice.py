@@ -119,7 +119,8 @@ def _choose(st: _Setting, gap: _Gap, cs: _Cases, score: np.ndarray,
     if weak:
         # a challenger must beat the incumbent on every validation gap and by WEAK_TOL
         return _select(score, per_gap, P.WEAK_TOL, 1.0), False
-    return _select(score, per_gap, st.tolerance, st.wins), False
+    short = gap.kind == "interior" and gap.length < round(P.INCUMBENT_FROM_S * st.rate)
+    return _select(score, per_gap, 0.0 if short else st.tolerance, st.wins), False
 
 
 def used_parts(used: str) -> list[str]:

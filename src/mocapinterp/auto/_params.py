@@ -52,6 +52,17 @@ _MARGIN = 3
 MATCH_MARGIN = 8
 WEAK_BELOW = 3
 WEAK_TOL = 0.3
+#: the choice keeps the first candidate in order of preference (lpca) unless another is
+#: better by ``fill_auto``'s ``tolerance`` (10 %) on average and on ``wins`` (60 %) of
+#: the cases: lpca's record on long gaps. Interior gaps shorter than INCUMBENT_FROM_S
+#: seconds (where no blend is made) give it no such margin: a challenger better on
+#: average and on 60 % of the cases is chosen. Measured (twenty-fifth session, per gap
+#: against the 10 % margin): 0.05 s x 0.9938 (95 % interval 0.9906-0.9969, bootstrap by
+#: trial; seven gait trials seeds 0-4 x 0.9935, fourteen others seeds 1-4 x 0.9942; 14
+#: of 21 trials better, Optotrak x 1.019 the worst), estimates within x2 +0.3 / +0.2
+#: points; 1-4 frames x 0.998 (0.990-1.005); from 0.5 s no margin was x 0.998-1.014
+#: (seven seeds 0-2, fourteen seeds 1-2), so it stays there
+INCUMBENT_FROM_S = 0.1
 #: gaps of at least this many seconds are "long": on weak or unrepresentative
 #: validation evidence they keep the first candidate (lpca)
 LONG_S = 0.5
