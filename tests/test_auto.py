@@ -1087,3 +1087,5 @@ def test_estimate_fills_leaves_what_it_cannot_estimate():
     assert np.isfinite(e.estimate[1]) and e.estimate_how[1].startswith("validation:")
     with pytest.raises(ValueError, match=r"values must be \(samples of the gaps, 3\) = \(7, 3\)"):
         A.estimate_fills(p, g, "linear", values[:5], rate=100.0)
+    with pytest.raises(ValueError, match="unknown method 'auto'; choose one of: cr, "):
+        A.estimate_fills(p, g, "auto", values, rate=100.0)  # it estimates its own

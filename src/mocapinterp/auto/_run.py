@@ -11,7 +11,7 @@ from concurrent.futures.process import BrokenProcessPool
 import numpy as np
 
 from .._blas import one_blas_thread, workers
-from .._validate import check_int
+from .._validate import check_choice, check_int
 from ..gaps import GapSet, missing3
 from ..interp._single import SINGLE_METHODS, FillerResult
 from ..multi import MULTI_METHODS
@@ -129,6 +129,9 @@ def estimate_fills(points: np.ndarray, gaps: GapSet, method: str, values: np.nda
     >>> e.estimate_how[0]
     'validation: 5 hidden 5-frame gaps of this marker within 180 frames, median x 1.0'
     """
+    from ..fill import fillers
+
+    check_choice("method", method, [k for k in fillers() if k != "auto"])
     values = np.asarray(values, dtype=float)
     if values.shape != (int(gaps.length.sum()), 3):
         raise ValueError(f"values must be (samples of the gaps, 3) = "
