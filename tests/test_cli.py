@@ -137,9 +137,10 @@ def test_fill_sums_up_the_model_outputs_it_leaves(capsys, tmp_path):
     code, text, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"),
                         "--method", "linear")
     assert code == 0 and "filled 1 of 4 gaps (5 samples" in text
-    assert text.splitlines()[1:] == [
+    assert text.splitlines()[2:] == [
         "  left 3 gaps of 2 computed points (model outputs the file lists under POINT): "
         "recompute them from the filled markers; --report lists them"]
+    assert text.splitlines()[1].startswith("  estimated error of the fill: ")
 
 
 def test_a_fill_past_the_integer_range_needs_storage_float(capsys, tmp_path):

@@ -114,6 +114,37 @@ def _range_text(r) -> str:
     return "" if lo is None or hi is None else f", 80 % range {lo:.3g}-{hi:.3g}"
 
 
+def _estimates_line(report: Sequence) -> str | None:
+    """One line on the filled gaps' estimated errors: their median and the largest, with
+    its gap (None when no fill has an estimate).
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> r = [FillRecord("A", 0, 5, 5, "interior", "cr", True, None, 0.42),
+    ...      FillRecord("B", 9, 20, 11, "interior", "cr", True, None, 3.1),
+    ...      FillRecord("C", 30, 33, 3, "interior", "cr", True, None, 0.2)]
+    >>> _estimates_line(r)
+    '  estimated errors of the 3 fills: median 0.42 mm, largest 3.1 mm (B 9..20)'
+    >>> _estimates_line(r[1:2])
+    '  estimated error of the fill: 3.1 mm (B 9..20)'
+    >>> _estimates_line(r[:0]) is None
+    True
+    """
+    est = [r for r in report if r.filled and r.estimate_mm is not None]
+    if not est:
+        return None
+    worst = max(est, key=lambda r: r.estimate_mm)
+    where = f"({worst.marker} {worst.start}..{worst.stop})"
+    n = sum(r.filled for r in report)
+    if n == 1:
+        return f"  estimated error of the fill: {worst.estimate_mm:.3g} mm {where}"
+    med = float(np.median([r.estimate_mm for r in est]))
+    of = f"the {n} fills" if len(est) == n else f"{len(est)} of the {n} fills"
+    return (f"  estimated errors of {of}: median {med:.3g} mm, largest "
+            f"{worst.estimate_mm:.3g} mm {where}")
+
+
 def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     """What ``fill`` says of the fills that may be far off: those whose estimated error
     is over DOUBTFUL_MM, and those of a method that estimates but could not here.
@@ -297,6 +328,9 @@ def cmd_fill(args: argparse.Namespace) -> int:
     samples = int(out.filled.sum() - t.filled.sum())
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
           f"flagged with residual 0); method {args.method or default_method()}")
+    summary = _estimates_line(report)
+    if summary:
+        print(summary)
     for line in _doubtful_lines(report, args.max_error):
         print(line)
     model = [r for r in report if r.reason == COMPUTED_REASON]
