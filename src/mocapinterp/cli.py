@@ -147,7 +147,7 @@ def _estimates_line(report: Sequence) -> str | None:
 
 def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     """What ``fill`` says of the fills that may be far off: those whose estimated error
-    is over DOUBTFUL_MM, and those of a method that estimates but could not here.
+    is over DOUBTFUL_MM, and those whose estimate could not be made (with why).
 
     Examples
     --------
