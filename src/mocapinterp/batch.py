@@ -152,7 +152,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
 def _options(args: argparse.Namespace) -> dict:
     """The operation's keyword arguments, checked once, before any file is touched."""
     from ._validate import check_max_gap, check_positive_float
-    from .fill import available_methods, default_method
+    from .fill import available_methods, check_estimate_options, default_method
 
     check_int("--jobs", args.jobs, minimum=0)
     if args.op == "fill":
@@ -160,12 +160,11 @@ def _options(args: argparse.Namespace) -> dict:
         check_choice("method", method, available_methods())
         if isinstance(check_max_gap("max_gap", args.max_gap), int):  # else a duration's text
             args.max_gap = int(args.max_gap)
-        check_positive_float("max_error", args.max_error, allow_none=True)
-        if args.max_error is not None and args.no_estimate:
-            raise ValueError("--max-error needs the error estimates: drop --no-estimate")
-        return {"method": method, "max_gap": args.max_gap, "max_error": args.max_error,
-                "max_error_on": args.max_error_on, "extrapolate": args.extrapolate,
-                "estimate": not args.no_estimate}
+        max_error, extrapolate, estimate = check_estimate_options(
+            args.max_error, args.max_error_on, args.extrapolate, not args.no_estimate)
+        return {"method": method, "max_gap": args.max_gap, "max_error": max_error,
+                "max_error_on": args.max_error_on, "extrapolate": extrapolate,
+                "estimate": estimate}
     if args.op == "resample":
         from .resample import PAPER_METHODS
 

@@ -318,13 +318,8 @@ def fill(
             raise ValueError(f"max_gap {seconds:g} s is shorter than one frame at "
                              f"{trial.rate:g} Hz")
         gap_text = f"frames, {seconds:g} s at {trial.rate:g} Hz"
-    max_error = check_positive_float("max_error", max_error, allow_none=True)
-    check_choice("max_error_on", max_error_on, ("estimate", "high"))
-    extrapolate = check_bool("extrapolate", extrapolate)
-    estimate = check_bool("estimate", estimate)
-    if max_error is not None and not estimate:
-        raise ValueError("max_error needs the error estimates: they cannot be turned off "
-                         "with it (estimate=False, --no-estimate)")
+    max_error, extrapolate, estimate = check_estimate_options(max_error, max_error_on,
+                                                              extrapolate, estimate)
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
@@ -449,6 +444,31 @@ def fill(
     ]
     out = trial.replace(points=points, filled=filled_mask, residuals=residuals)
     return out, report
+
+
+def check_estimate_options(max_error: float | None, max_error_on: str, extrapolate: bool,
+                           estimate: bool) -> tuple[float | None, bool, bool]:
+    """:func:`fill`'s checks of ``max_error``, ``max_error_on``, ``extrapolate`` and
+    ``estimate`` (also ``batch fill``'s, before any file is read): the checked
+    ``max_error``, ``extrapolate`` and ``estimate``.
+
+    Examples
+    --------
+    >>> check_estimate_options(2, "high", False, True)
+    (2.0, False, True)
+    >>> check_estimate_options(2.0, "estimate", False, False)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: max_error needs the error estimates: they cannot be turned off with it ...
+    """
+    max_error = check_positive_float("max_error", max_error, allow_none=True)
+    check_choice("max_error_on", max_error_on, ("estimate", "high"))
+    extrapolate = check_bool("extrapolate", extrapolate)
+    estimate = check_bool("estimate", estimate)
+    if max_error is not None and not estimate:
+        raise ValueError("max_error needs the error estimates: they cannot be turned off "
+                         "with it (estimate=False, --no-estimate)")
+    return max_error, extrapolate, estimate
 
 
 def estimating(method: str, func: Filler | None = None) -> Filler:
