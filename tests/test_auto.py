@@ -1089,3 +1089,52 @@ def test_estimate_fills_leaves_what_it_cannot_estimate():
         A.estimate_fills(p, g, "linear", values[:5], rate=100.0)
     with pytest.raises(ValueError, match="unknown method 'auto'; choose one of: cr, "):
         A.estimate_fills(p, g, "auto", values, rate=100.0)  # it estimates its own
+
+
+@pytest.mark.parametrize("method", ["cr", "bp", "cmp", "linear", "spline", "pchip", "gcv",
+                                    "hermite", None])
+def test_column_only_cases_filled_together_are_filled_as_one_by_one(monkeypatch, method):
+    """A single-marker method's validation cases are filled in one call, their marker's
+    columns side by side (``_column_fills``): the fills, estimates and choices are
+    bitwise those of one call per case (``method`` None: auto with every candidate)."""
+    from mocapinterp.fill import fillers
+
+    p = _gappy_sines(6)
+    g = find_gaps(p)
+
+    def run():
+        if method is None:
+            return A.fill_auto(p, g, rate=100.0, jobs=1)
+        vals = fillers()[method](p, g, rate=100.0).values
+        return A.estimate_fills(p, g, method, vals, rate=100.0, jobs=1)
+
+    calls = []
+    real = _validation._column_fills
+    monkeypatch.setattr(_validation, "_column_fills",
+                        lambda *a: calls.append(len(a[3])) or real(*a))
+    together = run()
+    assert calls and max(calls) >= 2  # (the batched path ran)
+    monkeypatch.setattr(_validation, "_column_only", lambda m: False)
+    alone = run()
+    assert np.array_equal(together.values, alone.values, equal_nan=True)
+    assert np.array_equal(together.estimate, alone.estimate, equal_nan=True)
+    assert np.array_equal(together.estimate_range, alone.estimate_range, equal_nan=True)
+    assert together.estimate_how == alone.estimate_how and together.used == alone.used
+
+
+def test_column_fills_leave_a_case_that_ends_its_window_to_the_per_case_path():
+    from mocapinterp.fill import fillers
+
+    t = np.arange(40.0)[:, None]
+    col = np.hstack([t, t**2 / 10, 0 * t])
+    cases = [(0, 0, col[:, None].copy(), 10), (0, 0, col[:30, None].copy(), 20),
+             (0, 0, col[:25, None].copy(), 22)]  # the last one's gap ends its window
+    cs = _validation._Cases(np.zeros((3, 1), bool), np.array([10, 20, 22]), 3, np.zeros(0, int),
+                       cases, 3)
+    st = type("S", (), {"rate": 100.0})()
+    got = _validation._column_fills(st, cs, fillers()["cr"], [0, 1, 2], [3, 3, 3])
+    assert sorted(got) == [0, 1]
+    for j, g0 in ((0, 10), (1, 20)):
+        one = fillers()["cr"](col[:, None], GapSet(np.array([0]), np.array([g0]),
+                                                  np.array([g0 + 3]), 40), rate=100.0)
+        assert np.array_equal(got[j], one.values)

@@ -8,6 +8,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..gaps import GapSet
+from ..interp import PAPER_METHODS
+from ..interp._single import SINGLE_METHODS
 from ..multi import MULTI_METHODS
 from . import _params as P
 from ._cases import _wide_case
@@ -41,6 +43,44 @@ def _race(errs: np.ndarray, grow: np.ndarray, n_own: int, short: bool,
     return keep
 
 
+def _column_only(method: str) -> bool:
+    """Whether ``method`` fills a gap from the gap's own marker alone, on the case's own
+    window (the package's single-marker methods and the paper's, but not those validated
+    on a wide case, ``WIDE``): then its validation cases can be filled in one call, their
+    marker's columns side by side (``_column_fills``)."""
+    return (method in SINGLE_METHODS or method in PAPER_METHODS) and method not in P.WIDE
+
+
+def _column_fills(st: _Setting, cs: _Cases, func, js: list[int],
+                  lengths: list[int]) -> dict[int, np.ndarray | None]:
+    """A column-only method's fills (``_column_only``) of the validation cases ``js``
+    (each ``lengths[i]`` frames), in one call: each case's marker column of its window,
+    side by side, NaN below a shorter window's end. A gap's fill by such a method reads
+    its own marker's samples near it and nothing else, so it is the per-case fill,
+    bitwise (tested). Cases whose gap ends its window (trailing there) are left to the
+    per-case path."""
+    inner = [(j, n) for j, n in zip(js, lengths, strict=True)
+             if cs.cases[j][3] + n < cs.cases[j][2].shape[0]]
+    if len(inner) < 2:
+        return {}
+    rows = max(cs.cases[j][2].shape[0] for j, _ in inner)
+    cols = np.full((rows, len(inner), 3), np.nan)
+    for i, (j, _) in enumerate(inner):
+        mk, _, w, _ = cs.cases[j]
+        cols[:w.shape[0], i] = w[:, mk]
+    g0 = np.array([cs.cases[j][3] for j, _ in inner], dtype=np.int64)
+    n_v = np.array([n for _, n in inner], dtype=np.int64)
+    r = func(cols, GapSet(np.arange(len(inner), dtype=np.int64), g0, g0 + n_v, rows),
+             rate=st.rate, labels=None)
+    v = np.asarray(r.values)
+    offsets = np.concatenate([[0], np.cumsum(n_v)])
+    out: dict[int, np.ndarray | None] = {}
+    for i, (j, _) in enumerate(inner):
+        vi = v[offsets[i]:offsets[i + 1]]
+        out[j] = vi if r.reasons[i] is None and np.isfinite(vi).all() else None
+    return out
+
+
 def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases,
               real: dict | None = None) -> _Validation:
     """Every candidate on every validation case, with racing (step 4). ``real``: fills
@@ -66,12 +106,26 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases,
             _real_fills([c], val.real, st.funcs, st.points, gap.one, st.rate, st.labels,
                         val.fails)
     alive = np.ones(len(cset), bool)
+    n_cases = len(cs.cases)
+    columns = [c_i for c_i, c in enumerate(cset) if _column_only(c)]
+    batched: dict[tuple[int, int], np.ndarray | None] = {}
+    # the cases up to the race, then the rest: the column-only candidates still in it
+    # fill each stretch in one call (a lone candidate, estimate_fills', is never raced
+    # out: all its cases at once)
+    stretches = [0, P.RACE_AFTER] if n_cases > P.RACE_AFTER and len(cset) > 1 else [0]
     for j, (mk, sv, w, g0) in enumerate(cs.cases):
         if j == P.RACE_AFTER and len(cs.cases) > P.RACE_AFTER:
             # a candidate outside the RACE_KEEP best on the first cases is not tried on
             # the rest (its score becomes inf: it can no longer be chosen)
             alive &= _race(val.errs[:j], grow, n_own, length < round(P.LONG_S * st.rate),
                            P.BLEND_RACE if _blended(length, st.rate) else 0.0)
+        if columns and j in stretches:
+            js = list(range(j, n_cases if j == stretches[-1] else stretches[1]))
+            lens = [vlen if jj < n_own else length for jj in js]
+            for c_i in columns:
+                if alive[c_i]:
+                    got = _column_fills(st, cs, st.funcs[cset[c_i]], js, lens)
+                    batched.update({(jj, c_i): v for jj, v in got.items()})
         n_v = vlen if j < n_own else length  # own cases, then siblings
         truth = st.points[sv:sv + n_v, mk]
         val.truths.append(truth)
@@ -83,6 +137,17 @@ def _validate(st: _Setting, gap: _Gap, cset: list[str], cs: _Cases,
                 row.append(None)
                 continue
             w_c, gap_c, filled = w, case_gap, False
+            if (j, c_i) in batched:  # filled with the other cases (its column alone)
+                v = batched[j, c_i]
+                if v is None:
+                    row.append(None)
+                    continue
+                val.errs[j, c_i] = _rmse(v, truth)
+                # (the marker's own column, filled as SIB_WITH_FILL has it, is not read)
+                val.echo[j, c_i] = (with_fill and j >= n_own and val.real.get(c) is not None
+                                    and _echo(val.errs[j, c_i], truth))
+                row.append(v)
+                continue
             if c in P.WIDE:
                 with_donors = c in P._WIDE_DONORS
                 if with_donors not in wide:
