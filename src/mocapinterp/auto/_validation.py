@@ -61,7 +61,7 @@ def _column_fills(st: _Setting, cs: _Cases, func, js: list[int],
     per-case path."""
     inner = [(j, n) for j, n in zip(js, lengths, strict=True)
              if cs.cases[j][3] + n < cs.cases[j][2].shape[0]]
-    if len(inner) < 2:
+    if not inner:
         return {}
     rows = max(cs.cases[j][2].shape[0] for j, _ in inner)
     cols = np.full((rows, len(inner), 3), np.nan)
