@@ -730,13 +730,14 @@ def test_xpred_is_validated_with_its_donors_as_wide_as_it_learns_and_not_for_lon
 def test_a_hopeless_incumbent_leaves_the_race_on_a_short_gap(monkeypatch, drop, linear_cases):
     # on a sine, the straight line (the incumbent here) is far worse than the spline on
     # every validation gap: outside the RACE_KEEP best (here 1), it is not tried after
-    # the first RACE_AFTER cases with RACE_DROP, and on every case without
+    # the first RACE_AFTER cases with RACE_DROP, and on every case without (``calls``
+    # has a method's name once per gap it filled: its cases come several to a call)
     calls: list[str] = []
     funcs = _run._funcs()
 
     def wrap(name, func):
         def inner(points, gaps, **kw):
-            calls.append(name)
+            calls.extend([name] * len(gaps))
             return func(points, gaps, **kw)
         return inner
 
