@@ -308,3 +308,64 @@ def test_gcv_shortcut_is_the_banded_solve(before, gap, after):
     tg = np.arange(before, before + gap)
     np.testing.assert_allclose(gcv_smooth(t, y, tg), gcv_smooth(t, y, tg, banded=True),
                                rtol=0, atol=1e-9)
+
+
+# ---------------------------------------------------------------------- pchip, akima
+def _scipy_local(kind):
+    """scipy's interpolant through a gap's window (``_run_per_gap``'s fit): the oracle."""
+    from scipy import interpolate
+
+    def fit(t, y, tg, col):
+        if kind == "pchip":
+            return interpolate.PchipInterpolator(t, y, axis=0)(tg)
+        return interpolate.Akima1DInterpolator(t, y, axis=0, method="makima")(tg)
+
+    return fit
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(3, 14), st.integers(0, 2**31 - 1), st.booleans())
+def test_local_slopes_are_scipys(n, seed, flat):
+    """pchip_slopes and makima_slopes are the slopes of scipy's PchipInterpolator and
+    Akima1DInterpolator(method="makima") at the knots, end rules included, for
+    several windows at once (each with its own spacing; flat stretches too)."""
+    from scipy import interpolate
+
+    from mocapinterp.interp._tangents import makima_slopes, pchip_slopes
+
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.1, 5.0, size=(4, n)), axis=1)
+    y = rng.normal(size=(4, n, 3)) * 10
+    if flat:
+        y[:, 1:3] = y[:, 1:2]
+    for ours, theirs in ((pchip_slopes, lambda a, b: interpolate.PchipInterpolator(a, b)),
+                         (makima_slopes, lambda a, b: interpolate.Akima1DInterpolator(
+                             a, b, method="makima"))):
+        got = ours(t, y)
+        for w in range(4):
+            want = theirs(t[w], y[w]).derivative()(t[w])
+            np.testing.assert_allclose(got[w], want, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["pchip", "akima"])
+def test_pchip_and_akima_fill_as_scipy_through_the_same_window(method):
+    """Every gap at once, through the package's evaluator: scipy's interpolant through
+    each gap's window (runs of up to 6 valid samples, cut by other gaps), gap by gap,
+    to rounding; and the same reasons where a gap cannot be filled."""
+    from mocapinterp.interp._single import _run_per_gap
+
+    rng = np.random.default_rng(4)
+    t = np.arange(600.0)[:, None]
+    p = np.stack([np.hstack([np.sin(t / (9 + k)) * 80, np.cos(t / 13) * 40 + k, t / 7])
+                  for k in range(4)], 1) + rng.normal(scale=0.5, size=(600, 4, 3))
+    for _ in range(60):  # gaps of 1-12 frames, some next to each other or to an end
+        k, s = rng.integers(0, 4), rng.integers(0, 590)
+        p[s:s + rng.integers(1, 13), k] = np.nan
+    p[rng.integers(0, 600, 40), rng.integers(0, 4, 40), 1] = np.nan  # one coordinate
+    g = find_gaps(p)
+    got = SINGLE_METHODS[method][0](p, g, rate=100.0)
+    want = _run_per_gap(p, g, 6, 2, _scipy_local(method))
+    assert got.reasons == want.reasons
+    assert sum(r is None for r in got.reasons) > 30
+    assert any(r and r.startswith("needs 2 valid samples") for r in got.reasons)
+    np.testing.assert_allclose(got.values, want.values, rtol=0, atol=1e-9)

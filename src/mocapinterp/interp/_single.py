@@ -7,9 +7,12 @@ Methods (all registered with :mod:`mocapinterp.fill`):
 ``spline``
     Not-a-knot cubic spline through a local window of valid samples on each side.
 ``pchip``
-    Shape-preserving piecewise cubic (Fritsch-Carlson) through the same local window.
+    Shape-preserving piecewise cubic (Fritsch-Carlson) through the same local window:
+    its knot slopes (:func:`~mocapinterp.interp._tangents.pchip_slopes`) and the one
+    cubic-segment evaluator, every gap at once.
 ``akima``
-    Akima's cubic (modified, "makima") through the same local window.
+    Akima's cubic (modified, "makima") through the same local window, the same way
+    (:func:`~mocapinterp.interp._tangents.makima_slopes`).
 ``gcv``
     Cubic smoothing spline whose smoothing parameter is chosen by generalised
     cross-validation (in the spirit of Woltring's GCVSPL), fitted to a wider window.
@@ -35,6 +38,7 @@ import numpy as np
 
 from ..fill import FillerResult
 from ..gaps import GapSet, missing3
+from ._tangents import makima_slopes, pchip_slopes
 
 __all__ = [
     "SINGLE_METHODS",
@@ -174,6 +178,61 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
     return FillerResult(out, reasons)
 
 
+def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerResult:
+    """Fill every gap with the segment across it of a local piecewise cubic through the
+    contiguous valid runs (up to ``width`` samples, at least 2) on each side, whose knot
+    slopes ``slopes(t, y)`` chooses (:mod:`._tangents`), and the one cubic-segment
+    evaluator draws. The same windows and reasons as ``_run_per_gap``, all at once: the
+    gaps are grouped by the lengths of their two runs, each group one batch of windows."""
+    points = np.asarray(points, dtype=float)
+    lengths = gaps.length
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    reasons = [_edge_reason(gaps, i) for i in range(len(gaps))]
+    if len(gaps) == 0:
+        return FillerResult(out, reasons)
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    n = points.shape[0]
+    m, s, e = gaps.marker, gaps.start, gaps.stop
+    step = np.arange(1, max(int(width), 1) + 1)
+
+    def run(frames: np.ndarray) -> np.ndarray:  # contiguous valid samples, nearest first
+        inside = (frames >= 0) & (frames < n)
+        seen = np.zeros(frames.shape, bool)
+        seen[inside] = ~missing3(points[frames[inside], np.broadcast_to(
+            m[:, None], frames.shape)[inside]])
+        return np.cumprod(seen, axis=1).sum(axis=1)
+
+    nb, na = run(s[:, None] - step), run(e[:, None] + step - 1)
+    good = np.zeros(len(gaps), bool)
+    for i, r in enumerate(reasons):
+        if r is None:
+            if nb[i] < 2:
+                reasons[i] = f"needs 2 valid samples before the gap, has {nb[i]}"
+            elif na[i] < 2:
+                reasons[i] = f"needs 2 valid samples after the gap, has {na[i]}"
+            else:
+                good[i] = True
+    if not good.any():
+        return FillerResult(out, reasons)
+    shapes = nb * (width + 1) + na
+    for key in np.unique(shapes[good]):
+        grp = np.flatnonzero(good & (shapes == key))
+        b, a = int(nb[grp[0]]), int(na[grp[0]])
+        frames = np.concatenate([s[grp, None] - np.arange(b, 0, -1),
+                                 e[grp, None] + np.arange(a)], axis=1)  # windows x knots
+        y = points[frames, m[grp, None]]
+        d = slopes(frames.astype(float), y)
+        span = (e[grp] - s[grp] + 1).astype(float)  # from the last sample before
+        per = lengths[grp]
+        which = np.repeat(np.arange(grp.size), per)
+        k = np.arange(int(per.sum())) - np.repeat(np.cumsum(per) - per, per)  # in its gap
+        tangent0, tangent1 = d[:, b - 1] * span[:, None], d[:, b] * span[:, None]
+        out[offsets[grp][which] + k] = hermite_segments(
+            y[which, b - 1], y[which, b], tangent0[which], tangent1[which],
+            ((k + 1.0) / span[which])[:, None])
+    return FillerResult(out, reasons)
+
+
 def median0(a: np.ndarray) -> np.ndarray:
     """``numpy.median(a, axis=0)`` by one partition (without its overhead: it is on the
     fillers' hot paths). ``a`` must not be empty."""
@@ -276,22 +335,14 @@ def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     return _run_per_gap(points, gaps, 3, 1, fit)
 
 
-def _scipy_fit(kind: str):
+def _scipy_spline(t, y, tg, col):
+    """scipy's cubic spline through ``t``, ``y`` at ``tg``: natural with fewer than four
+    knots, else not-a-knot (the fallback of ``spline`` and ``gcv`` on small windows)."""
     from scipy import interpolate
 
-    def fit(t, y, tg, col):
-        if kind == "spline":
-            if t.size < 4:
-                f = interpolate.CubicSpline(t, y, axis=0, bc_type="natural")
-            else:
-                f = interpolate.CubicSpline(t, y, axis=0)
-        elif kind == "pchip":
-            f = interpolate.PchipInterpolator(t, y, axis=0)
-        else:
-            f = interpolate.Akima1DInterpolator(t, y, axis=0, method="makima")
-        return f(tg)
-
-    return fit
+    if t.size < 4:
+        return interpolate.CubicSpline(t, y, axis=0, bc_type="natural")(tg)
+    return interpolate.CubicSpline(t, y, axis=0)(tg)
 
 
 def not_a_knot_slopes(t: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -331,7 +382,7 @@ def _spline_fit(t, y, tg, col):
     """The not-a-knot spline across the gap: its segment between the two samples next
     to the gap, as a cubic Hermite segment with the spline's slopes."""
     if t.size < 4:  # pragma: no cover - _run_per_gap gives 2 samples on each side
-        return _scipy_fit("spline")(t, y, tg, col)
+        return _scipy_spline(t, y, tg, col)
     k = int(np.searchsorted(t, tg[0])) - 1  # t[k] = gap start - 1, t[k + 1] = gap end
     v = not_a_knot_slopes(t, y)
     h = t[k + 1] - t[k]
@@ -364,11 +415,11 @@ def fill_pchip(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     >>> import numpy as np
     >>> from mocapinterp.gaps import find_gaps
     >>> p = np.arange(24.0).reshape(8, 1, 3); p[3:5] = np.nan
-    >>> fill_pchip(p, find_gaps(p)).values[:, 0].tolist()
+    >>> np.round(fill_pchip(p, find_gaps(p)).values[:, 0], 9).tolist()
     [9.0, 12.0]
     """
     points = _check(points, gaps)
-    return _run_per_gap(points, gaps, window, 2, _scipy_fit("pchip"))
+    return _run_local(points, gaps, window, pchip_slopes)
 
 
 def fill_akima(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
@@ -384,7 +435,7 @@ def fill_akima(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     [9.0, 12.0]
     """
     points = _check(points, gaps)
-    return _run_per_gap(points, gaps, window, 2, _scipy_fit("akima"))
+    return _run_local(points, gaps, window, makima_slopes)
 
 
 _GCV_LAMBDAS = np.logspace(-3, 6, 19)
@@ -511,7 +562,7 @@ def fill_gcv(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
 
     def fit(t, y, tg, col):
         if t.size < 5:
-            return _scipy_fit("spline")(t, y, tg, col)
+            return _scipy_spline(t, y, tg, col)
         return gcv_smooth(t, y, tg)
 
     return _run_per_gap(points, gaps, window, 2, fit)
