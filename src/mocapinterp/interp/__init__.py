@@ -4,7 +4,8 @@ The evaluator (:func:`evaluate`, :func:`hermite`) computes ``P(u) = Uᵀ M B`` f
 many segments, parameters, markers and axes at once. The paper's methods
 (:func:`paper_segments`: ``cr``, ``bp``, ``cmp``, ``cmp-published``) build the
 geometry ``B`` from the four samples around a segment; :func:`fill_paper` is the
-paper's gap filler.
+paper's gap filler. PCHIP and the modified Akima cubic only choose the slopes at the
+knots (:func:`pchip_slopes`, :func:`makima_slopes`) and hand them to :func:`hermite`.
 """
 
 from ._evaluator import HERMITE_M, basis_weights, evaluate, hermite, power_basis
@@ -18,6 +19,7 @@ from ._paper import (
     paper_segments,
     zero_denominators,
 )
+from ._tangents import makima_slopes, pchip_slopes
 
 __all__ = [
     "BP_M",
@@ -30,7 +32,9 @@ __all__ = [
     "evaluate",
     "fill_paper",
     "hermite",
+    "makima_slopes",
     "paper_segments",
+    "pchip_slopes",
     "power_basis",
     "zero_denominators",
 ]
