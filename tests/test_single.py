@@ -369,3 +369,27 @@ def test_pchip_and_akima_fill_as_scipy_through_the_same_window(method):
     assert sum(r is None for r in got.reasons) > 30
     assert any(r and r.startswith("needs 2 valid samples") for r in got.reasons)
     np.testing.assert_allclose(got.values, want.values, rtol=0, atol=1e-9)
+
+
+def test_pchip_fills_as_pchip_through_the_whole_trajectory():
+    """PCHIP is local: where it fills, its fill is scipy's PchipInterpolator through
+    every valid sample of the marker, other gaps and all."""
+    from scipy import interpolate
+
+    rng = np.random.default_rng(8)
+    t = np.arange(300.0)
+    p = np.stack([np.sin(t / 11) * 50, np.cos(t / 17) * 30, t / 5], 1)[:, None].copy()
+    p += rng.normal(scale=0.3, size=p.shape)
+    for s, n in ((20, 3), (40, 1), (43, 6), (90, 12), (150, 2), (153, 4), (200, 30)):
+        p[s:s + n] = np.nan
+    g = find_gaps(p)
+    res = SINGLE_METHODS["pchip"][0](p, g, rate=100.0)
+    seen = ~np.isnan(p[:, 0, 0])
+    whole = interpolate.PchipInterpolator(t[seen], p[seen, 0], axis=0)
+    filled = 0
+    for i, (s, e) in enumerate(zip(g.start, g.stop, strict=True)):
+        if res.reasons[i] is None:
+            at = slice(int(g.length[:i].sum()), int(g.length[:i + 1].sum()))
+            np.testing.assert_allclose(res.values[at], whole(t[s:e]), rtol=0, atol=1e-9)
+            filled += 1
+    assert filled >= 5 and any(r is not None for r in res.reasons)

@@ -146,6 +146,16 @@ def _edge_reason(gaps: GapSet, i: int) -> str | None:
     return None
 
 
+def _side_reason(before: int, after: int, need: int) -> str | None:
+    """Why a gap with ``before`` and ``after`` valid samples next to it cannot be filled
+    by a method that needs ``need`` on each side (None: it can)."""
+    if before < need:
+        return f"needs {need} valid samples before the gap, has {before}"
+    if after < need:
+        return f"needs {need} valid samples after the gap, has {after}"
+    return None
+
+
 def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -> FillerResult:
     """Call ``fit(t_known, y_known, t_gap, column) -> values`` on each gap's local window
     (``fit`` may return a string instead: why it cannot fill the gap)."""
@@ -163,11 +173,8 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
             valid = np.zeros(points.shape[0], bool)  # only the frames side_run looks at
             valid[lo:hi] = ~missing3(points[lo:hi, m])
             before, after = side_run(valid, s, e, width)
-            if before.size < need:
-                reason = f"needs {need} valid samples before the gap, has {before.size}"
-            elif after.size < need:
-                reason = f"needs {need} valid samples after the gap, has {after.size}"
-            else:
+            reason = _side_reason(before.size, after.size, need)
+            if reason is None:
                 t = np.concatenate([before, after])
                 vals = fit(t, points[t, m], np.arange(s, e), points[:, m])
                 if isinstance(vals, str):
@@ -206,12 +213,8 @@ def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerRe
     good = np.zeros(len(gaps), bool)
     for i, r in enumerate(reasons):
         if r is None:
-            if nb[i] < 2:
-                reasons[i] = f"needs 2 valid samples before the gap, has {nb[i]}"
-            elif na[i] < 2:
-                reasons[i] = f"needs 2 valid samples after the gap, has {na[i]}"
-            else:
-                good[i] = True
+            reasons[i] = _side_reason(int(nb[i]), int(na[i]), 2)
+            good[i] = reasons[i] is None
     if not good.any():
         return FillerResult(out, reasons)
     shapes = nb * (width + 1) + na
@@ -409,6 +412,9 @@ def fill_spline(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
 def fill_pchip(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
                labels: list[str] | None = None, window: int = 6) -> FillerResult:
     """Shape-preserving piecewise cubic (PCHIP) through a local window of valid samples.
+
+    PCHIP is local: its segment across the gap depends on the two valid samples on each
+    side only, so the fill is that of PCHIP through the whole trajectory's valid samples.
 
     Examples
     --------
