@@ -318,6 +318,8 @@ def _scipy_local(kind):
     def fit(t, y, tg, col):
         if kind == "pchip":
             return interpolate.PchipInterpolator(t, y, axis=0)(tg)
+        if kind == "spline":
+            return interpolate.CubicSpline(t, y, axis=0)(tg)  # not-a-knot
         return interpolate.Akima1DInterpolator(t, y, axis=0, method="makima")(tg)
 
     return fit
@@ -326,29 +328,33 @@ def _scipy_local(kind):
 @settings(max_examples=40, deadline=None)
 @given(st.integers(3, 14), st.integers(0, 2**31 - 1), st.booleans())
 def test_local_slopes_are_scipys(n, seed, flat):
-    """pchip_slopes and makima_slopes are the slopes of scipy's PchipInterpolator and
-    Akima1DInterpolator(method="makima") at the knots, end rules included, for
-    several windows at once (each with its own spacing; flat stretches too)."""
+    """pchip_slopes, makima_slopes and not_a_knot_slopes are the slopes of scipy's
+    PchipInterpolator, Akima1DInterpolator(method="makima") and CubicSpline at the
+    knots, end rules included, for several windows at once (each with its own
+    spacing; flat stretches too)."""
     from scipy import interpolate
 
-    from mocapinterp.interp._tangents import makima_slopes, pchip_slopes
+    from mocapinterp.interp._tangents import makima_slopes, not_a_knot_slopes, pchip_slopes
 
     rng = np.random.default_rng(seed)
     t = np.cumsum(rng.uniform(0.1, 5.0, size=(4, n)), axis=1)
     y = rng.normal(size=(4, n, 3)) * 10
     if flat:
         y[:, 1:3] = y[:, 1:2]
-    for ours, theirs in ((pchip_slopes, lambda a, b: interpolate.PchipInterpolator(a, b)),
-                         (makima_slopes, lambda a, b: interpolate.Akima1DInterpolator(
-                             a, b, method="makima"))):
+    pairs = [(pchip_slopes, lambda a, b: interpolate.PchipInterpolator(a, b)),
+             (makima_slopes, lambda a, b: interpolate.Akima1DInterpolator(a, b,
+                                                                          method="makima"))]
+    if n >= 4:
+        pairs.append((not_a_knot_slopes, lambda a, b: interpolate.CubicSpline(a, b)))
+    for ours, theirs in pairs:
         got = ours(t, y)
         for w in range(4):
             want = theirs(t[w], y[w]).derivative()(t[w])
             np.testing.assert_allclose(got[w], want, rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.parametrize("method", ["pchip", "akima"])
-def test_pchip_and_akima_fill_as_scipy_through_the_same_window(method):
+@pytest.mark.parametrize("method", ["pchip", "akima", "spline"])
+def test_pchip_akima_and_spline_fill_as_scipy_through_the_same_window(method):
     """Every gap at once, through the package's evaluator: scipy's interpolant through
     each gap's window (runs of up to 6 valid samples, cut by other gaps), gap by gap,
     to rounding; and the same reasons where a gap cannot be filled."""

@@ -5,7 +5,9 @@ Methods (all registered with :mod:`mocapinterp.fill`):
 ``linear``
     Straight line between the last sample before and the first sample after the gap.
 ``spline``
-    Not-a-knot cubic spline through a local window of valid samples on each side.
+    Not-a-knot cubic spline through a local window of valid samples on each side: its
+    knot slopes (:func:`~mocapinterp.interp._tangents.not_a_knot_slopes`) and the one
+    cubic-segment evaluator, every gap at once.
 ``pchip``
     Shape-preserving piecewise cubic (Fritsch-Carlson) through the same local window:
     its knot slopes (:func:`~mocapinterp.interp._tangents.pchip_slopes`) and the one
@@ -38,7 +40,7 @@ import numpy as np
 
 from ..fill import FillerResult
 from ..gaps import GapSet, missing3
-from ._tangents import makima_slopes, pchip_slopes
+from ._tangents import makima_slopes, not_a_knot_slopes, pchip_slopes
 
 __all__ = [
     "SINGLE_METHODS",
@@ -340,57 +342,12 @@ def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
 
 def _scipy_spline(t, y, tg, col):
     """scipy's cubic spline through ``t``, ``y`` at ``tg``: natural with fewer than four
-    knots, else not-a-knot (the fallback of ``spline`` and ``gcv`` on small windows)."""
+    knots, else not-a-knot (``gcv``'s fallback on small windows)."""
     from scipy import interpolate
 
     if t.size < 4:
         return interpolate.CubicSpline(t, y, axis=0, bc_type="natural")(tg)
     return interpolate.CubicSpline(t, y, axis=0)(tg)
-
-
-def not_a_knot_slopes(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """First derivatives at the knots ``t`` (4 or more) of the not-a-knot cubic spline
-    through ``y`` (knots x columns): the tangents the Hermite evaluator needs.
-
-    The interior rows are the usual continuity of the second derivative; the first and
-    last rows ask for a continuous third derivative at the second and the last-but-one
-    knot (de Boor's not-a-knot end conditions).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> t = np.array([0.0, 1, 2, 5, 6]); y = (t**3)[:, None]    # a cubic: exact slopes
-    >>> np.round(not_a_knot_slopes(t, y).ravel(), 9).tolist()
-    [0.0, 3.0, 12.0, 75.0, 108.0]
-    """
-    n = t.size
-    h = np.diff(t)
-    d = np.diff(y, axis=0) / h[:, None]
-    a = np.zeros((n, n))
-    b = np.empty((n, y.shape[1]))
-    i = np.arange(1, n - 1)
-    a[i, i - 1] = h[1:]
-    a[i, i] = 2 * (h[:-1] + h[1:])
-    a[i, i + 1] = h[:-1]
-    b[1:-1] = 3 * (h[1:, None] * d[:-1] + h[:-1, None] * d[1:])
-    s0, s1 = h[0] + h[1], h[-1] + h[-2]
-    a[0, :2] = h[1], s0
-    b[0] = ((h[0] + 2 * s0) * h[1] * d[0] + h[0] ** 2 * d[1]) / s0
-    a[-1, -2:] = s1, h[-2]
-    b[-1] = (h[-1] ** 2 * d[-2] + (2 * s1 + h[-1]) * h[-2] * d[-1]) / s1
-    return np.linalg.solve(a, b)
-
-
-def _spline_fit(t, y, tg, col):
-    """The not-a-knot spline across the gap: its segment between the two samples next
-    to the gap, as a cubic Hermite segment with the spline's slopes."""
-    if t.size < 4:  # pragma: no cover - _run_per_gap gives 2 samples on each side
-        return _scipy_spline(t, y, tg, col)
-    k = int(np.searchsorted(t, tg[0])) - 1  # t[k] = gap start - 1, t[k + 1] = gap end
-    v = not_a_knot_slopes(t, y)
-    h = t[k + 1] - t[k]
-    u = ((tg - t[k]) / h)[:, None]
-    return hermite_segments(y[k], y[k + 1], v[k] * h, v[k + 1] * h, u)
 
 
 def fill_spline(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
@@ -406,7 +363,7 @@ def fill_spline(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     [64.0, 125.0]
     """
     points = _check(points, gaps)
-    return _run_per_gap(points, gaps, window, 2, _spline_fit)
+    return _run_local(points, gaps, window, not_a_knot_slopes)
 
 
 def fill_pchip(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,

@@ -1,20 +1,21 @@
-"""Knot slopes of the local piecewise cubics: PCHIP (Fritsch-Carlson) and the modified
-Akima cubic ("makima"), for many windows of knots at once.
+"""Knot slopes of the local piecewise cubics: PCHIP (Fritsch-Carlson), the modified
+Akima cubic ("makima") and the not-a-knot cubic spline, for many windows of knots at
+once.
 
 Each of these interpolants is a cubic Hermite segment between every two knots; what
-tells them apart is only the slope each chooses at the knots. So ``pchip`` and
-``akima`` are these functions plus the package's one cubic-segment evaluator
+tells them apart is only the slope each chooses at the knots. So ``pchip``, ``akima``
+and ``spline`` are these functions plus the package's one cubic-segment evaluator
 (:func:`~mocapinterp.interp.hermite`). The slopes are those of
-``scipy.interpolate.PchipInterpolator`` and ``Akima1DInterpolator(method="makima")``
-(the same formulas, the end rules included; tested against them), batched: a leading
-axis of windows, each with its own knot spacing.
+``scipy.interpolate.PchipInterpolator``, ``Akima1DInterpolator(method="makima")`` and
+``CubicSpline`` (the same formulas, the end rules included; tested against them),
+batched: a leading axis of windows, each with its own knot spacing.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["makima_slopes", "pchip_slopes"]
+__all__ = ["makima_slopes", "not_a_knot_slopes", "pchip_slopes"]
 
 
 def _diffs(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -136,3 +137,50 @@ def makima_slopes(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         weighted = m[:, 1:-2] + f2 / np.where(defined, f12, 1.0) * (m[:, 2:-1] - m[:, 1:-2])
     return np.where(defined, weighted, 0.5 * (m[:, 3:] + m[:, :-3]))
+
+
+def not_a_knot_slopes(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The not-a-knot cubic spline's slopes at the knots (4 or more per window).
+
+    The interior rows are the usual continuity of the second derivative; the first and
+    last rows ask for a continuous third derivative at the second and the last-but-one
+    knot (de Boor's not-a-knot end conditions). One tridiagonal-plus-ends system per
+    window, all solved in one call.
+
+    Parameters
+    ----------
+    t : ndarray, shape (windows, knots)
+        Increasing knots of each window (4 or more).
+    y : ndarray, shape (windows, knots, columns)
+
+    Returns
+    -------
+    ndarray, shape (windows, knots, columns)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.array([[0.0, 1, 2, 5, 6]]); y = (t**3)[:, :, None]    # a cubic: exact
+    >>> np.round(not_a_knot_slopes(t, y)[0, :, 0], 9).tolist()
+    [0.0, 3.0, 12.0, 75.0, 108.0]
+    """
+    h3, d = _diffs(t, y)
+    w, n = np.shape(t)
+    if n < 4:
+        raise ValueError(f"the not-a-knot spline needs 4 knots or more, got {n}")
+    h = h3[:, :, 0]
+    a = np.zeros((w, n, n))
+    b = np.empty((w, n, d.shape[2]))
+    i = np.arange(1, n - 1)
+    a[:, i, i - 1] = h[:, 1:]
+    a[:, i, i] = 2 * (h[:, :-1] + h[:, 1:])
+    a[:, i, i + 1] = h[:, :-1]
+    b[:, 1:-1] = 3 * (h3[:, 1:] * d[:, :-1] + h3[:, :-1] * d[:, 1:])
+    s0, s1 = h[:, 0] + h[:, 1], h[:, -1] + h[:, -2]
+    a[:, 0, 0], a[:, 0, 1] = h[:, 1], s0
+    b[:, 0] = (((h[:, 0] + 2 * s0) * h[:, 1])[:, None] * d[:, 0]
+               + (h[:, 0] ** 2)[:, None] * d[:, 1]) / s0[:, None]
+    a[:, -1, -2], a[:, -1, -1] = s1, h[:, -2]
+    b[:, -1] = ((h[:, -1] ** 2)[:, None] * d[:, -2]
+                + ((2 * s1 + h[:, -1]) * h[:, -2])[:, None] * d[:, -1]) / s1[:, None]
+    return np.linalg.solve(a, b)
