@@ -399,3 +399,33 @@ def test_pchip_fills_as_pchip_through_the_whole_trajectory():
             np.testing.assert_allclose(res.values[at], whole(t[s:e]), rtol=0, atol=1e-9)
             filled += 1
     assert filled >= 5 and any(r is not None for r in res.reasons)
+
+
+def test_hermite_every_gap_at_once_is_the_per_gap_fit_bitwise():
+    """fill_hermite's batched tangents are end_velocity's, gap by gap (one, two or three
+    valid samples on a side, other gaps next to it, gap sets that are not whole runs)."""
+    from mocapinterp.interp._single import _run_per_gap, end_velocity
+
+    def fit(t, y, tg, col):
+        s, e = tg[0], tg[-1] + 1
+        before, after = t[t < s], t[t >= e]
+        dur = float(e - (s - 1))
+        chord = (col[e] - col[s - 1]) / dur
+        v0 = end_velocity(col, before, at_end=True) if before.size >= 2 else chord
+        v1 = end_velocity(col, after, at_end=False) if after.size >= 2 else chord
+        return hermite_segments(col[s - 1], col[e], v0 * dur, v1 * dur,
+                                ((tg - (s - 1)) / dur)[:, None])
+
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(500, 6, 3)).cumsum(axis=0)
+    for _ in range(150):
+        p[rng.integers(0, 500), rng.integers(0, 6)] = np.nan
+    p[0:3, 0] = np.nan
+    p[-2:, 1] = np.nan
+    odd = GapSet(np.array([0, 0, 1, 2]), np.array([5, 100, 7, 300]),
+                 np.array([7, 103, 9, 301]), 500)
+    for g in (find_gaps(p), odd):
+        got = fill_hermite(p, g)
+        want = _run_per_gap(p, g, 3, 1, fit)
+        assert got.reasons == want.reasons
+        assert np.array_equal(got.values, want.values, equal_nan=True)

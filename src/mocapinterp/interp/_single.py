@@ -187,19 +187,12 @@ def _run_per_gap(points: np.ndarray, gaps: GapSet, width: int, need: int, fit) -
     return FillerResult(out, reasons)
 
 
-def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerResult:
-    """Fill every gap with the segment across it of a local piecewise cubic through the
-    contiguous valid runs (up to ``width`` samples, at least 2) on each side, whose knot
-    slopes ``slopes(t, y)`` chooses (:mod:`._tangents`), and the one cubic-segment
-    evaluator draws. The same windows and reasons as ``_run_per_gap``, all at once: the
-    gaps are grouped by the lengths of their two runs, each group one batch of windows."""
-    points = np.asarray(points, dtype=float)
-    lengths = gaps.length
-    out = np.full((int(lengths.sum()), 3), np.nan)
-    reasons = [_edge_reason(gaps, i) for i in range(len(gaps))]
-    if len(gaps) == 0:
-        return FillerResult(out, reasons)
-    offsets = np.concatenate([[0], np.cumsum(lengths)])
+def _side_runs(points: np.ndarray, gaps: GapSet, width: int, need: int
+               ) -> tuple[np.ndarray, np.ndarray, list[str | None], np.ndarray]:
+    """Every gap's contiguous valid samples just before and just after it (at most
+    ``width``, as ``side_run`` finds them), its reason when it cannot be filled by a
+    method that needs ``need`` on each side (``_edge_reason``, ``_side_reason``), and
+    which gaps can: all gaps at once."""
     n = points.shape[0]
     m, s, e = gaps.marker, gaps.start, gaps.stop
     step = np.arange(1, max(int(width), 1) + 1)
@@ -212,13 +205,37 @@ def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerRe
         return np.cumprod(seen, axis=1).sum(axis=1)
 
     nb, na = run(s[:, None] - step), run(e[:, None] + step - 1)
+    reasons = [_edge_reason(gaps, i) for i in range(len(gaps))]
     good = np.zeros(len(gaps), bool)
     for i, r in enumerate(reasons):
         if r is None:
-            reasons[i] = _side_reason(int(nb[i]), int(na[i]), 2)
+            reasons[i] = _side_reason(int(nb[i]), int(na[i]), need)
             good[i] = reasons[i] is None
-    if not good.any():
-        return FillerResult(out, reasons)
+    return nb, na, reasons, good
+
+
+def _in_gap(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For gaps of ``lengths`` samples, concatenated: each sample's gap (its index among
+    them) and its place in that gap (0 at the first missing frame)."""
+    which = np.repeat(np.arange(lengths.size), lengths)
+    return which, np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths,
+                                                            lengths)
+
+
+def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerResult:
+    """Fill every gap with the segment across it of a local piecewise cubic through the
+    contiguous valid runs (up to ``width`` samples, at least 2) on each side, whose knot
+    slopes ``slopes(t, y)`` chooses (:mod:`._tangents`), and the one cubic-segment
+    evaluator draws. The same windows and reasons as ``_run_per_gap``, all at once: the
+    gaps are grouped by the lengths of their two runs, each group one batch of windows."""
+    points = np.asarray(points, dtype=float)
+    lengths = gaps.length
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    if len(gaps) == 0:
+        return FillerResult(out, [])
+    nb, na, reasons, good = _side_runs(points, gaps, width, 2)
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    m, s, e = gaps.marker, gaps.start, gaps.stop
     shapes = nb * (width + 1) + na
     for key in np.unique(shapes[good]):
         grp = np.flatnonzero(good & (shapes == key))
@@ -228,9 +245,7 @@ def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerRe
         y = points[frames, m[grp, None]]
         d = slopes(frames.astype(float), y)
         span = (e[grp] - s[grp] + 1).astype(float)  # from the last sample before
-        per = lengths[grp]
-        which = np.repeat(np.arange(grp.size), per)
-        k = np.arange(int(per.sum())) - np.repeat(np.cumsum(per) - per, per)  # in its gap
+        which, k = _in_gap(lengths[grp])
         tangent0, tangent1 = d[:, b - 1] * span[:, None], d[:, b] * span[:, None]
         out[offsets[grp][which] + k] = hermite_segments(
             y[which, b - 1], y[which, b], tangent0[which], tangent1[which],
@@ -323,21 +338,35 @@ def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
     [9.0, 16.0]
     """
     points = _check(points, gaps)
+    lengths = gaps.length
+    out = np.full((int(lengths.sum()), 3), np.nan)
+    if len(gaps) == 0:
+        return FillerResult(out, [])
+    nb, na, reasons, good = _side_runs(points, gaps, 3, 1)
+    g = np.flatnonzero(good)
+    if g.size:
+        n = points.shape[0]
+        m, s, e = gaps.marker[g], gaps.start[g], gaps.stop[g]
 
-    def fit(t, y, tg, col):
-        s, e = tg[0], tg[-1] + 1
-        before = t[t < s]
-        after = t[t >= e]
-        dur = float(e - (s - 1))
-        # one valid sample on a side (a neighbouring gap) gives no velocity there:
-        # the chord across the gap stands in for it
-        chord = (col[e] - col[s - 1]) / dur
-        v0 = end_velocity(col, before, at_end=True) if before.size >= 2 else chord
-        v1 = end_velocity(col, after, at_end=False) if after.size >= 2 else chord
-        u = ((tg - (s - 1)) / dur)[:, None]
-        return hermite_segments(col[s - 1], col[e], v0 * dur, v1 * dur, u)
+        def at(f):  # the marker's samples at frames f (clipped: unused where invalid)
+            return points[np.clip(f, 0, n - 1), m]
 
-    return _run_per_gap(points, gaps, 3, 1, fit)
+        p0, p1 = at(s - 1), at(e)
+        dur = (e - (s - 1)).astype(float)[:, None]
+        # one valid sample on a side (a neighbouring gap) gives no velocity there: the
+        # chord across the gap stands in for it; with two, their difference; with three,
+        # the second-order one-sided difference (end_velocity's, every gap at once)
+        chord = (p1 - p0) / dur
+        v0 = np.where((nb[g] >= 3)[:, None], (3 * p0 - 4 * at(s - 2) + at(s - 3)) / 2.0,
+                      np.where((nb[g] == 2)[:, None], p0 - at(s - 2), chord))
+        v1 = np.where((na[g] >= 3)[:, None], (-3 * p1 + 4 * at(e + 1) - at(e + 2)) / 2.0,
+                      np.where((na[g] == 2)[:, None], at(e + 1) - p1, chord))
+        which, k = _in_gap(lengths[g])
+        offsets = np.concatenate([[0], np.cumsum(lengths)])
+        out[offsets[g][which] + k] = hermite_segments(
+            p0[which], p1[which], (v0 * dur)[which], (v1 * dur)[which],
+            ((k + 1.0) / dur[which, 0])[:, None])
+    return FillerResult(out, reasons)
 
 
 def _scipy_spline(t, y, tg, col):
