@@ -160,7 +160,7 @@ def _run_gaps(points: np.ndarray, gaps: GapSet, kw: dict, jobs: int | None,
     n_chunks = 16 * jobs
     edges = np.searchsorted(work, np.linspace(0, work[-1], n_chunks + 1)[1:-1])
     bounds = np.unique(np.concatenate([[0], edges, [len(gaps)]]))
-    _SHARED.update(points=np.asarray(points, dtype=float), gaps=gaps, kw=kw,
+    _SHARED.update(points=np.ascontiguousarray(points, dtype=float), gaps=gaps, kw=kw,
                    offsets=np.concatenate([[0], np.cumsum(gaps.length)]))
     try:
         # a worker that dies raises BrokenProcessPool here instead of hanging the pool;
@@ -263,7 +263,10 @@ def _fill_auto_serial(points: np.ndarray, gaps: GapSet, *, rate: float, labels,
                       given: np.ndarray | None = None) -> FillerResult:
     """``auto`` on each gap, or (``given``: the fills of ``candidates[0]``) its estimate
     of those fills' errors."""
-    points = np.asarray(points, dtype=float)
+    # (contiguous: the caller's may be a view, fill's a fancy-indexed copy, and every
+    # window copied from a strided array costs more: measured, estimate_fills on the
+    # benchmark trial took 4.0-4.2 s on such points against 2.9-3.0 s)
+    points = np.ascontiguousarray(points, dtype=float)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {points.shape}")
     funcs = _funcs()
