@@ -380,8 +380,10 @@ def fill(
             extra["progress"] = progress
         if jobs is not None and _accepts(func, "jobs"):
             extra["jobs"] = jobs
-        res = func(trial.points[:, cols], GapSet(renum[batch.marker], batch.start,
-                                                 batch.stop, batch.n_frames),
+        # (np.take: a contiguous copy, where points[:, cols] lays its copy out strided,
+        # which every window a filler copies from it pays for)
+        pts = np.take(trial.points, cols, axis=1)
+        res = func(pts, GapSet(renum[batch.marker], batch.start, batch.stop, batch.n_frames),
                    rate=trial.rate, labels=[trial.labels[c] for c in cols], **extra)
         values = np.asarray(res.values, dtype=np.float64)
         if values.shape != (int(batch.length.sum()), 3):
