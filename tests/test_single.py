@@ -402,9 +402,18 @@ def test_pchip_fills_as_pchip_through_the_whole_trajectory():
 
 
 def test_hermite_every_gap_at_once_is_the_per_gap_fit_bitwise():
-    """fill_hermite's batched tangents are end_velocity's, gap by gap (one, two or three
-    valid samples on a side, other gaps next to it, gap sets that are not whole runs)."""
-    from mocapinterp.interp._single import _run_per_gap, end_velocity
+    """fill_hermite's batched tangents are the one-sided differences of a per-gap fit
+    (one, two or three valid samples on a side, other gaps next to it, gap sets that are
+    not whole runs)."""
+    from mocapinterp.interp._single import _run_per_gap
+
+    def end_velocity(col, frames, at_end):  # second order over 3 samples, else 2
+        y = col[frames]
+        if len(frames) >= 3:
+            if at_end:
+                return (3 * y[-1] - 4 * y[-2] + y[-3]) / 2.0
+            return (-3 * y[0] + 4 * y[1] - y[2]) / 2.0
+        return y[1] - y[0]
 
     def fit(t, y, tg, col):
         s, e = tg[0], tg[-1] + 1

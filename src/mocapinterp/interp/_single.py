@@ -121,23 +121,6 @@ def side_run(valid: np.ndarray, start: int, stop: int, width: int) -> tuple[np.n
     return np.arange(first, start), np.arange(stop, last)
 
 
-def end_velocity(points: np.ndarray, frames: np.ndarray, at_end: bool) -> np.ndarray:
-    """Velocity (units per frame) at one end of ``frames`` from a quadratic fit over <= 3 samples.
-
-    ``at_end`` True: velocity at ``frames[-1]`` (the sample before a gap); False: at
-    ``frames[0]`` (the sample after a gap). With two samples it is their difference.
-    """
-    y = points[frames]
-    k = len(frames)
-    if k >= 3:
-        if at_end:  # second-order backward difference
-            return (3 * y[-1] - 4 * y[-2] + y[-3]) / 2.0
-        return (-3 * y[0] + 4 * y[1] - y[2]) / 2.0
-    if k == 2:
-        return y[1] - y[0]
-    return np.zeros(y.shape[1:])
-
-
 def _edge_reason(gaps: GapSet, i: int) -> str | None:
     if gaps.start[i] == 0 and gaps.stop[i] == gaps.n_frames:
         return "the marker is never visible"
@@ -214,14 +197,6 @@ def _side_runs(points: np.ndarray, gaps: GapSet, width: int, need: int
     return nb, na, reasons, good
 
 
-def _in_gap(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For gaps of ``lengths`` samples, concatenated: each sample's gap (its index among
-    them) and its place in that gap (0 at the first missing frame)."""
-    which = np.repeat(np.arange(lengths.size), lengths)
-    return which, np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths,
-                                                            lengths)
-
-
 def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerResult:
     """Fill every gap with the segment across it of a local piecewise cubic through the
     contiguous valid runs (up to ``width`` samples, at least 2) on each side, whose knot
@@ -234,22 +209,25 @@ def _run_local(points: np.ndarray, gaps: GapSet, width: int, slopes) -> FillerRe
     if len(gaps) == 0:
         return FillerResult(out, [])
     nb, na, reasons, good = _side_runs(points, gaps, width, 2)
-    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    at, _, of = gaps.sample_index()  # every gap sample's frame and gap
     m, s, e = gaps.marker, gaps.start, gaps.stop
     shapes = nb * (width + 1) + na
+    place = np.zeros(len(gaps), np.int64)  # a gap's place in its group
     for key in np.unique(shapes[good]):
-        grp = np.flatnonzero(good & (shapes == key))
+        in_grp = good & (shapes == key)
+        grp = np.flatnonzero(in_grp)
         b, a = int(nb[grp[0]]), int(na[grp[0]])
         frames = np.concatenate([s[grp, None] - np.arange(b, 0, -1),
                                  e[grp, None] + np.arange(a)], axis=1)  # windows x knots
         y = points[frames, m[grp, None]]
         d = slopes(frames.astype(float), y)
         span = (e[grp] - s[grp] + 1).astype(float)  # from the last sample before
-        which, k = _in_gap(lengths[grp])
+        place[grp] = np.arange(grp.size)
+        rows = np.flatnonzero(in_grp[of])
+        w = place[of[rows]]
         tangent0, tangent1 = d[:, b - 1] * span[:, None], d[:, b] * span[:, None]
-        out[offsets[grp][which] + k] = hermite_segments(
-            y[which, b - 1], y[which, b], tangent0[which], tangent1[which],
-            ((k + 1.0) / span[which])[:, None])
+        out[rows] = hermite_segments(y[w, b - 1], y[w, b], tangent0[w], tangent1[w],
+                                     ((at[rows] - (s[of[rows]] - 1)) / span[w])[:, None])
     return FillerResult(out, reasons)
 
 
@@ -355,17 +333,19 @@ def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         dur = (e - (s - 1)).astype(float)[:, None]
         # one valid sample on a side (a neighbouring gap) gives no velocity there: the
         # chord across the gap stands in for it; with two, their difference; with three,
-        # the second-order one-sided difference (end_velocity's, every gap at once)
+        # the second-order one-sided difference, every gap at once
         chord = (p1 - p0) / dur
         v0 = np.where((nb[g] >= 3)[:, None], (3 * p0 - 4 * at(s - 2) + at(s - 3)) / 2.0,
                       np.where((nb[g] == 2)[:, None], p0 - at(s - 2), chord))
         v1 = np.where((na[g] >= 3)[:, None], (-3 * p1 + 4 * at(e + 1) - at(e + 2)) / 2.0,
                       np.where((na[g] == 2)[:, None], at(e + 1) - p1, chord))
-        which, k = _in_gap(lengths[g])
-        offsets = np.concatenate([[0], np.cumsum(lengths)])
-        out[offsets[g][which] + k] = hermite_segments(
-            p0[which], p1[which], (v0 * dur)[which], (v1 * dur)[which],
-            ((k + 1.0) / dur[which, 0])[:, None])
+        at, _, of = gaps.sample_index()  # every gap sample's frame and gap
+        rows = np.flatnonzero(good[of])
+        place = np.zeros(len(gaps), np.int64)
+        place[g] = np.arange(g.size)
+        w = place[of[rows]]
+        out[rows] = hermite_segments(p0[w], p1[w], (v0 * dur)[w], (v1 * dur)[w],
+                                     ((at[rows] - (s[w] - 1)) / dur[w, 0])[:, None])
     return FillerResult(out, reasons)
 
 
