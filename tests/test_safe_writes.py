@@ -4,8 +4,8 @@
 - Outputs are written to a temporary file in the target folder and renamed into
   place: a process killed (SIGKILL) in the middle of a large write leaves no
   partial file under the output name, and an older output stays intact.
-- Writing onto the input is refused without ``--force``; so is replacing any
-  existing output.
+- Writing onto the input is refused, even with ``--force`` (the command line never
+  replaces its input); replacing any other existing output needs ``--force``.
 - ``fill`` keeps every sample that was valid in the input bit for bit: the raw
   stored words (x, y, z and the residual/camera word) of the data section are
   compared, for integer and float files of all three processors, and so are the
@@ -139,28 +139,42 @@ def test_reading_opens_read_only(tmp_path, monkeypatch):
 
 
 # ------------------------------------------------ refusing to overwrite
-def test_writing_onto_the_input_is_refused_without_force(inp):
+@pytest.mark.parametrize("force", [[], ["--force"]])
+def test_writing_onto_the_input_is_refused_even_with_force(inp, force):
     before = sha(inp)
-    code, out, err = cli("fill", inp, "-o", inp)
+    code, out, err = cli("fill", inp, "-o", inp, *force)
     assert code == 2 and out == ""
-    assert err == f"error: {inp}: is the input file; refusing to overwrite it (use --force)\n"
+    assert err == f"error: {inp}: is the input file; refusing to overwrite it\n"
     assert sha(inp) == before
-    code, _, err = cli("resample", inp, "-o", inp, "--frames", "100")
+    code, _, err = cli("resample", inp, "-o", inp, "--frames", "100", *force)
     assert code == 2 and "is the input file" in err and sha(inp) == before
+    assert sorted(p.name for p in inp.parent.iterdir()) == ["trial.c3d"]
+
+
+def test_the_api_refuses_the_source_file_unless_asked(inp):
+    before = sha(inp)
     t = mocapinterp.read(inp)
     with pytest.raises(mocapinterp.C3DError, match="refusing to write onto the input file"):
         mocapinterp.write(t, inp)
     assert sha(inp) == before
+    # a library user who asks for it explicitly (a "save") gets it, atomically
+    t1, _ = mocapinterp.fill(t, method="cr")
+    mocapinterp.write(t1, inp, overwrite=True)
+    back = mocapinterp.read(inp)
+    assert back.missing.sum() < t.missing.sum()
+    ok = ~t.missing
+    assert np.array_equal(t.points[ok], back.points[ok])
+    assert sorted(p.name for p in inp.parent.iterdir()) == ["trial.c3d"]
 
 
-def test_writing_onto_the_input_with_force_replaces_it_whole(inp):
-    t0 = mocapinterp.read(inp)
-    code, _, err = cli("fill", inp, "-o", inp, "--method", "cr", "--force")
-    assert code == 0, err
-    t1 = mocapinterp.read(inp)
-    assert t1.missing.sum() < t0.missing.sum()
-    ok = ~t0.missing
-    assert np.array_equal(t0.points[ok], t1.points[ok])
+@pytest.mark.parametrize("force", [[], ["--force"]])
+def test_a_batch_into_its_inputs_folder_is_refused_before_any_work(inp, force):
+    before = sha(inp)
+    code, out, err = cli("batch", "fill", str(inp), "--out-dir", str(inp.parent), "--method", "cr",
+                         *force)
+    assert code == 2 and out == ""
+    assert err == f"error: {inp}: is an input file; refusing to overwrite it\n"
+    assert sha(inp) == before
     assert sorted(p.name for p in inp.parent.iterdir()) == ["trial.c3d"]
 
 

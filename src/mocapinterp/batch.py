@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -122,6 +123,12 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     storage : {"int", "float"}, optional
         How the outputs store coordinates (default: as each input).
 
+    Raises
+    ------
+    C3DError
+        Before any work, when an output would be one of the inputs (``out_dir`` is an
+        input's folder): a batch never replaces its inputs, even with ``force``.
+
     Examples
     --------
     >>> import mocapinterp, tempfile
@@ -139,6 +146,8 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     tasks = []
     for src in inputs:
         dst = str(out_dir / _output_name(src, inputs)) if op != "info" else ""
+        if dst and os.path.exists(dst) and os.path.samefile(src, dst):
+            raise C3DError(dst, "is an input file; refusing to overwrite it")
         tasks.append((op, str(src), dst, options, force, storage))
     n_workers = workers(jobs)
     if n_workers == 1 or len(tasks) == 1:

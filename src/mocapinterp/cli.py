@@ -57,13 +57,15 @@ def _emit(text: str, out: str | None, force: bool) -> None:
 
 
 def _check_output(args: argparse.Namespace) -> None:
-    """Refuse an output that is the input, or exists, before any work is done."""
+    """Refuse, before any work is done, an output that is the input (even with
+    ``--force``: the command line never modifies its input) or that exists (without
+    ``--force``)."""
     out = getattr(args, "output", None)
     if out is None:
         return
     if os.path.exists(out):
-        if os.path.exists(args.file) and os.path.samefile(out, args.file) and not args.force:
-            raise C3DError(out, "is the input file; refusing to overwrite it (use --force)")
+        if os.path.exists(args.file) and os.path.samefile(out, args.file):
+            raise C3DError(out, "is the input file; refusing to overwrite it")
         if not args.force:
             raise C3DError(out, "exists (use --force to replace it)")
     folder = os.path.dirname(os.path.abspath(out))
