@@ -151,3 +151,65 @@ def test_a_containers_cpu_quota_bounds_one_process_per_core(tmp_path, files, exp
     assert _blas._cgroup_quota(str(tmp_path)) == expected
     allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     assert _blas.cores(str(tmp_path)) == (min(allowed, expected) if expected else allowed)
+
+
+def _copies(tmp_path, sample_path, names):
+    src = tmp_path / "in"
+    src.mkdir()
+    for name in names:
+        shutil.copy(sample_path, src / name)
+    return src
+
+
+@pytest.mark.parametrize("summary_written", [True, False])
+def test_batch_resume_finishes_a_stopped_batch(tmp_path, sample_path, capsys,
+                                               summary_written):
+    src = _copies(tmp_path, sample_path, ["a.c3d", "b.c3d", "c.c3d"])
+    out = tmp_path / "out"
+    argv = ["batch", "fill", str(src), "--out-dir", str(out), "--method", "cr", "--jobs", "1"]
+    assert main(argv) == 0
+    first = list(csv.DictReader((out / "summary.csv").open()))
+    # as if the batch had stopped after a.c3d: b's output not yet renamed in (its report,
+    # written first, is there), c not started
+    for name in ("b.c3d", "c.c3d", "c.report.json"):
+        (out / name).unlink()
+    if not summary_written:  # killed before the summary: a's counts come from its report
+        (out / "summary.csv").unlink()
+    a_before = (out / "a.c3d").stat().st_mtime_ns
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    assert "2 of 3 trials done, 1 kept from before, 0 failed" in capsys.readouterr().out
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["kept", "ok", "ok"]
+    assert (out / "a.c3d").stat().st_mtime_ns == a_before  # not done again
+    fields = ["input", "output", "frames", "markers"] if summary_written else ["input", "output"]
+    for f in fields + ["gaps", "filled_gaps", "filled_samples", "worst_estimate_mm"]:
+        assert [r[f] for r in rows] == [r[f] for r in first], f
+    assert rows[0]["message"].startswith("output exists from an earlier run")
+
+
+def test_batch_resume_retries_the_failed_and_refuses_force(tmp_path, sample_path, capsys):
+    src = _copies(tmp_path, sample_path, ["a.c3d"])
+    (src / "b.c3d").write_bytes(b"not a c3d file" * 100)
+    out = tmp_path / "out"
+    argv = ["batch", "fill", str(src), "--out-dir", str(out), "--method", "cr", "--jobs", "1"]
+    assert main(argv) == 2
+    shutil.copy(sample_path, src / "b.c3d")  # repaired
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["kept", "ok"]
+    assert main(argv + ["--resume", "--force"]) == 2
+    assert "not with --force" in capsys.readouterr().err
+    assert main(["batch", "info", str(src), "--out-dir", str(out), "--resume"]) == 2
+    assert "not for info" in capsys.readouterr().err
+
+
+def test_batch_reports_its_progress_by_trials(tmp_path, sample_path):
+    from mocapinterp.batch import collect_inputs, run_batch
+
+    src = _copies(tmp_path, sample_path, ["a.c3d", "b.c3d"])
+    seen = []
+    rows = run_batch("info", collect_inputs([str(src)]), tmp_path / "o", {}, jobs=1,
+                     progress=lambda done, total: seen.append((done, total)))
+    assert seen == [(1, 2), (2, 2)] and [r["status"] for r in rows] == ["ok", "ok"]

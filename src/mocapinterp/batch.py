@@ -6,6 +6,11 @@ operation on each in its own process, writes each output (and, for ``fill``,
 its per-gap report) into ``DIR``, and a ``summary.csv`` with one row per input.
 A bad input gets its ``error: FILE: ...`` line and a row with the error; the
 others go on. The exit status is 2 when any input failed.
+
+``--resume`` takes up a batch that was stopped (or had failures): an input whose
+output is already in ``DIR`` is not done again (outputs appear whole or not at all,
+so one there is complete), its row is carried over from the previous
+``summary.csv``, and the summary is written again for every input.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import argparse
 import csv
 import os
 import sys
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -22,7 +28,7 @@ from ._validate import check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
 
-__all__ = ["add_commands", "collect_inputs", "run_batch"]
+__all__ = ["add_commands", "collect_inputs", "read_summary", "run_batch"]
 
 _SUMMARY_FIELDS = ["input", "output", "status", "frames", "markers", "gaps", "filled_gaps",
                    "filled_samples", "worst_estimate_mm", "message"]
@@ -61,7 +67,7 @@ def _output_name(src: Path, inputs: list[Path]) -> str:
 
 def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
-    op, src, dst, options, force, storage = task
+    op, src, dst, options, force, force_report, storage = task
     from .c3d import read, write
     from .fill import fill, report_text
 
@@ -85,7 +91,7 @@ def _one(task: tuple) -> dict:
                        worst_estimate_mm=f"{max(est):.3g}" if est else "")
             rep = report_text(report)
             atomic_write_bytes(rep.encode(), Path(dst).with_suffix(".report.json"),
-                               overwrite=force)
+                               overwrite=force_report)
         else:
             from .resample import resample
 
@@ -105,7 +111,9 @@ def _one(task: tuple) -> dict:
 
 
 def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs: int = 0,
-              force: bool = False, storage: str | None = None) -> list[dict]:
+              force: bool = False, storage: str | None = None, resume: bool = False,
+              previous: dict[str, dict] | None = None,
+              progress: Callable[[int, int], None] | None = None) -> list[dict]:
     """Run ``op`` ("fill", "resample" or "info") on every input; one summary row each.
 
     Parameters
@@ -122,6 +130,14 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         Replace existing outputs.
     storage : {"int", "float"}, optional
         How the outputs store coordinates (default: as each input).
+    resume : bool
+        Skip an input whose output already exists (status ``"kept"``); its row is
+        ``previous[input]`` when given (the earlier summary's row for it), with
+        ``status`` ``"kept"``. Not with ``force``.
+    previous : dict, optional
+        The earlier summary's rows by their ``input`` (:func:`read_summary`).
+    progress : callable, optional
+        Called as ``progress(done, total)`` (trials) as the work goes on.
 
     Raises
     ------
@@ -142,20 +158,80 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     jobs = check_int("jobs", jobs, minimum=0)
     if storage is not None:
         check_choice("storage", storage, _STORAGES)
+    if resume and (force or op == "info"):
+        raise ValueError("resume: not with force, and not for info (it writes no outputs)")
     out_dir.mkdir(parents=True, exist_ok=True)
-    tasks = []
+    rows: list[dict | None] = []
+    tasks, todo = [], []
     for src in inputs:
         dst = str(out_dir / _output_name(src, inputs)) if op != "info" else ""
         if dst and os.path.exists(dst) and os.path.samefile(src, dst):
             raise C3DError(dst, "is an input file; refusing to overwrite it")
-        tasks.append((op, str(src), dst, options, force, storage))
+        if resume and os.path.exists(dst):
+            old = (previous or {}).get(str(src)) or _row_from_report(dst, op)
+            rows.append({**old, "input": str(src), "output": dst, "status": "kept",
+                         "message": "output exists from an earlier run; not done again"})
+            continue
+        todo.append(len(rows))
+        rows.append(None)
+        # with resume, a report without its output is a stopped run's: replaced
+        tasks.append((op, str(src), dst, options, force, force or resume, storage))
+    done = []
     n_workers = workers(jobs)
-    if n_workers == 1 or len(tasks) == 1:
+    if n_workers == 1 or len(tasks) <= 1:
         with one_blas_thread():  # as in a worker: the same numbers whatever --jobs
-            return [_one(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)),
-                             initializer=init_worker) as pool:
-        return list(pool.map(_one, tasks, chunksize=max(1, len(tasks) // (8 * n_workers))))
+            for t in tasks:
+                done.append(_one(t))
+                if progress is not None:
+                    progress(len(done), len(tasks))
+    else:
+        with ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)),
+                                 initializer=init_worker) as pool:
+            chunk = max(1, len(tasks) // (8 * n_workers))
+            for row in pool.map(_one, tasks, chunksize=chunk):
+                done.append(row)
+                if progress is not None:
+                    progress(len(done), len(tasks))
+    for i, row in zip(todo, done, strict=True):
+        rows[i] = row
+    return rows  # type: ignore[return-value]
+
+
+def _row_from_report(dst: str, op: str) -> dict:
+    """A kept ``fill`` output's gap counts from the report beside it, for a batch that
+    was stopped before it wrote its summary ({} for ``resample``, or without a report)."""
+    import json
+
+    rep = Path(dst).with_suffix(".report.json")
+    if op != "fill" or not rep.exists():
+        return {}
+    try:
+        recs = json.loads(rep.read_text())
+        filled = [r for r in recs if r["filled"]]
+        est = [r["estimated_rmse"] for r in filled if r.get("estimated_rmse") is not None]
+        return {"gaps": len(recs), "filled_gaps": len(filled),
+                "filled_samples": sum(int(r["length"]) for r in filled),
+                "worst_estimate_mm": f"{max(est):.3g}" if est else ""}
+    except (ValueError, KeyError, TypeError, OSError):
+        return {}
+
+
+def read_summary(path: str | os.PathLike) -> dict[str, dict]:
+    """An earlier ``summary.csv``'s rows by their ``input`` ({} when there is none).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "summary.csv")
+    ...     _ = open(p, "w").write("input,output,status\\na.c3d,out/a.c3d,ok\\n")
+    ...     read_summary(p)["a.c3d"]["status"]
+    'ok'
+    """
+    if not os.path.exists(path):
+        return {}
+    with open(path, newline="") as f:
+        return {r["input"]: r for r in csv.DictReader(f) if r.get("input")}
 
 
 def _options(args: argparse.Namespace) -> dict:
@@ -192,16 +268,31 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     inputs = collect_inputs(args.files, recursive=args.recursive)
     out_dir = Path(args.out_dir)
     summary = out_dir / "summary.csv"
-    if summary.exists() and not args.force:
-        raise C3DError(summary, "exists (use --force to replace the batch's outputs)")
-    rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force,
-                     storage=args.storage)
-    failed = [r for r in rows if r["status"] != "ok"]
+    if args.resume and (args.force or args.op == "info"):
+        raise ValueError("batch --resume: not with --force, and not for info "
+                         "(it writes no outputs)")
+    if summary.exists() and not (args.force or args.resume):
+        raise C3DError(summary, "exists (use --force to replace the batch's outputs, "
+                                "or --resume to finish the batch)")
+    previous = read_summary(summary) if args.resume else None
+    from .cli import _Progress
+
+    show = _Progress("batch", unit="trials") if sys.stderr.isatty() else None
+    try:
+        rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force,
+                         storage=args.storage, resume=args.resume, previous=previous,
+                         progress=show)
+    finally:
+        if show is not None:
+            show.done()
+    failed = [r for r in rows if r["status"] == "error"]
+    kept = sum(r["status"] == "kept" for r in rows)
     for r in failed:
         sys.stderr.write(f"error: {r['message']}\n")
     text = _summary_csv(rows)
     atomic_write_bytes(text.encode(), summary, overwrite=True)
-    print(f"{len(rows) - len(failed)} of {len(rows)} trials done, {len(failed)} failed; "
+    print(f"{len(rows) - len(failed) - kept} of {len(rows)} trials done, "
+          f"{f'{kept} kept from before, ' if kept else ''}{len(failed)} failed; "
           f"summary in {summary}")
     return 2 if failed else 0
 
@@ -244,4 +335,7 @@ def add_commands(subparsers) -> None:
     p.add_argument("--storage", choices=_STORAGES, default=None,
                    help="fill, resample: how outputs store coordinates (default: as each input)")
     p.add_argument("--force", action="store_true", help="replace existing outputs")
+    p.add_argument("--resume", action="store_true",
+                   help="fill, resample: finish a stopped batch: inputs whose output exists "
+                        "are not done again, their summary rows are kept")
     p.set_defaults(func=_cmd_batch)

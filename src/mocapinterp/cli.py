@@ -74,17 +74,17 @@ def _check_output(args: argparse.Namespace) -> None:
 
 
 class _Progress:
-    """``fill``'s and ``evaluate``'s progress on a terminal (stderr): one line, rewritten
-    at most twice a second, cleared when the work is done."""
+    """``fill``'s, ``evaluate``'s and ``batch``'s progress on a terminal (stderr): one
+    line, rewritten at most twice a second, cleared when the work is done."""
 
-    def __init__(self, name: str) -> None:
-        self.name, self.last, self.shown = name, 0.0, False
+    def __init__(self, name: str, unit: str = "gaps") -> None:
+        self.name, self.unit, self.last, self.shown = name, unit, 0.0, False
 
     def __call__(self, done: int, total: int) -> None:
         now = time.monotonic()
         if now - self.last >= 0.5 or done == total:
             self.last, self.shown = now, True
-            sys.stderr.write(f"\r{self.name}: {done} of {total} gaps done")
+            sys.stderr.write(f"\r{self.name}: {done} of {total} {self.unit} done")
             sys.stderr.flush()
 
     def done(self) -> None:
