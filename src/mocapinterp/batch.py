@@ -41,6 +41,17 @@ def collect_inputs(paths: list[str], *, recursive: bool = False) -> list[Path]:
     ------
     FileNotFoundError
         When a path does not exist, or nothing is found.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     (Path(d) / "sub").mkdir()
+    ...     for name in ("b.c3d", "a.C3D", "notes.txt", "sub/c.c3d"):
+    ...         (Path(d) / name).touch()
+    ...     [p.name for p in collect_inputs([d])], len(collect_inputs([d], recursive=True))
+    (['a.C3D', 'b.c3d'], 3)
     """
     out: list[Path] = []
     for p in map(Path, paths):
@@ -308,7 +319,7 @@ def _summary_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-def add_commands(subparsers) -> None:
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``batch`` to an argparse subparsers object."""
     p = subparsers.add_parser(
         "batch", help="fill, resample or summarise many trials on every core",

@@ -65,7 +65,17 @@ DEFAULT_LENGTHS = (0.05, 0.1, 0.25, 0.5, 1.0, 2.0)
 
 @dataclass
 class EvalTrial:
-    """What the harness needs from a trial: points, rate, labels and the eligible targets."""
+    """What the harness needs from a trial: points, rate, labels and the eligible targets.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = np.linspace(0, 6, 200)
+    >>> p = np.stack([np.sin(s), np.cos(s), s], axis=1)[:, None] * 100  # one marker
+    >>> t = EvalTrial("walk.c3d", p, 100.0, ["M"], np.array([True]))
+    >>> t.points.shape, t.units, t.measured is None
+    ((200, 1, 3), 'mm', True)
+    """
 
     name: str
     points: np.ndarray
@@ -169,7 +179,14 @@ def hide_positions(valid: np.ndarray, length: int, n: int, margin: int, rng: np.
 
 
 def available_methods() -> dict[str, Callable]:
-    """Name -> filler of every registered method (:func:`mocapinterp.fill.fillers`)."""
+    """Name -> filler of every registered method (:func:`mocapinterp.fill.fillers`).
+
+    Examples
+    --------
+    >>> methods = available_methods()
+    >>> "linear" in methods, callable(methods["cr"])
+    (True, True)
+    """
     from .fill import fillers
 
     return fillers()
@@ -184,7 +201,18 @@ def hidden_gaps(trial: EvalTrial, length: int, *, per_length: int = 30, seed: in
                 margin: int = 3, labels_for_seed: str | None = None) -> GapSet:
     """The artificial gaps of ``length`` frames that :func:`evaluate_trial` hides in
     ``trial``: reproducible from the seed, the file's name (``labels_for_seed``, default
-    ``trial.name``) and the length alone, so any share of them can be scored apart."""
+    ``trial.name``) and the length alone, so any share of them can be scored apart.
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> t = load_trial(files("mocapinterp") / "data" / "Eb015pi.c3d")
+    >>> g = hidden_gaps(t, 10, per_length=5)
+    >>> len(g), set(g.length.tolist())
+    (5, {10})
+    >>> bool((hidden_gaps(t, 10, per_length=5).start == g.start).all())  # the same draw
+    True
+    """
     valid = ~np.isnan(trial.points).any(axis=2)
     if trial.measured is not None:
         valid &= np.asarray(trial.measured, bool)
@@ -195,7 +223,21 @@ def hidden_gaps(trial: EvalTrial, length: int, *, per_length: int = 30, seed: in
 def score_gaps(trial: EvalTrial, gaps: GapSet, methods: dict[str, Callable]) -> list[dict]:
     """Hide each of ``gaps`` on its own (the rest of the trial as recorded), fill it with
     each method and score it against the hidden truth: one record per (gap, method), as
-    :func:`evaluate_trial` describes."""
+    :func:`evaluate_trial` describes.
+
+    Examples
+    --------
+    A straight line, which linear interpolation fills exactly:
+
+    >>> import numpy as np
+    >>> s = np.arange(100.0)
+    >>> t = EvalTrial("line", np.stack([s, 2 * s, 0 * s], 1)[:, None], 100.0, ["M"],
+    ...               np.ones(1, bool))
+    >>> recs = score_gaps(t, hidden_gaps(t, 5, per_length=2),
+    ...                   {"linear": available_methods()["linear"]})
+    >>> [(r["method"], r["length"], r["rmse"]) for r in recs]
+    [('linear', 5, 0.0), ('linear', 5, 0.0)]
+    """
     points = np.array(trial.points, dtype=float)  # our own copy: we hide in place
     scale = mm_per_unit(trial.units)
     # the measured samples, for the methods that validate on them (auto)
@@ -247,6 +289,15 @@ def evaluate_trial(trial: EvalTrial, lengths_frames: Sequence[int], methods: dic
     (errors in mm; NaN when the method did not fill the gap, or gives no estimate or
     range; ``marker_index`` tells apart markers that share a label).
     The gaps of each length are :func:`hidden_gaps`, scored by :func:`score_gaps`.
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> t = load_trial(files("mocapinterp") / "data" / "Eb015pi.c3d")
+    >>> m = available_methods()
+    >>> recs = evaluate_trial(t, [5, 25], {"linear": m["linear"], "cr": m["cr"]}, per_length=3)
+    >>> len(recs), sorted({(r["method"], r["length"]) for r in recs})
+    (12, [('cr', 5), ('cr', 25), ('linear', 5), ('linear', 25)])
     """
     records: list[dict] = []
     for length in lengths_frames:
@@ -818,7 +869,7 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(subparsers) -> None:
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``evaluate`` command to the CLI's subparsers."""
     p = subparsers.add_parser(
         "evaluate", help="measure gap-filling accuracy on artificial gaps in real trials",

@@ -63,6 +63,19 @@ class FillerResult:
         Per gap: the low and high ends of a range that should hold the fill's actual
         RMSE four times in five (``auto``: measured 78-95 % on real trials), in the
         trial's units (NaN if unknown).
+
+    Examples
+    --------
+    A filler that repeats the sample before each gap:
+
+    >>> import numpy as np
+    >>> from mocapinterp.gaps import find_gaps
+    >>> def hold(points, gaps, *, rate, labels=None):
+    ...     frames, markers, g = gaps.sample_index()
+    ...     return FillerResult(points[gaps.start[g] - 1, markers], [None] * len(gaps))
+    >>> p = np.arange(12.0).reshape(4, 1, 3); p[1:3] = np.nan
+    >>> hold(p, find_gaps(p), rate=100.0).values.tolist()
+    [[0.0, 1.0, 2.0], [0.0, 1.0, 2.0]]
     """
 
     values: np.ndarray
@@ -109,6 +122,20 @@ def register_filler(name: str, func: Filler, *, multi_marker: bool, description:
     extrapolates : bool, optional
         Whether it fills leading/trailing gaps (``extrapolate=True``); default: as
         ``multi_marker``. False for a multi-marker method that fills interior gaps only.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mocapinterp import Trial
+    >>> def hold(points, gaps, *, rate, labels=None):  # repeat the sample before the gap
+    ...     frames, markers, g = gaps.sample_index()
+    ...     return FillerResult(points[gaps.start[g] - 1, markers], [None] * len(gaps))
+    >>> register_filler("hold", hold, multi_marker=False, description="repeat the last sample")
+    >>> p = np.arange(12.0).reshape(4, 1, 3); p[1:3] = np.nan
+    >>> out, report = fill(Trial(p, np.ones((4, 1)), ["M"], rate=100.0), "hold", estimate=False)
+    >>> out.points[:, 0, 0].tolist(), report[0].method
+    ([0.0, 0.0, 0.0, 9.0], 'hold')
+    >>> del _REGISTRY["hold"]  # (this example's method is not kept)
     """
     _REGISTRY[name] = _Method(func, multi_marker, description,
                               multi_marker if extrapolates is None else extrapolates)
@@ -162,7 +189,19 @@ def default_method() -> str:
 class FillRecord:
     """One row of the fill report: what happened to one gap (``estimated_rmse`` and its
     range, ``estimated_rmse_low`` to ``estimated_rmse_high``, which should hold the
-    actual RMSE four times in five, in millimetres whatever the trial's units)."""
+    actual RMSE four times in five, in millimetres whatever the trial's units).
+
+    Examples
+    --------
+    >>> import mocapinterp
+    >>> trial = mocapinterp.read(mocapinterp.sample_path())
+    >>> _, report = fill(trial, "cr", estimate=False)
+    >>> r = next(r for r in report if r.kind == "interior")
+    >>> r.marker, r.start, r.stop, r.filled, r.method, r.as_dict()["start_frame"]
+    ('PV2', 343, 355, True, 'cr', 344)
+    >>> report[0].filled, report[0].reason  # doctest: +ELLIPSIS
+    (False, 'leading gap: not extrapolated ...')
+    """
 
     marker: str
     start: int

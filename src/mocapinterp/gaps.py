@@ -34,7 +34,18 @@ def missing_mask(points: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Gap:
-    """One gap: ``marker`` index, ``label``, ``start``/``stop`` (0-based, stop exclusive)."""
+    """One gap: ``marker`` index, ``label``, ``start``/``stop`` (0-based, stop exclusive).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> mask = np.array([[False], [True], [True], [False]])
+    >>> gap = find_gaps(mask).to_list(["M"])[0]
+    >>> gap
+    Gap(marker=0, label='M', start=1, stop=3, kind='interior')
+    >>> gap.length
+    2
+    """
 
     marker: int
     label: str
@@ -64,6 +75,16 @@ class GapSet:
         Sorted by marker, then start.
     n_frames : int
         Length of the trial the gaps were found in.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.zeros((6, 2, 3)); p[:2, 0] = np.nan; p[3:5, 1] = np.nan
+    >>> g = find_gaps(p)
+    >>> len(g), g.marker.tolist(), g.length.tolist(), g.kind.tolist()
+    (2, [0, 1], [2, 2], ['leading', 'interior'])
+    >>> g.sample_index()[0].tolist()  # the frames of the missing samples
+    [0, 1, 3, 4]
     """
 
     marker: np.ndarray

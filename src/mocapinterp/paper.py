@@ -25,6 +25,7 @@ and ``mocapinterp paper`` are the command-line forms (:func:`add_commands`).
 
 from __future__ import annotations
 
+import argparse
 import csv
 import io
 import json
@@ -107,12 +108,26 @@ def matches_printed(value: float, printed: str) -> bool:
 
 
 def bundled_trial_path() -> Path:
-    """Path of the bundled ``Eb015pi.c3d`` (the paper's trial)."""
+    """Path of the bundled ``Eb015pi.c3d`` (the paper's trial).
+
+    Examples
+    --------
+    >>> p = bundled_trial_path()
+    >>> p.name, p.is_file()
+    ('Eb015pi.c3d', True)
+    """
     return Path(str(resources.files("mocapinterp") / "data" / "Eb015pi.c3d"))
 
 
 def load_trial(path: str | os.PathLike | None = None) -> Trial:
-    """Read a C3D file (default: the bundled ``Eb015pi.c3d``)."""
+    """Read a C3D file (default: the bundled ``Eb015pi.c3d``).
+
+    Examples
+    --------
+    >>> t = load_trial()
+    >>> t.n_frames, t.n_markers, t.labels[23], t.labels[3]
+    (450, 26, 'PV2', 'LFT1')
+    """
     path = bundled_trial_path() if path is None else Path(path)
     try:
         from .c3d import read
@@ -475,6 +490,16 @@ def run_paper(path: str | os.PathLike | None = None, out_dir: str | os.PathLike 
     -------
     dict
         Everything in ``results.json``.
+
+    Examples
+    --------
+    Skipped when the doctests run: drawing every figure takes about 10 s.
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:  # doctest: +SKIP
+    ...     r = run_paper(out_dir=d, verbose=False)
+    >>> r["tables"]["PV2"]["bp_matches"], r["tables"]["LFT1"]["bp_matches"]  # doctest: +SKIP
+    (8, 8)
     """
     t0 = time.perf_counter()
     trial = load_trial(path)
@@ -550,7 +575,7 @@ def _cmd_paper(args) -> int:
     return 0
 
 
-def add_commands(subparsers) -> None:
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``compare`` and ``paper`` subcommands to an argparse subparsers object."""
     p = subparsers.add_parser(
         "compare", help="the paper's resampling error of one marker per frame count and method",

@@ -17,10 +17,14 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .trial import mm_per_unit
+from .trial import Trial, mm_per_unit
+
+if TYPE_CHECKING:  # annotations only: importing this module stays light
+    from .fill import FillRecord
 
 __all__ = ["MEASURED", "FILLED", "MISSING", "gap_map", "markers_to_show", "plot_error_curves",
            "plot_fill", "plot_gaps", "plot_trajectories"]
@@ -180,7 +184,7 @@ def plot_error_curves(counts: np.ndarray, errors: Mapping[str, np.ndarray],
     return out
 
 
-def gap_map(trial_before, trial_after) -> np.ndarray:
+def gap_map(trial_before: Trial, trial_after: Trial) -> np.ndarray:
     """Markers x frames: :data:`MEASURED` where the sample was there before the fill,
     :data:`FILLED` where the fill added it, :data:`MISSING` where it is missing still.
 
@@ -200,7 +204,7 @@ def gap_map(trial_before, trial_after) -> np.ndarray:
     return codes.T
 
 
-def plot_gaps(trial, path: str | os.PathLike, trial_after=None,
+def plot_gaps(trial: Trial, path: str | os.PathLike, trial_after: Trial | None = None,
               markers: Sequence[str] | None = None) -> Path:
     """Every marker's samples frame by frame: measured and missing (with ``trial_after``,
     a fill of ``trial``: also what it filled), one row per marker (:func:`gap_map`);
@@ -302,8 +306,8 @@ def _draw_gap_map(ax, codes: np.ndarray, trial, shown: Sequence[int],
     ax.set_xlabel("time [s]", fontsize=8)
 
 
-def plot_fill(trial_before, trial_after, marker_labels: Sequence[str] | str,
-              path: str | os.PathLike, report: Sequence | None = None, *,
+def plot_fill(trial_before: Trial, trial_after: Trial, marker_labels: Sequence[str] | str,
+              path: str | os.PathLike, report: Sequence[FillRecord] | None = None, *,
               overview: bool = True) -> Path:
     """Show what was filled: X, Y, Z against time, filled samples highlighted.
 

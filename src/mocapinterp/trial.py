@@ -54,6 +54,14 @@ class C3DFormat:
     scale : float
         ``abs(POINT:SCALE)``: the size of one integer step, and the unit of the
         residual byte.
+
+    Examples
+    --------
+    >>> import mocapinterp
+    >>> mocapinterp.read(mocapinterp.sample_path()).format
+    C3DFormat(processor='intel', storage='int', scale=0.0833333358168602)
+    >>> C3DFormat()  # a trial built in memory
+    C3DFormat(processor='intel', storage='float', scale=1.0)
     """
 
     processor: str = "intel"
@@ -100,6 +108,18 @@ class Trial:
         Path the trial was read from, if any.
     warnings : list of str
         What the reader had to assume about a damaged but readable file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.zeros((4, 2, 3)); p[1, 0] = np.nan
+    >>> t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["A", "B"], rate=100.0)
+    >>> t
+    Trial(4 frames x 2 markers at 100 Hz, 0 analog channels at 0 Hz, units='mm')
+    >>> t.missing[:, 0].tolist(), t.times.tolist(), t.marker_index("B")
+    ([False, True, False, False], [0.0, 0.01, 0.02, 0.03], 1)
+    >>> t.replace(rate=50.0).rate, t.rate
+    (50.0, 100.0)
     """
 
     points: np.ndarray

@@ -57,6 +57,15 @@ class Parameter:
         Char: a list of strings (one per string of length ``dims[0]``).
     description : str
     locked : bool
+
+    Examples
+    --------
+    >>> rate = Parameter.from_numbers("RATE", [50.0])
+    >>> rate.type, rate.dims, rate.scalar()
+    (4, (1,), 50.0)
+    >>> labels = Parameter.from_strings("LABELS", ["PV1", "PV2", "LFT1"])
+    >>> labels.type, labels.dims, labels.strings
+    (-1, (4, 3), ['PV1', 'PV2', 'LFT1'])
     """
 
     name: str
@@ -126,7 +135,17 @@ class Parameter:
 
 @dataclass
 class Group:
-    """A parameter group: a name, an id, a description and its parameters."""
+    """A parameter group: a name, an id, a description and its parameters.
+
+    Parameter names are looked up case-insensitively.
+
+    Examples
+    --------
+    >>> import mocapinterp
+    >>> point = mocapinterp.read(mocapinterp.sample_path()).parameters["POINT"]
+    >>> point.id, point.description, point["used"].scalar(), point.get("NOPE")
+    (1, '3-D point parameters', 26.0, None)
+    """
 
     name: str
     id: int

@@ -489,7 +489,17 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
 
 
 def read_info(path: str | os.PathLike) -> dict:
-    """Summary of a file (what ``mocapinterp info`` prints)."""
+    """Summary of a file (what ``mocapinterp info`` prints).
+
+    Examples
+    --------
+    >>> import mocapinterp
+    >>> info = read_info(mocapinterp.sample_path())
+    >>> info["markers"], info["frames"], info["rate"], info["storage"]
+    (26, 450, 50.0, 'int')
+    >>> info["gaps"], info["interior_gaps"], info["longest_gap"]
+    (12, 1, 47)
+    """
     from ..gaps import find_gaps
 
     t = read(path)

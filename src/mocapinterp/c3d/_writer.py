@@ -6,7 +6,7 @@ import os
 import tempfile
 import threading
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from itertools import islice
 from pathlib import Path
 
@@ -31,8 +31,12 @@ _BLOCK_SAMPLES = 1 << 14  # samples per block of the data section (see _encode_d
 _STREAM_BYTES = 1 << 21  # bytes per piece of a streamed data section (see _stream_data)
 _FLUSH_BYTES = 1 << 24  # a durable write starts flushing every this many bytes (_EarlyFlush)
 
+#: what :func:`atomic_write_bytes` writes as it is (a numpy array: its buffer)
+_BytesLike = bytes | bytearray | memoryview | np.ndarray
 
-def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool = False,
+
+def atomic_write_bytes(data_chunks: _BytesLike | Iterable[_BytesLike | Iterator[_BytesLike]],
+                       path: str | os.PathLike, *, overwrite: bool = False,
                        durable: bool = True) -> None:
     """Write ``data_chunks`` to ``path`` atomically.
 
@@ -45,6 +49,16 @@ def atomic_write_bytes(data_chunks, path: str | os.PathLike, *, overwrite: bool 
     flushed to the disk (``fdatasync``) before the rename, so that a power cut
     cannot leave an empty file under the new name either; a large file starts
     flushing in the background while the rest is written (see `_EarlyFlush`).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     out = Path(d) / "out.txt"
+    ...     atomic_write_bytes([b"hello ", iter([b"wor", b"ld"])], out, durable=False)
+    ...     out.read_bytes(), os.listdir(d)
+    (b'hello world', ['out.txt'])
     """
     target = Path(path)
     if target.exists() and not overwrite:
