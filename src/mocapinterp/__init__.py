@@ -17,6 +17,7 @@ from .fill import (
     report_text,
 )
 from .gaps import Gap, GapSet, find_gaps, missing_mask
+from .trc import read_trc, write_trc
 from .trial import C3DFormat, Trial
 
 __version__ = "0.1.0"
@@ -49,9 +50,11 @@ __all__ = [
     "missing_mask",
     "read",
     "read_info",
+    "read_trc",
     "register_filler",
     "report_text",
     "sample_path",
     "write",
+    "write_trc",
     "__version__",
 ]

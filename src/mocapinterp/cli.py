@@ -1,6 +1,8 @@
 """mocapinterp: fill gaps in and resample motion-capture trajectories (C3D in, C3D out).
 
-Every subcommand reads its input with :func:`mocapinterp.read` and answers bad
+Every subcommand reads its input with :func:`mocapinterp.read` (a ``.trc`` file with
+:func:`mocapinterp.read_trc`; ``fill`` and ``resample`` write one for an output named
+``.trc``) and answers bad
 input or bad usage with one line, ``error: FILE: what is wrong``, and exit
 status 2. Outputs are written atomically and never onto the input.
 """
@@ -26,6 +28,7 @@ from .c3d import C3DError, atomic_write_bytes, read, read_info, write
 from .c3d._writer import _STORAGES
 from .fill import COMPUTED_REASON, available_methods, default_method, fill, report_text
 from .gaps import find_gaps
+from .trc import read_trc, read_trc_info, write_trc
 
 __all__ = ["main", "build_parser"]
 
@@ -43,10 +46,22 @@ def _warn(trial, path: str) -> None:
         sys.stderr.write(f"warning: {path}: {w}\n")
 
 
+def _is_trc(path: str | os.PathLike) -> bool:
+    return str(path).lower().endswith(".trc")
+
+
 def _load(path: str):
-    t = read(path)
+    t = read_trc(path) if _is_trc(path) else read(path)
     _warn(t, path)
     return t
+
+
+def _save(trial, args: argparse.Namespace) -> None:
+    """Write the output: TRC for a name ending in .trc, else C3D (``--storage``)."""
+    if _is_trc(args.output):
+        write_trc(trial, args.output, overwrite=args.force)
+    else:
+        write(trial, args.output, overwrite=args.force, storage=args.storage)
 
 
 def _emit(text: str, out: str | None, force: bool) -> None:
@@ -71,6 +86,8 @@ def _check_output(args: argparse.Namespace) -> None:
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         raise C3DError(out, f"folder {folder} does not exist")
+    if _is_trc(out) and getattr(args, "storage", None) is not None:
+        raise C3DError(out, "--storage is for C3D outputs; a TRC file is text")
 
 
 class _Progress:
@@ -241,7 +258,7 @@ def check_side_output(path: str | os.PathLike | None, inputs: Sequence[str | os.
 
 # ------------------------------------------------------------------- commands
 def cmd_info(args: argparse.Namespace) -> int:
-    info = read_info(args.file)
+    info = read_trc_info(args.file) if _is_trc(args.file) else read_info(args.file)
     for w in info["warnings"]:
         sys.stderr.write(f"warning: {args.file}: {w}\n")
     if args.json:
@@ -254,7 +271,8 @@ def cmd_info(args: argparse.Namespace) -> int:
         f"{info['duration_s']:.3f} s)",
         f"point rate    {info['rate']:g} Hz",
         f"analog        {info['analog_channels']} channels at {info['analog_rate']:g} Hz",
-        f"format        {info['processor']} {info['storage']} (scale {info['scale']:g})",
+        (f"format        {info['processor']} {info['storage']} (scale {info['scale']:g})"
+         if info["processor"] != "trc" else "format        TRC text"),
         f"units         {info['units']}",
         f"missing       {info['missing_samples']} samples in {info['gaps']} gaps "
         f"({info['interior_gaps']} interior, {info['leading_gaps']} leading, "
@@ -325,11 +343,14 @@ def cmd_fill(args: argparse.Namespace) -> int:
     finally:  # an error's line then starts on a clean line
         if show is not None:
             show.done()
-    write(out, args.output, overwrite=args.force, storage=args.storage)
+    _save(out, args)
     n_filled = sum(r.filled for r in report)
     samples = int(out.filled.sum() - t.filled.sum())
+    flags = ("flagged with residual 0" if not _is_trc(args.output) else
+             "TRC holds no flags: " + ("the report names them" if args.report is not None
+                                       else "use --report to keep which they are"))
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
-          f"flagged with residual 0); method {args.method or default_method()}")
+          f"{flags}); method {args.method or default_method()}")
     summary = _estimates_line(report)
     if summary:
         print(summary)
@@ -362,7 +383,7 @@ def cmd_resample(args: argparse.Namespace) -> int:
     resample = importlib.import_module(f"{__package__}.resample")
     out = resample.resample(t, frames=args.frames, rate=args.rate, method=args.method,
                             analog=args.analog, boundary=args.boundary)
-    write(out, args.output, overwrite=args.force, storage=args.storage)
+    _save(out, args)
     print(f"{args.output}: {t.n_frames} frames at {t.rate:g} Hz -> {out.n_frames} frames at "
           f"{out.rate:g} Hz ({args.method}); analog {out.n_analog} channels at "
           f"{out.analog_rate:g} Hz")
@@ -405,12 +426,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     s = sub.add_parser("info", help="summary of a C3D file")
-    s.add_argument("file")
+    s.add_argument("file", help="a C3D file (or a TRC file)")
     s.add_argument("--json", action="store_true", help="JSON output")
     s.set_defaults(func=cmd_info)
 
     s = sub.add_parser("gaps", help="one row per gap")
-    s.add_argument("file")
+    s.add_argument("file", help="a C3D file (or a TRC file)")
     s.add_argument("--marker", nargs="+", metavar="LABEL", help="only these markers")
     fmt = s.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true")
@@ -423,8 +444,9 @@ def build_parser() -> argparse.ArgumentParser:
     methods = available_methods()
     s = sub.add_parser("fill", help="fill gaps and write a C3D file",
                        epilog="methods: " + "; ".join(f"{k}: {v}" for k, v in methods.items()))
-    s.add_argument("file")
-    s.add_argument("-o", "--output", required=True, metavar="OUT")
+    s.add_argument("file", help="a C3D file (or a TRC file)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
     s.add_argument("--method", default=None,
                    help=f"one of {', '.join(methods)} (default {default_method()})")
     s.add_argument("--max-gap", type=max_gap_arg, metavar="N",
@@ -453,8 +475,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_fill)
 
     s = sub.add_parser("resample", help="resample trajectories and write a C3D file")
-    s.add_argument("file")
-    s.add_argument("-o", "--output", required=True, metavar="OUT")
+    s.add_argument("file", help="a C3D file (or a TRC file)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
     how = s.add_mutually_exclusive_group(required=True)
     how.add_argument("--frames", type=_positive_int, metavar="N")
     how.add_argument("--rate", type=float, metavar="HZ")

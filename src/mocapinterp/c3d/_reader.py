@@ -500,9 +500,13 @@ def read_info(path: str | os.PathLike) -> dict:
     >>> info["gaps"], info["interior_gaps"], info["longest_gap"]
     (12, 1, 47)
     """
+    return trial_info(read(path), path)
+
+
+def trial_info(t, path: str | os.PathLike) -> dict:
+    """:func:`read_info`'s summary of a trial already read (from ``path``)."""
     from ..gaps import find_gaps
 
-    t = read(path)
     g = find_gaps(t.points)
     kinds = g.kind
     return {

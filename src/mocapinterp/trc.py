@@ -1,0 +1,285 @@
+"""TRC files (Motion Analysis' track row column text, OpenSim's marker format): out and in.
+
+A TRC file is tab-separated text: a line ``PathFileType 4 (X/Y/Z) NAME``, a line of
+header keys (``DataRate CameraRate NumFrames NumMarkers Units OrigDataRate
+OrigDataStartFrame OrigNumFrames``) and one of their values, a line ``Frame# Time``
+followed by each marker's name over its three columns, a line ``X1 Y1 Z1 X2 ...``, then
+one line per frame: its number, its time in seconds, and x, y, z of every marker, an
+empty cell where the marker was not seen.
+
+What a TRC file cannot hold, and how this module deals with it:
+
+- *Which samples were filled.* TRC has no residuals: a filled sample looks measured.
+  The fill report (``fill --report``) is then the only record of what was invented;
+  the command line says so when it writes a TRC file.
+- *Analog data, the parameters, computed points.* Only markers are written: by
+  default every point that is not a model output the file lists under ``POINT``
+  (:attr:`~mocapinterp.trial.Trial.computed`).
+- Read back, every sample present counts as measured (residual 1, unknown), and
+  missing ones get residual -1, as in a C3D trial.
+
+Numbers are written with ``decimals`` digits after the point (default 6: a
+nanometre for a trial in mm); the text is formatted a block of frames at a time by
+one string operation, not a loop per frame.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ._validate import check_bool, check_int, check_labels
+from .c3d import C3DError, atomic_write_bytes
+from .trial import Trial
+
+__all__ = ["read_trc", "read_trc_info", "write_trc"]
+
+#: frames formatted per block (bounds the memory of the text being built)
+_BLOCK_FRAMES = 4096
+
+_KEYS = ["DataRate", "CameraRate", "NumFrames", "NumMarkers", "Units", "OrigDataRate",
+         "OrigDataStartFrame", "OrigNumFrames"]
+
+
+def _marker_columns(trial: Trial, markers: Sequence[str] | None) -> list[int]:
+    if markers is None:
+        return [i for i in range(trial.n_markers) if not trial.computed[i]]
+    return check_labels("markers", markers, trial.labels)
+
+
+def _clean_label(label: str, i: int) -> str:
+    text = " ".join(str(label).split())  # no tab or line break inside a cell
+    return text or f"M{i + 1}"
+
+
+def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
+                    decimals: int = 6) -> Iterator[bytes]:
+    """The TRC file of ``trial``'s markers ``columns``, as pieces of bytes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.arange(12.0).reshape(2, 2, 3); p[1, 1] = np.nan
+    >>> t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["A", "B"], rate=50.0)
+    >>> text = b"".join(_trc_blocks(t, [0, 1], "t.trc", decimals=1)).decode()
+    >>> print(text.replace("\\t", "|"), end="")
+    PathFileType|4|(X/Y/Z)|t.trc
+    DataRate|CameraRate|NumFrames|NumMarkers|Units|OrigDataRate|OrigDataStartFrame|OrigNumFrames
+    50|50|2|2|mm|50|1|2
+    Frame#|Time|A|||B|||
+    ||X1|Y1|Z1|X2|Y2|Z2|
+    <BLANKLINE>
+    1|0.000000|0.0|1.0|2.0|3.0|4.0|5.0|
+    2|0.020000|6.0|7.0|8.0||||
+    """
+    n, m = trial.n_frames, len(columns)
+    labels = [_clean_label(trial.labels[c], i) for i, c in enumerate(columns)]
+    values = [f"{trial.rate:g}", f"{trial.rate:g}", str(n), str(m),
+              " ".join(str(trial.units).split()) or "mm", f"{trial.rate:g}",
+              str(trial.first_frame), str(n)]
+    # the marker lines and every frame end with a tab, as OpenSim writes them: its
+    # reader does not count a last empty cell, so a frame ending in a missing marker
+    # would otherwise be one column short for it
+    head = ["PathFileType\t4\t(X/Y/Z)\t" + _clean_label(name, 0),
+            "\t".join(_KEYS), "\t".join(values),
+            "Frame#\tTime\t" + "".join(f"{s}\t\t\t" for s in labels),
+            "\t\t" + "".join(f"X{i}\tY{i}\tZ{i}\t" for i in range(1, m + 1)), "", ""]
+    yield "\n".join(head).encode()
+    pts = trial.points[:, list(columns)].reshape(n, 3 * m)
+    row = "%d\t%.6f" + f"\t%.{decimals}f" * (3 * m) + "\t\n"
+    for s in range(0, n, _BLOCK_FRAMES):
+        e = min(n, s + _BLOCK_FRAMES)
+        block = np.empty((e - s, 2 + 3 * m))
+        block[:, 0] = trial.first_frame + np.arange(s, e)
+        block[:, 1] = np.arange(s, e) / trial.rate
+        block[:, 2:] = pts[s:e]
+        text = (row * (e - s)) % tuple(block.ravel().tolist())
+        # a missing sample is an empty cell ("nan" is only ever a whole cell here)
+        yield text.replace("\tnan", "\t").encode()
+
+
+def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] | None = None,
+              overwrite: bool = False, decimals: int = 6) -> Path:
+    """Write ``trial``'s markers to a TRC file (OpenSim's marker format), atomically.
+
+    Parameters
+    ----------
+    trial : Trial
+    path : str or path-like
+        The output; an existing file is replaced only with ``overwrite=True``, and the
+        trial's own source file never.
+    markers : sequence of str, optional
+        The markers to write, in this order. Default: every point that is not a model
+        output (:attr:`~mocapinterp.trial.Trial.computed`).
+    overwrite : bool
+    decimals : int
+        Digits after the decimal point of the coordinates (0-17; default 6).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Notes
+    -----
+    TRC holds no residuals, so which samples a fill invented is not in the file: keep
+    the fill's report with it. Frame numbers are the trial's own (``first_frame``
+    on); times start at 0 s at the first frame, as :attr:`Trial.times`.
+
+    Examples
+    --------
+    >>> import mocapinterp, tempfile, os
+    >>> trial = mocapinterp.read(mocapinterp.sample_path())
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     out = write_trc(trial, os.path.join(d, "trial.trc"))
+    ...     back = read_trc(out)
+    >>> back.points.shape, back.rate, back.labels[:2], back.units
+    ((450, 26, 3), 50.0, ['RFT1', 'RFT2'], 'mm')
+    >>> bool(np.allclose(back.points, trial.points, atol=5e-7, equal_nan=True))
+    True
+    """
+    if not isinstance(trial, Trial):
+        raise TypeError(f"trial must be a Trial, got {type(trial).__name__}")
+    check_bool("overwrite", overwrite)
+    decimals = check_int("decimals", decimals, minimum=0)
+    if decimals > 17:
+        raise ValueError(f"decimals must be 17 or fewer, got {decimals}")
+    columns = _marker_columns(trial, markers)
+    target = Path(path)
+    if trial.source and target.exists():
+        try:
+            if os.path.samefile(trial.source, target):
+                raise C3DError(path, "refusing to write onto the input file")
+        except OSError:
+            pass
+    try:
+        atomic_write_bytes(_trc_blocks(trial, columns, target.name, decimals), target,
+                           overwrite=overwrite)
+    except FileExistsError:
+        raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
+    return target
+
+
+def _number(text: str, what: str, path: str | os.PathLike) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise C3DError(path, f"not a TRC file: {what} is {text!r}, not a number") from None
+
+
+def read_trc(path: str | os.PathLike) -> Trial:
+    """Read a TRC file's markers into a :class:`~mocapinterp.trial.Trial`.
+
+    Tab-separated files as Motion Analysis, OpenSim, Vicon and ``write_trc`` write
+    them; an empty cell (or ``NaN``) is a missing sample. Present samples get residual
+    1 (TRC holds none), missing ones -1. The point rate is ``DataRate``, the first
+    frame number the first row's ``Frame#``; no analog data, no parameters.
+
+    Raises
+    ------
+    C3DError
+        (a ``ValueError``) for a file that is not a TRC file, saying what is wrong.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> text = ("PathFileType\\t4\\t(X/Y/Z)\\tx.trc\\n"
+    ...         "DataRate\\tCameraRate\\tNumFrames\\tNumMarkers\\tUnits\\n"
+    ...         "100\\t100\\t3\\t1\\tm\\n"
+    ...         "Frame#\\tTime\\tHEEL\\t\\t\\n\\t\\tX1\\tY1\\tZ1\\n\\n"
+    ...         "5\\t0.00\\t1.0\\t2.0\\t3.0\\n6\\t0.01\\t\\t\\t\\n7\\t0.02\\t1.2\\t2.2\\t3.2\\n")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "x.trc")
+    ...     _ = open(p, "w").write(text)
+    ...     t = read_trc(p)
+    >>> t.labels, t.rate, t.first_frame, t.units, t.missing[:, 0].tolist()
+    (['HEEL'], 100.0, 5, 'm', [False, True, False])
+    """
+    try:
+        raw = Path(path).read_bytes()
+    except IsADirectoryError:
+        raise C3DError(path, "is a folder, not a file") from None
+    except FileNotFoundError:
+        raise C3DError(path, "no such file") from None
+    except OSError as exc:
+        raise C3DError(path, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
+    del raw
+    # the five header lines, and the frames as one string (split once, in C)
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n", 5)
+    del text
+    if not lines[0].startswith("PathFileType"):
+        raise C3DError(path, "not a TRC file: the first line does not start with "
+                             "PathFileType")
+    if len(lines) < 5:
+        raise C3DError(path, f"not a TRC file: {len(lines)} lines, the header alone has 5")
+    sep = "\t" if "\t" in lines[1] else None
+    keys = lines[1].strip().split(sep)
+    vals = lines[2].strip().split(sep)
+    header = dict(zip(keys, vals, strict=False))
+    if "DataRate" not in header or "NumMarkers" not in header:
+        raise C3DError(path, "not a TRC file: no DataRate or NumMarkers in its header")
+    rate = _number(header["DataRate"], "DataRate", path)
+    if not (np.isfinite(rate) and rate > 0):
+        raise C3DError(path, f"DataRate is {header['DataRate']}: not a positive rate")
+    n_markers = _number(header["NumMarkers"], "NumMarkers", path)
+    if n_markers != int(n_markers) or n_markers < 0:
+        raise C3DError(path, f"NumMarkers is {header['NumMarkers']}: not a count")
+    m = int(n_markers)
+    names = [s.strip() for s in lines[3].split(sep)[2:]]
+    labels = [s for s in names if s]
+    if len(labels) != m:
+        raise C3DError(path, f"the header says {m} markers but its names line has "
+                             f"{len(labels)}")
+    body = lines[5] if len(lines) > 5 else ""
+    width = 2 + 3 * m
+    if not body.strip():
+        pts = np.zeros((0, width))
+    else:
+        if sep == "\t":
+            # empty cells (missing samples) become "nan", which loadtxt reads in C (two
+            # passes: the first leaves every other cell of a run of empty ones)
+            body = "\n" + body + "\n"
+            for _ in range(2):
+                body = body.replace("\t\t", "\tnan\t")
+            body = body.replace("\t\n", "\tnan\n").replace("\n\t", "\nnan\t")
+        try:  # (loadtxt skips the blank lines)
+            pts = np.loadtxt(body.split("\n"), delimiter=sep, ndmin=2, usecols=range(width))
+        except ValueError as exc:
+            first = str(exc).splitlines()[0] if str(exc) else "unreadable numbers"
+            raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
+                from None
+    n = pts.shape[0]
+    xyz = pts[:, 2:].reshape(n, m, 3)
+    missing = np.isnan(xyz).any(axis=2)
+    xyz[missing] = np.nan
+    first = int(pts[0, 0]) if n and np.isfinite(pts[0, 0]) else 1
+    units = header.get("Units", "mm").strip() or "mm"
+    return Trial(xyz, np.where(missing, -1.0, 1.0), labels, rate=rate, first_frame=first,
+                 units=units, source=str(path))
+
+
+def read_trc_info(path: str | os.PathLike) -> dict:
+    """:func:`mocapinterp.read_info`'s summary of a TRC file (``processor`` ``"trc"``,
+    ``storage`` ``"text"``).
+
+    Examples
+    --------
+    >>> import mocapinterp, tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = write_trc(mocapinterp.read(mocapinterp.sample_path()), os.path.join(d, "t.trc"))
+    ...     info = read_trc_info(p)
+    >>> info["markers"], info["frames"], info["gaps"], info["processor"], info["analog_channels"]
+    (26, 450, 12, 'trc', 0)
+    """
+    from .c3d._reader import trial_info
+
+    info = trial_info(read_trc(path), path)
+    info.update(processor="trc", storage="text", scale=0.0)
+    return info

@@ -1,0 +1,231 @@
+"""TRC files (OpenSim's marker format): written and read back, by us and by OpenSim.
+
+OpenSim's own reader and writer (``opensim.TimeSeriesTableVec3``, the ``test`` extra
+where wheels exist) are the oracle, run in a child process so that a crash of its
+bindings could not take the test run with it; those tests skip when it is absent.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import mocapinterp
+from mocapinterp import C3DError, Parameter, ParameterTree, Trial, read_trc, write_trc
+from mocapinterp.cli import main
+
+
+def _trial(points: np.ndarray, labels=None, **kw) -> Trial:
+    labels = labels or [f"M{i}" for i in range(points.shape[1])]
+    return Trial(points, np.where(np.isnan(points[..., 0]), -1.0, 1.0), labels, **kw)
+
+
+def test_the_sample_round_trips_through_trc(tmp_path, sample_path):
+    t = mocapinterp.read(sample_path)
+    back = read_trc(write_trc(t, tmp_path / "s.trc"))
+    assert back.labels == t.labels and back.rate == t.rate and back.units == "mm"
+    assert back.first_frame == t.first_frame and back.n_frames == t.n_frames
+    assert np.array_equal(back.missing, t.missing)
+    ok = ~t.missing
+    assert np.abs(back.points[ok] - t.points[ok]).max() <= 5e-7  # 6 decimals
+    assert (back.residuals[ok] == 1).all() and (back.residuals[~ok] == -1).all()
+
+
+def test_the_layout_is_opensims(tmp_path):
+    p = np.arange(12.0).reshape(2, 2, 3)
+    p[1, 1] = np.nan
+    text = write_trc(_trial(p, ["A", "B"], rate=50.0, first_frame=7), tmp_path / "x.trc",
+                     decimals=2).read_text().split("\n")
+    assert text[0] == "PathFileType\t4\t(X/Y/Z)\tx.trc"
+    assert text[1].split("\t")[:5] == ["DataRate", "CameraRate", "NumFrames", "NumMarkers",
+                                       "Units"]
+    assert text[2] == "50\t50\t2\t2\tmm\t50\t7\t2"
+    assert text[3] == "Frame#\tTime\tA\t\t\tB\t\t\t"
+    assert text[4] == "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\t"
+    assert text[5] == ""
+    assert text[6] == "7\t0.000000\t0.00\t1.00\t2.00\t3.00\t4.00\t5.00\t"
+    assert text[7] == "8\t0.020000\t6.00\t7.00\t8.00\t\t\t\t"  # missing: empty cells
+
+
+def test_model_outputs_are_left_out_unless_named(tmp_path):
+    tree = ParameterTree()
+    tree.set("POINT", Parameter.from_strings("ANGLES", ["LKneeAngles"]))
+    t = _trial(np.ones((3, 2, 3)), ["LKNE", "LKneeAngles"], rate=100.0, parameters=tree)
+    assert read_trc(write_trc(t, tmp_path / "a.trc")).labels == ["LKNE"]
+    named = write_trc(t, tmp_path / "b.trc", markers=["LKneeAngles", "LKNE"])
+    assert read_trc(named).labels == ["LKneeAngles", "LKNE"]
+    with pytest.raises(KeyError, match="no marker 'NOPE'"):
+        write_trc(t, tmp_path / "c.trc", markers=["NOPE"])
+
+
+@pytest.mark.parametrize(("name", "text", "expected"), [
+    # OpenSim's own writing: "nan" cells, a tab ending every line
+    ("opensim", "PathFileType\t4\t(X/Y/Z)\tx.trc\n"
+     "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame"
+     "\tOrigNumFrames\n100\t100\t2\t2\tmm\t100\t0\t2\nFrame#\tTime\tA\t\t\tB\t\t\t\n"
+     "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\t\n\n1\t0\t1.5\t2\t3\tnan\tnan\tnan\t\n"
+     "2\t0.01\t2.5\t2\t3\t4\t5\t6\t\n", [[1.5, None], [2.5, 4]]),
+    # empty cells, no blank line, Windows line ends, no trailing tab
+    ("crlf", "PathFileType\t4\t(X/Y/Z)\tx.trc\r\nDataRate\tCameraRate\tNumFrames\tNumMarkers"
+     "\tUnits\r\n100\t100\t2\t2\tm\r\nFrame#\tTime\tA\t\t\tB\r\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2"
+     "\r\n1\t0\t\t\t\t4\t5\t6\r\n2\t0.01\t1\t2\t3\t\t\t\r\n", [[None, 4], [1, None]]),
+    # separated by spaces
+    ("spaces", "PathFileType 4 (X/Y/Z) x.trc\nDataRate CameraRate NumFrames NumMarkers Units\n"
+     "100 100 2 2 mm\nFrame# Time A B\nX1 Y1 Z1 X2 Y2 Z2\n1 0 1 2 3 4 5 6\n2 0.01 1 2 3 4 5 6\n",
+     [[1, 4], [1, 4]]),
+])
+def test_trc_files_as_others_write_them(tmp_path, name, text, expected):
+    p = tmp_path / f"{name}.trc"
+    p.write_bytes(text.encode())
+    t = read_trc(p)
+    assert t.labels == ["A", "B"] and t.rate == 100.0
+    got = [[None if np.isnan(v) else float(v) for v in row] for row in t.points[:, :, 0]]
+    want = [[None if v is None else float(v) for v in row] for row in expected]
+    assert got == want
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("", "the first line does not start with PathFileType"),
+    ("PathFileType\t4\nDataRate\n", "lines, the header alone has 5"),
+    ("PathFileType\t4\nA\tB\n1\t2\nFrame#\tTime\n\t\t\n", "no DataRate or NumMarkers"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\nfast\t1\nFrame#\tTime\tA\n\t\tX1\n",
+     "DataRate is 'fast', not a number"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n0\t1\nFrame#\tTime\tA\n\t\tX1\n",
+     "DataRate is 0: not a positive rate"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1.5\nFrame#\tTime\tA\n\t\tX1\n",
+     "NumMarkers is 1.5: not a count"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t3\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n",
+     "the header says 3 markers but its names line has 2"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t2\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
+     "1\t0\t1\t2\n", "its frames are not 8 numbers each"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n\t\tX1\n\n"
+     "1\t0\t1\tx\t3\n", "its frames are not 5 numbers each"),
+])
+def test_a_bad_trc_file_gets_one_clear_line(tmp_path, capsys, text, message):
+    p = tmp_path / "bad.trc"
+    p.write_text(text)
+    with pytest.raises(C3DError, match=message):
+        read_trc(p)
+    assert main(["fill", str(p), "-o", str(tmp_path / "out.trc")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {p}: ") and err.count("\n") == 1 and message in err
+    assert not (tmp_path / "out.trc").exists()
+
+
+def test_the_command_line_fills_into_and_from_trc(tmp_path, sample_path, capsys):
+    src = tmp_path / "in.trc"
+    write_trc(mocapinterp.read(sample_path), src)
+    before = hashlib.sha256(src.read_bytes()).hexdigest()
+    # C3D in, TRC out: the line says the flags are not in the file
+    assert main(["fill", str(sample_path), "-o", str(tmp_path / "f.trc"), "--method", "cr",
+                 "--report", str(tmp_path / "r.json")]) == 0
+    out = capsys.readouterr().out
+    assert "filled 1 of 12 gaps (12 samples, TRC holds no flags: the report names them)" in out
+    filled = read_trc(tmp_path / "f.trc")
+    rec = [r for r in json.loads((tmp_path / "r.json").read_text()) if r["filled"]]
+    assert rec[0]["marker"] == "PV2" and not filled.missing[343:355, 23].any()
+    # TRC in, C3D out (a C3D written from scratch: residual 0 on the filled samples)
+    assert main(["fill", str(src), "-o", str(tmp_path / "f.c3d"), "--method", "cr"]) == 0
+    c3d = mocapinterp.read(tmp_path / "f.c3d")
+    assert (c3d.residuals[343:355, 23] == 0).all() and c3d.labels == filled.labels
+    assert main(["info", str(src)]) == 0
+    assert "format        TRC text" in capsys.readouterr().out
+    assert main(["resample", str(src), "-o", str(tmp_path / "r.trc"), "--rate", "100"]) == 0
+    assert read_trc(tmp_path / "r.trc").n_frames == 899
+    capsys.readouterr()
+    assert main(["fill", str(src), "-o", str(tmp_path / "s.trc"), "--storage", "int"]) == 2
+    assert "--storage is for C3D outputs" in capsys.readouterr().err
+    assert main(["fill", str(src), "-o", str(src), "--force"]) == 2
+    assert "is the input file" in capsys.readouterr().err
+    assert hashlib.sha256(src.read_bytes()).hexdigest() == before
+
+
+@settings(max_examples=40, deadline=None)
+@given(frames=st.integers(1, 30), markers=st.integers(0, 4), seed=st.integers(0, 2**32 - 1),
+       decimals=st.integers(3, 9))
+def test_random_trials_round_trip(tmp_path_factory, frames, markers, seed, decimals):
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-1e4, 1e4, (frames, markers, 3))
+    p[rng.random((frames, markers)) < 0.3] = np.nan
+    rate = float(rng.choice([50.0, 100.0, 119.88, 1000.0]))
+    t = _trial(p, [f"m {i}" for i in range(markers)], rate=rate,
+               first_frame=int(rng.integers(0, 500)))
+    back = read_trc(write_trc(t, tmp_path_factory.mktemp("r") / "t.trc", decimals=decimals))
+    assert back.labels == t.labels and back.first_frame == t.first_frame
+    assert back.rate == float(f"{rate:g}")
+    assert np.array_equal(back.missing, t.missing)
+    ok = ~t.missing
+    assert np.all(np.abs(back.points[ok] - p[ok]) <= 0.5 * 10.0 ** -decimals + 1e-9)
+
+
+# ------------------------------------------------------------------ OpenSim
+_OPENSIM = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    import opensim as osim
+    mode, path, out = sys.argv[1:4]
+    if mode == "read":
+        tab = osim.TimeSeriesTableVec3(path)
+        n, m = tab.getNumRows(), tab.getNumColumns()
+        pts = np.empty((n, m, 3))
+        for i in range(n):
+            row = tab.getRowAtIndex(i)
+            for j in range(m):
+                v = row[j]
+                pts[i, j] = (v.get(0), v.get(1), v.get(2))
+        np.save(out, pts)
+        times = [tab.getIndependentColumn()[i] for i in range(n)]
+        meta = {k: tab.getTableMetaDataAsString(k) for k in ("DataRate", "Units")}
+        print(json.dumps({"labels": list(tab.getColumnLabels()), "times": times, **meta}))
+    else:  # write: what a small table looks like written by OpenSim
+        tab = osim.TimeSeriesTableVec3()
+        tab.setColumnLabels(["A", "B"])
+        for i in range(3):
+            row = osim.RowVectorVec3(2)
+            row[0] = osim.Vec3(1.5 + i, 2.0, 3.0)
+            row[1] = osim.Vec3(float("nan"), 0, 0) if i == 1 else osim.Vec3(4.0, 5.0, 6.0)
+            tab.appendRow(0.01 * i, row)
+        tab.addTableMetaDataString("DataRate", "100")
+        tab.addTableMetaDataString("Units", "mm")
+        osim.TRCFileAdapter().write(tab, path)
+""")
+
+
+def _opensim(*args: str) -> str:
+    probe = subprocess.run([sys.executable, "-c", "import opensim"], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip("OpenSim's Python bindings (opensim) are not installed")
+    r = subprocess.run([sys.executable, "-c", _OPENSIM, *args], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout
+
+
+def test_opensim_reads_what_we_write(tmp_path, sample_path):
+    t = mocapinterp.read(sample_path)
+    path = write_trc(t, tmp_path / "s.trc")
+    meta = json.loads(_opensim("read", str(path), str(tmp_path / "pts.npy")))
+    pts = np.load(tmp_path / "pts.npy")
+    assert meta["labels"] == t.labels and meta["DataRate"] == "50" and meta["Units"] == "mm"
+    assert np.allclose(meta["times"], t.times)
+    assert np.array_equal(np.isnan(pts).any(axis=2), t.missing)
+    ok = ~t.missing
+    assert np.abs(pts[ok] - t.points[ok]).max() <= 5e-7
+
+
+def test_we_read_what_opensim_writes(tmp_path):
+    path = tmp_path / "os.trc"
+    _opensim("write", str(path), "")
+    t = read_trc(path)
+    assert t.labels == ["A", "B"] and t.rate == 100.0 and t.units == "mm"
+    assert t.points[:, 0, 0].tolist() == [1.5, 2.5, 3.5]
+    assert t.missing[:, 1].tolist() == [False, True, False]
+    assert t.points[2, 1].tolist() == [4.0, 5.0, 6.0]
