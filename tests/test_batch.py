@@ -213,3 +213,26 @@ def test_batch_reports_its_progress_by_trials(tmp_path, sample_path):
     rows = run_batch("info", collect_inputs([str(src)]), tmp_path / "o", {}, jobs=1,
                      progress=lambda done, total: seen.append((done, total)))
     assert seen == [(1, 2), (2, 2)] and [r["status"] for r in rows] == ["ok", "ok"]
+
+
+def test_batch_writes_trc_for_opensim(tmp_path, sample_path, capsys):
+    src = _copies(tmp_path, sample_path, ["a.c3d", "b.c3d"])
+    out = tmp_path / "out"
+    assert main(["batch", "fill", str(src), "--out-dir", str(out), "--method", "cr",
+                 "--trc", "--jobs", "1"]) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["output"] for r in rows] == [str(out / "a.trc"), str(out / "b.trc")]
+    t = mocapinterp.read_trc(out / "a.trc")
+    assert t.n_markers == 26 and not t.missing[343:355, 23].any()
+    # a TRC named as input is read as one; a second input of the same name is refused
+    assert main(["batch", "resample", str(out / "a.trc"), "--out-dir", str(tmp_path / "r"),
+                 "--rate", "100", "--trc"]) == 0
+    assert mocapinterp.read_trc(tmp_path / "r" / "a.trc").n_frames == 899
+    (src / "a.trc").write_bytes((out / "a.trc").read_bytes())
+    capsys.readouterr()
+    assert main(["batch", "fill", str(src / "a.c3d"), str(src / "a.trc"), "--out-dir",
+                 str(tmp_path / "x"), "--trc"]) == 2
+    assert "would both write" in capsys.readouterr().err
+    assert main(["batch", "fill", str(src), "--out-dir", str(tmp_path / "y"), "--trc",
+                 "--storage", "int"]) == 2
+    assert "not with storage" in capsys.readouterr().err

@@ -229,3 +229,14 @@ def test_we_read_what_opensim_writes(tmp_path):
     assert t.points[:, 0, 0].tolist() == [1.5, 2.5, 3.5]
     assert t.missing[:, 1].tolist() == [False, True, False]
     assert t.points[2, 1].tolist() == [4.0, 5.0, 6.0]
+
+
+def test_evaluate_takes_a_trc_file(tmp_path, sample_path):
+    from mocapinterp.evaluate import evaluate, load_trial
+
+    trc = write_trc(mocapinterp.read(sample_path), tmp_path / "s.trc")
+    a, b = load_trial(trc), load_trial(sample_path)
+    assert a.labels == b.labels and a.rate == b.rate
+    assert np.allclose(a.points, b.points, atol=5e-7, equal_nan=True)
+    r = evaluate([trc], lengths=[0.1], methods=["linear", "cr"], per_length=4, seed=0, jobs=1)
+    assert len(r["records"]) == 8 and all(np.isfinite(x["rmse"]) for x in r["records"])

@@ -7,6 +7,9 @@ its per-gap report) into ``DIR``, and a ``summary.csv`` with one row per input.
 A bad input gets its ``error: FILE: ...`` line and a row with the error; the
 others go on. The exit status is 2 when any input failed.
 
+``--trc`` writes the outputs as TRC files (OpenSim's marker format) instead of C3D;
+TRC inputs named on the command line are read as such (folders give their ``*.c3d``).
+
 ``--resume`` takes up a batch that was stopped (or had failures): an input whose
 output is already in ``DIR`` is not done again (outputs appear whole or not at all,
 so one there is complete), its row is carried over from the previous
@@ -24,7 +27,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from ._blas import init_worker, one_blas_thread, workers
-from ._validate import check_choice, check_int
+from ._validate import check_bool, check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
 
@@ -81,10 +84,11 @@ def _one(task: tuple) -> dict:
     op, src, dst, options, force, force_report, storage = task
     from .c3d import read, write
     from .fill import fill, report_text
+    from .trc import read_trc, write_trc
 
     row = {"input": src, "output": "", "status": "ok", "message": ""}
     try:
-        t = read(src)
+        t = read_trc(src) if src.lower().endswith(".trc") else read(src)
         row.update(frames=t.n_frames, markers=t.n_markers)
         if t.warnings:
             row["message"] = "; ".join(t.warnings)
@@ -108,7 +112,10 @@ def _one(task: tuple) -> dict:
 
             out = resample(t, **options)
             row.update(frames=out.n_frames)
-        write(out, dst, overwrite=force, storage=storage)
+        if dst.endswith(".trc"):
+            write_trc(out, dst, overwrite=force)
+        else:
+            write(out, dst, overwrite=force, storage=storage)
         row["output"] = dst
     except (C3DError, ValueError, KeyError, OSError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
@@ -122,7 +129,8 @@ def _one(task: tuple) -> dict:
 
 
 def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs: int = 0,
-              force: bool = False, storage: str | None = None, resume: bool = False,
+              force: bool = False, storage: str | None = None, trc: bool = False,
+              resume: bool = False,
               previous: dict[str, dict] | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[dict]:
     """Run ``op`` ("fill", "resample" or "info") on every input; one summary row each.
@@ -141,6 +149,8 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         Replace existing outputs.
     storage : {"int", "float"}, optional
         How the outputs store coordinates (default: as each input).
+    trc : bool
+        Write the outputs as TRC files (``NAME.trc``; not with ``storage``).
     resume : bool
         Skip an input whose output already exists (status ``"kept"``); its row is
         ``previous[input]`` when given (the earlier summary's row for it), with
@@ -169,13 +179,23 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     jobs = check_int("jobs", jobs, minimum=0)
     if storage is not None:
         check_choice("storage", storage, _STORAGES)
+    check_bool("trc", trc)
+    if trc and (storage is not None or op == "info"):
+        raise ValueError("trc: not with storage (a TRC file is text), and not for info")
     if resume and (force or op == "info"):
         raise ValueError("resume: not with force, and not for info (it writes no outputs)")
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: list[dict | None] = []
     tasks, todo = [], []
-    for src in inputs:
-        dst = str(out_dir / _output_name(src, inputs)) if op != "info" else ""
+    dsts = [str(out_dir / _output_name(src, inputs)) if op != "info" else "" for src in inputs]
+    if trc:
+        dsts = [str(Path(d).with_suffix(".trc")) for d in dsts]
+    seen: dict[str, Path] = {}
+    for src, dst in zip(inputs, dsts, strict=True):
+        if dst and dst.lower() in seen:
+            raise ValueError(f"{seen[dst.lower()]} and {src} would both write {dst}")
+        seen[dst.lower()] = src
+    for src, dst in zip(inputs, dsts, strict=True):
         if dst and os.path.exists(dst) and os.path.samefile(src, dst):
             raise C3DError(dst, "is an input file; refusing to overwrite it")
         if resume and os.path.exists(dst):
@@ -291,7 +311,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     show = _Progress("batch", unit="trials") if sys.stderr.isatty() else None
     try:
         rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force,
-                         storage=args.storage, resume=args.resume, previous=previous,
+                         storage=args.storage, trc=args.trc, resume=args.resume,
+                         previous=previous,
                          progress=show)
     finally:
         if show is not None:
@@ -345,6 +366,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--rate", type=float, metavar="HZ", help="resample: new rate")
     p.add_argument("--storage", choices=_STORAGES, default=None,
                    help="fill, resample: how outputs store coordinates (default: as each input)")
+    p.add_argument("--trc", action="store_true",
+                   help="fill, resample: write the outputs as TRC files (OpenSim's format)")
     p.add_argument("--force", action="store_true", help="replace existing outputs")
     p.add_argument("--resume", action="store_true",
                    help="fill, resample: finish a stopped batch: inputs whose output exists "

@@ -91,7 +91,8 @@ class EvalTrial:
 
 
 def load_trial(path: str | os.PathLike) -> EvalTrial:
-    """Read a C3D trial for evaluation: its measured markers only.
+    """Read a C3D trial (or a TRC file, by its name) for evaluation: its measured
+    markers only.
 
     Computed points are left out, as targets and as donors: those the file lists as
     model outputs (:attr:`Trial.computed <mocapinterp.Trial.computed>`: angles, forces,
@@ -119,11 +120,11 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     >>> t.points.shape, t.rate, t.extra["computed"]
     ((450, 26, 3), 50.0, [])
     """
-    from . import read
+    from . import read, read_trc
     from .multi._donors import affine_points, computed_points
 
     path = Path(path)
-    trial = read(path)
+    trial = read_trc(path) if path.suffix.lower() == ".trc" else read(path)
     points = np.asarray(trial.points, dtype=float)
     valid = ~np.isnan(points).any(axis=2)
     measured = measured_samples(trial)
