@@ -108,6 +108,8 @@ def test_trc_files_as_others_write_them(tmp_path, name, text, expected):
      "1\t0\t1\t2\n", "its frames are not 8 numbers each"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n\t\tX1\n\n"
      "1\t0\t1\tx\t3\n", "its frames are not 5 numbers each"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n\t\tX1\n\n"
+     "1\t0\t1\t2\t3\n2\t0.01\t1\t1e999\t3\n", "frame line 2 has a coordinate out of range"),
 ])
 def test_a_bad_trc_file_gets_one_clear_line(tmp_path, capsys, text, message):
     p = tmp_path / "bad.trc"

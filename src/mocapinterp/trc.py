@@ -256,6 +256,10 @@ def read_trc(path: str | os.PathLike) -> Trial:
             raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
                 from None
     n = pts.shape[0]
+    if np.isinf(pts[:, 2:]).any():
+        row = int(np.flatnonzero(np.isinf(pts[:, 2:]).any(axis=1))[0])
+        raise C3DError(path, f"frame line {row + 1} has a coordinate out of range "
+                             f"({pts[row, 2:][np.isinf(pts[row, 2:])][0]})")
     xyz = pts[:, 2:].reshape(n, m, 3)
     missing = np.isnan(xyz).any(axis=2)
     xyz[missing] = np.nan
