@@ -76,6 +76,11 @@ COMMANDS = {
     "batch-resample": ["batch", "resample", "{in}", "--out-dir", "{out}/c", "--jobs", "1",
                        "--frames", "100"],
     "batch-info": ["batch", "info", "{in}", "--out-dir", "{out}/d", "--jobs", "1"],
+    "fill-trc": ["fill", "{in}", "-o", "{out}/f.trc", "--method", "cr"],
+    "convert": ["convert", "{in}", "-o", "{out}/c.c3d", "--processor", "mips"],
+    "convert-trc": ["convert", "{in}", "-o", "{out}/c.trc"],
+    "batch-trc": ["batch", "fill", "{in}", "--out-dir", "{out}/e", "--jobs", "1", "--trc",
+                  "--method", "cr"],
     "fill-refused": ["fill", "{in}", "-o", "{in}"],
     "fill-forced-elsewhere": ["fill", "{in}", "-o", "{out}/forced.c3d", "--force"],
 }

@@ -242,3 +242,41 @@ def test_evaluate_takes_a_trc_file(tmp_path, sample_path):
     assert np.allclose(a.points, b.points, atol=5e-7, equal_nan=True)
     r = evaluate([trc], lengths=[0.1], methods=["linear", "cr"], per_length=4, seed=0, jobs=1)
     assert len(r["records"]) == 8 and all(np.isfinite(x["rmse"]) for x in r["records"])
+
+
+@pytest.mark.parametrize(("processor", "storage"), [("dec", None), ("mips", "float"),
+                                                    ("intel", "float")])
+def test_convert_changes_the_encoding_and_nothing_else(tmp_path, sample_path, capsys,
+                                                       processor, storage):
+    out = tmp_path / "c.c3d"
+    argv = ["convert", str(sample_path), "-o", str(out), "--processor", processor]
+    assert main(argv + (["--storage", storage] if storage else [])) == 0
+    assert f"(C3D, {processor} {storage or 'int'})" in capsys.readouterr().out
+    a, b = mocapinterp.read(sample_path), mocapinterp.read(out)
+    assert b.format.processor == processor and b.format.storage == (storage or "int")
+    assert np.array_equal(a.missing, b.missing) and a.labels == b.labels
+    ok = ~a.missing
+    assert np.abs(a.points[ok] - b.points[ok]).max() <= 0.5 * a.format.scale
+    assert np.array_equal(a.analog, b.analog) and a.analog_labels == b.analog_labels
+
+
+def test_convert_to_and_from_trc(tmp_path, sample_path, capsys):
+    trc = tmp_path / "c.trc"
+    assert main(["convert", str(sample_path), "-o", str(trc), "--markers", "PV2", "RFT1"]) == 0
+    t = read_trc(trc)
+    assert t.labels == ["PV2", "RFT1"]
+    back = tmp_path / "back.c3d"
+    assert main(["convert", str(trc), "-o", str(back)]) == 0
+    c = mocapinterp.read(back)
+    assert c.labels == ["PV2", "RFT1"] and c.format.processor == "intel"
+    assert np.allclose(c.points, t.points, equal_nan=True)
+    capsys.readouterr()
+    for argv, message in [
+            (["-o", str(tmp_path / "x.trc"), "--processor", "dec"], "--processor is for C3D"),
+            (["-o", str(tmp_path / "x.c3d"), "--markers", "PV2"], "--markers is for TRC"),
+            (["-o", str(tmp_path / "x.trc"), "--storage", "int"], "--storage is for C3D"),
+            (["-o", str(tmp_path / "x.trc"), "--markers", "NOPE"], "no marker 'NOPE'")]:
+        assert main(["convert", str(sample_path), *argv]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "x.trc").exists() and not (tmp_path / "x.c3d").exists()

@@ -390,6 +390,28 @@ def cmd_resample(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_convert(args: argparse.Namespace) -> int:
+    _check_output(args)
+    trc_out = _is_trc(args.output)
+    if trc_out and args.processor is not None:
+        raise C3DError(args.output, "--processor is for C3D outputs; a TRC file is text")
+    if args.markers is not None and not trc_out:
+        raise C3DError(args.output, "--markers is for TRC outputs (a C3D output keeps every "
+                                    "point, with its parameters)")
+    t = _load(args.file)
+    if trc_out:
+        write_trc(t, args.output, markers=args.markers, overwrite=args.force)
+        what = f"TRC, {len(args.markers) if args.markers else int((~t.computed).sum())} markers"
+    else:
+        write(t, args.output, overwrite=args.force, storage=args.storage,
+              processor=args.processor)
+        fmt = read_info(args.output)
+        what = f"C3D, {fmt['processor']} {fmt['storage']}"
+    print(f"{args.output}: {t.n_frames} frames of {t.n_markers} points from {args.file} "
+          f"({what})")
+    return 0
+
+
 # --------------------------------------------------------------------- parser
 def _storage_option(s: argparse.ArgumentParser) -> None:
     s.add_argument("--storage", choices=_STORAGES, default=None,
@@ -491,6 +513,20 @@ def build_parser() -> argparse.ArgumentParser:
     _storage_option(s)
     s.add_argument("--force", action="store_true", help="replace an existing output")
     s.set_defaults(func=cmd_resample)
+
+    s = sub.add_parser("convert", help="C3D to TRC, TRC to C3D, or C3D to another encoding")
+    s.add_argument("file", help="a C3D file (or a TRC file)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
+    s.add_argument("--processor", choices=("intel", "dec", "mips"), default=None,
+                   help="C3D output: the processor type (default: as the input; intel for a "
+                        "TRC input)")
+    s.add_argument("--markers", nargs="+", metavar="LABEL",
+                   help="TRC output: these markers, in this order (default: every point "
+                        "that is not a model output)")
+    _storage_option(s)
+    s.add_argument("--force", action="store_true", help="replace an existing output")
+    s.set_defaults(func=cmd_convert)
 
     for mod in ("paper", "evaluate", "batch"):
         try:
