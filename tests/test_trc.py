@@ -157,12 +157,12 @@ def test_random_trials_round_trip(tmp_path_factory, frames, markers, seed, decim
     rng = np.random.default_rng(seed)
     p = rng.uniform(-1e4, 1e4, (frames, markers, 3))
     p[rng.random((frames, markers)) < 0.3] = np.nan
-    rate = float(rng.choice([50.0, 100.0, 119.88, 1000.0]))
+    rate = float(rng.choice([50.0, 100.0, 119.88, 1000.0, 1000 / 3]))
     t = _trial(p, [f"m {i}" for i in range(markers)], rate=rate,
                first_frame=int(rng.integers(0, 500)))
     back = read_trc(write_trc(t, tmp_path_factory.mktemp("r") / "t.trc", decimals=decimals))
     assert back.labels == t.labels and back.first_frame == t.first_frame
-    assert back.rate == float(f"{rate:g}")
+    assert back.rate == rate and not back.warnings
     assert np.array_equal(back.missing, t.missing)
     ok = ~t.missing
     assert np.all(np.abs(back.points[ok] - p[ok]) <= 0.5 * 10.0 ** -decimals + 1e-9)
@@ -280,3 +280,14 @@ def test_convert_to_and_from_trc(tmp_path, sample_path, capsys):
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1
     assert not (tmp_path / "x.trc").exists() and not (tmp_path / "x.c3d").exists()
+
+
+def test_a_frame_count_that_disagrees_is_read_as_the_file_holds_it(tmp_path, capsys):
+    p = tmp_path / "n.trc"
+    p.write_text("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\n100\t5\t1\n"
+                 "Frame#\tTime\tA\n\t\tX1\n\n1\t0\t1\t2\t3\n2\t0.01\t1\t2\t3\n")
+    t = read_trc(p)
+    assert t.n_frames == 2
+    assert t.warnings == ["the header says NumFrames 5; read the 2 frames the file holds"]
+    assert main(["info", str(p)]) == 0
+    assert capsys.readouterr().err == f"warning: {p}: {t.warnings[0]}\n"

@@ -77,8 +77,8 @@ def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
     """
     n, m = trial.n_frames, len(columns)
     labels = [_clean_label(trial.labels[c], i) for i, c in enumerate(columns)]
-    values = [f"{trial.rate:g}", f"{trial.rate:g}", str(n), str(m),
-              " ".join(str(trial.units).split()) or "mm", f"{trial.rate:g}",
+    rate = np.format_float_positional(float(trial.rate), trim="-")  # exact, shortest
+    values = [rate, rate, str(n), str(m), " ".join(str(trial.units).split()) or "mm", rate,
               str(trial.first_frame), str(n)]
     # the marker lines and every frame end with a tab, as OpenSim writes them: its
     # reader does not count a last empty cell, so a frame ending in a missing marker
@@ -265,8 +265,12 @@ def read_trc(path: str | os.PathLike) -> Trial:
     xyz[missing] = np.nan
     first = int(pts[0, 0]) if n and np.isfinite(pts[0, 0]) else 1
     units = header.get("Units", "mm").strip() or "mm"
+    warnings = []
+    said = header.get("NumFrames", "").strip()
+    if said and said != str(n):
+        warnings.append(f"the header says NumFrames {said}; read the {n} frames the file holds")
     return Trial(xyz, np.where(missing, -1.0, 1.0), labels, rate=rate, first_frame=first,
-                 units=units, source=str(path))
+                 units=units, source=str(path), warnings=warnings)
 
 
 def read_trc_info(path: str | os.PathLike) -> dict:
