@@ -102,8 +102,8 @@ def test_trc_files_as_others_write_them(tmp_path, name, text, expected):
      "DataRate is 0: not a positive rate"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1.5\nFrame#\tTime\tA\n\t\tX1\n",
      "NumMarkers is 1.5: not a count"),
-    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t3\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n",
-     "the header says 3 markers but its names line has 2"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\t3\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
+     "1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n", "its first frame has 11 numbers, but 2 markers make 8"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t2\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
      "1\t0\t1\t2\n", "its frames are not 8 numbers each"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n\t\tX1\n\n"
@@ -291,3 +291,18 @@ def test_a_frame_count_that_disagrees_is_read_as_the_file_holds_it(tmp_path, cap
     assert t.warnings == ["the header says NumFrames 5; read the 2 frames the file holds"]
     assert main(["info", str(p)]) == 0
     assert capsys.readouterr().err == f"warning: {p}: {t.warnings[0]}\n"
+
+
+@pytest.mark.parametrize(("names", "labels", "warning"), [
+    ("Frame#\tTime\tA\t\t\tB\t\t\t", ["A", "B"],
+     "the header says NumMarkers 3 but names 2 markers; read 2"),
+    ("Frame#\tTime", ["M1", "M2"], None),
+])
+def test_marker_names_and_count_that_disagree(tmp_path, names, labels, warning):
+    count = 3 if warning else 2
+    p = tmp_path / "m.trc"
+    p.write_text(f"PathFileType\t4\nDataRate\tNumMarkers\n100\t{count}\n{names}\n\t\tX1\n\n"
+                 "1\t0\t1\t2\t3\t4\t5\t6\n")
+    t = read_trc(p)
+    assert t.labels == labels and t.points[0, 1].tolist() == [4.0, 5.0, 6.0]
+    assert t.warnings == [warning or "no marker names; named them M1 to M2"]

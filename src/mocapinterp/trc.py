@@ -231,17 +231,25 @@ def read_trc(path: str | os.PathLike) -> Trial:
     n_markers = _number(header["NumMarkers"], "NumMarkers", path)
     if n_markers != int(n_markers) or n_markers < 0:
         raise C3DError(path, f"NumMarkers is {header['NumMarkers']}: not a count")
-    m = int(n_markers)
     names = [s.strip() for s in lines[3].split(sep)[2:]]
     labels = [s for s in names if s]
-    if len(labels) != m:
-        raise C3DError(path, f"the header says {m} markers but its names line has "
-                             f"{len(labels)}")
+    warnings = []
+    if not labels and n_markers:  # no names: the header's count, named M1, M2, ...
+        labels = [f"M{i + 1}" for i in range(int(n_markers))]
+        warnings.append(f"no marker names; named them M1 to M{len(labels)}")
+    elif len(labels) != n_markers:  # the names (and then the frames' width) decide
+        warnings.append(f"the header says NumMarkers {header['NumMarkers'].strip()} but "
+                        f"names {len(labels)} markers; read {len(labels)}")
+    m = len(labels)
     body = lines[5] if len(lines) > 5 else ""
     width = 2 + 3 * m
     if not body.strip():
         pts = np.zeros((0, width))
     else:
+        cells = body.lstrip().split("\n", 1)[0].rstrip().split(sep)
+        if len(cells) > width and any(c.strip() for c in cells[width:]):
+            raise C3DError(path, f"its first frame has {len(cells)} numbers, but {m} markers "
+                                 f"make {width}")
         if sep == "\t":
             # empty cells (missing samples) become "nan", which loadtxt reads in C (two
             # passes: the first leaves every other cell of a run of empty ones)
@@ -265,7 +273,6 @@ def read_trc(path: str | os.PathLike) -> Trial:
     xyz[missing] = np.nan
     first = int(pts[0, 0]) if n and np.isfinite(pts[0, 0]) else 1
     units = header.get("Units", "mm").strip() or "mm"
-    warnings = []
     said = header.get("NumFrames", "").strip()
     if said and said != str(n):
         warnings.append(f"the header says NumFrames {said}; read the {n} frames the file holds")
