@@ -19,6 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import mocapinterp
+from conftest import corpus_file
 from mocapinterp import C3DError, Parameter, ParameterTree, Trial, read_trc, write_trc
 from mocapinterp.cli import main
 
@@ -211,16 +212,21 @@ def _opensim(*args: str) -> str:
     return r.stdout
 
 
-def test_opensim_reads_what_we_write(tmp_path, sample_path):
-    t = mocapinterp.read(sample_path)
+@pytest.mark.parametrize("name", [None, "BKINtechnologies.c3d", "Qualisys.c3d",
+                                  "pyCGM2_lower_limb_CGM24_Walking01.c3d", "Eb015sr.c3d"])
+def test_opensim_reads_what_we_write(tmp_path, sample_path, name):
+    t = mocapinterp.read(sample_path if name is None else corpus_file(name))
+    cols = [i for i in range(t.n_markers) if not t.computed[i]]  # pyCGM2 has model outputs
     path = write_trc(t, tmp_path / "s.trc")
     meta = json.loads(_opensim("read", str(path), str(tmp_path / "pts.npy")))
     pts = np.load(tmp_path / "pts.npy")
-    assert meta["labels"] == t.labels and meta["DataRate"] == "50" and meta["Units"] == "mm"
-    assert np.allclose(meta["times"], t.times)
-    assert np.array_equal(np.isnan(pts).any(axis=2), t.missing)
-    ok = ~t.missing
-    assert np.abs(pts[ok] - t.points[ok]).max() <= 5e-7
+    assert meta["labels"] == [t.labels[i] for i in cols] and meta["Units"] == t.units
+    assert float(meta["DataRate"]) == t.rate and np.allclose(meta["times"], t.times)
+    ref, missing = t.points[:, cols], t.missing[:, cols]
+    assert np.array_equal(np.isnan(pts).any(axis=2), missing)
+    # to the nearest nanometre: half of the last of 6 decimals in mm, of 9 in m
+    step = 1e-6 * (1e-3 if t.units == "m" else 1.0)
+    assert np.abs(pts[~missing] - ref[~missing]).max() <= 0.5 * step * (1 + 1e-6)
 
 
 def test_we_read_what_opensim_writes(tmp_path):

@@ -18,9 +18,9 @@ What a TRC file cannot hold, and how this module deals with it:
 - Read back, every sample present counts as measured (residual 1, unknown), and
   missing ones get residual -1, as in a C3D trial.
 
-Numbers are written with ``decimals`` digits after the point (default 6: a
-nanometre for a trial in mm); the text is formatted a block of frames at a time by
-one string operation, not a loop per frame.
+Numbers are written with ``decimals`` digits after the point (default: to the nearest
+nanometre, 6 decimals for a trial in mm, 9 in m); the text is formatted a block of
+frames at a time by one string operation, not a loop per frame.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ import numpy as np
 
 from ._validate import check_bool, check_int, check_labels
 from .c3d import C3DError, atomic_write_bytes
-from .trial import Trial
+from .trial import Trial, mm_per_unit
 
 __all__ = ["read_trc", "read_trc_info", "write_trc"]
 
@@ -102,7 +102,7 @@ def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
 
 
 def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] | None = None,
-              overwrite: bool = False, decimals: int = 6) -> Path:
+              overwrite: bool = False, decimals: int | None = None) -> Path:
     """Write ``trial``'s markers to a TRC file (OpenSim's marker format), atomically.
 
     Parameters
@@ -115,8 +115,10 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
         The markers to write, in this order. Default: every point that is not a model
         output (:attr:`~mocapinterp.trial.Trial.computed`).
     overwrite : bool
-    decimals : int
-        Digits after the decimal point of the coordinates (0-17; default 6).
+    decimals : int, optional
+        Digits after the decimal point of the coordinates (0-17). Default: a nanometre's
+        worth, 6 for a trial in mm, 9 in m (float32 C3D coordinates hold about 7
+        significant digits).
 
     Returns
     -------
@@ -144,6 +146,8 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if not isinstance(trial, Trial):
         raise TypeError(f"trial must be a Trial, got {type(trial).__name__}")
     check_bool("overwrite", overwrite)
+    if decimals is None:
+        decimals = max(0, round(6 + np.log10(mm_per_unit(trial.units))))
     decimals = check_int("decimals", decimals, minimum=0)
     if decimals > 17:
         raise ValueError(f"decimals must be 17 or fewer, got {decimals}")
