@@ -312,3 +312,18 @@ def test_marker_names_and_count_that_disagree(tmp_path, names, labels, warning):
     t = read_trc(p)
     assert t.labels == labels and t.points[0, 1].tolist() == [4.0, 5.0, 6.0]
     assert t.warnings == [warning or "no marker names; named them M1 to M2"]
+
+
+def test_the_packages_read_and_write_choose_the_format_by_name(tmp_path, sample_path):
+    t = mocapinterp.read(sample_path)
+    mocapinterp.write(t, tmp_path / "t.TRC")  # not C3D bytes under a TRC name
+    assert (tmp_path / "t.TRC").read_bytes().startswith(b"PathFileType\t4")
+    back = mocapinterp.read(tmp_path / "t.TRC")
+    assert back.labels == t.labels and mocapinterp.read_info(tmp_path / "t.TRC")["gaps"] == 12
+    with pytest.raises(ValueError, match="processor and storage are for C3D files"):
+        mocapinterp.write(t, tmp_path / "u.trc", storage="int")
+    with pytest.raises(C3DError, match="exists"):
+        mocapinterp.write(t, tmp_path / "t.TRC")
+    # the format modules keep to their format
+    with pytest.raises(C3DError, match="not a C3D file"):
+        mocapinterp.c3d.read(tmp_path / "t.TRC")

@@ -7,7 +7,8 @@ README for the architecture.
 from importlib import resources as _resources
 from pathlib import Path as _Path
 
-from .c3d import C3DError, Parameter, ParameterTree, read, read_info, write
+from ._files import read, read_info, write
+from .c3d import C3DError, Parameter, ParameterTree
 from .fill import (
     FillerResult,
     FillRecord,

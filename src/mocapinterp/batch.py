@@ -82,13 +82,12 @@ def _output_name(src: Path, inputs: list[Path]) -> str:
 def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
     op, src, dst, options, force, force_report, storage = task
-    from .c3d import read, write
+    from ._files import read, write  # C3D, or TRC for a name ending in .trc
     from .fill import fill, report_text
-    from .trc import read_trc, write_trc
 
     row = {"input": src, "output": "", "status": "ok", "message": ""}
     try:
-        t = read_trc(src) if src.lower().endswith(".trc") else read(src)
+        t = read(src)
         row.update(frames=t.n_frames, markers=t.n_markers)
         if t.warnings:
             row["message"] = "; ".join(t.warnings)
@@ -112,10 +111,7 @@ def _one(task: tuple) -> dict:
 
             out = resample(t, **options)
             row.update(frames=out.n_frames)
-        if dst.endswith(".trc"):
-            write_trc(out, dst, overwrite=force)
-        else:
-            write(out, dst, overwrite=force, storage=storage)
+        write(out, dst, overwrite=force, storage=storage)
         row["output"] = dst
     except (C3DError, ValueError, KeyError, OSError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)

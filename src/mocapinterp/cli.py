@@ -23,12 +23,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import __version__
+from ._files import read, read_info, write
 from ._json import json_ready
-from .c3d import C3DError, atomic_write_bytes, read, read_info, write
+from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
 from .fill import COMPUTED_REASON, available_methods, default_method, fill, report_text
 from .gaps import find_gaps
-from .trc import read_trc, read_trc_info, write_trc
+from .trc import write_trc
 
 __all__ = ["main", "build_parser"]
 
@@ -51,17 +52,14 @@ def _is_trc(path: str | os.PathLike) -> bool:
 
 
 def _load(path: str):
-    t = read_trc(path) if _is_trc(path) else read(path)
+    t = read(path)  # C3D, or TRC for a name ending in .trc
     _warn(t, path)
     return t
 
 
 def _save(trial, args: argparse.Namespace) -> None:
     """Write the output: TRC for a name ending in .trc, else C3D (``--storage``)."""
-    if _is_trc(args.output):
-        write_trc(trial, args.output, overwrite=args.force)
-    else:
-        write(trial, args.output, overwrite=args.force, storage=args.storage)
+    write(trial, args.output, overwrite=args.force, storage=args.storage)
 
 
 def _emit(text: str, out: str | None, force: bool) -> None:
@@ -258,7 +256,7 @@ def check_side_output(path: str | os.PathLike | None, inputs: Sequence[str | os.
 
 # ------------------------------------------------------------------- commands
 def cmd_info(args: argparse.Namespace) -> int:
-    info = read_trc_info(args.file) if _is_trc(args.file) else read_info(args.file)
+    info = read_info(args.file)
     for w in info["warnings"]:
         sys.stderr.write(f"warning: {args.file}: {w}\n")
     if args.json:

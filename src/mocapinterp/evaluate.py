@@ -120,11 +120,11 @@ def load_trial(path: str | os.PathLike) -> EvalTrial:
     >>> t.points.shape, t.rate, t.extra["computed"]
     ((450, 26, 3), 50.0, [])
     """
-    from . import read, read_trc
+    from ._files import read  # C3D, or TRC for a name ending in .trc
     from .multi._donors import affine_points, computed_points
 
     path = Path(path)
-    trial = read_trc(path) if path.suffix.lower() == ".trc" else read(path)
+    trial = read(path)
     points = np.asarray(trial.points, dtype=float)
     valid = ~np.isnan(points).any(axis=2)
     measured = measured_samples(trial)

@@ -102,7 +102,8 @@ def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
 
 
 def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] | None = None,
-              overwrite: bool = False, decimals: int | None = None) -> Path:
+              overwrite: bool = False, decimals: int | None = None,
+              durable: bool = True) -> Path:
     """Write ``trial``'s markers to a TRC file (OpenSim's marker format), atomically.
 
     Parameters
@@ -119,6 +120,9 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
         Digits after the decimal point of the coordinates (0-17). Default: a nanometre's
         worth, 6 for a trial in mm, 9 in m (float32 C3D coordinates hold about 7
         significant digits).
+    durable : bool
+        Flush the file to the disk before it appears under its name (default), as
+        :func:`mocapinterp.c3d.write`.
 
     Returns
     -------
@@ -161,7 +165,7 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
             pass
     try:
         atomic_write_bytes(_trc_blocks(trial, columns, target.name, decimals), target,
-                           overwrite=overwrite)
+                           overwrite=overwrite, durable=check_bool("durable", durable))
     except FileExistsError:
         raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
     return target
