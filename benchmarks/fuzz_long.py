@@ -67,7 +67,7 @@ def roundtrip(trial) -> str | None:
         return f"writer: {type(exc).__name__}: {exc}"
     data = b"".join(bytes(c) if not isinstance(c, bytes) else c for c in chunks)
     try:
-        back = mocapinterp.read("roundtrip.c3d", _buf=data)
+        back = mocapinterp.c3d.read("roundtrip.c3d", _buf=data)
     except Exception as exc:  # noqa: BLE001
         return f"re-read: {type(exc).__name__}: {exc}"
     if back.points.shape != trial.points.shape:
@@ -186,7 +186,7 @@ def main(argv=None) -> int:
         elif o.peak_bytes > F.MEM_LIMIT_BYTES + len(mutant):
             problem = "over the memory limit"
         elif o.result == "trial" and args.roundtrip:
-            problem = roundtrip(mocapinterp.read(name, _buf=mutant))
+            problem = roundtrip(mocapinterp.c3d.read(name, _buf=mutant))
         if problem is None and args.cli and n % args.cli == 0:
             import tempfile
 

@@ -376,7 +376,7 @@ def run_one(data: bytes, name: str = "mutant.c3d") -> Outcome:
     t0 = time.perf_counter()
     detail = ""
     try:
-        trial = mocapinterp.read(name, _buf=data)
+        trial = mocapinterp.c3d.read(name, _buf=data)
     except C3DError as exc:
         result, detail = "C3DError", exc.reason
         trial = None
@@ -566,7 +566,7 @@ def test_each_inconsistency_is_named(case):
     if expected == "C3DError":
         assert text in o.detail, o.detail
     else:
-        t = mocapinterp.read("x", _buf=data)
+        t = mocapinterp.c3d.read("x", _buf=data)
         if text is None:  # read as if the record were not there
             assert t.points.shape[0] == 450
         else:
@@ -587,7 +587,7 @@ def _long_empty(n_frames: float) -> bytes:
     with tempfile.TemporaryDirectory() as d:
         mocapinterp.write(t, Path(d) / "z.c3d")
         data = (Path(d) / "z.c3d").read_bytes()
-    tree = mocapinterp.read("z", _buf=data).parameters.copy()
+    tree = mocapinterp.c3d.read("z", _buf=data).parameters.copy()
     tree.set("POINT", Parameter.from_numbers("LONG_FRAMES", np.float32(n_frames), 4))
     params = serialize_parameters(tree, "intel", 84)
     head = bytearray(data[:512])
@@ -604,7 +604,7 @@ def test_a_long_count_with_nothing_per_frame_is_not_believed(n, outcome):
     if outcome == "C3DError":
         assert "POINT:LONG_FRAMES declares" in o.detail and "holds no data" in o.detail
     else:  # not a usable count: the header's 10 frames stand
-        assert mocapinterp.read("x", _buf=_long_empty(n)).n_frames == 10
+        assert mocapinterp.c3d.read("x", _buf=_long_empty(n)).n_frames == 10
 
 
 # ------------------------------------------ regressions: what the fuzzer found
@@ -622,12 +622,12 @@ def test_a_group_with_the_impossible_id_minus_128():
         b[point.pos + 1] = 0x80
 
     data = _patched(edit)
-    t = mocapinterp.read("x", _buf=data)
+    t = mocapinterp.c3d.read("x", _buf=data)
     assert "group POINT has the impossible id -128; gave it id 1" in t.warnings
     assert t.labels[23] == "PV2" and t.points.shape == (450, 26, 3)
     from mocapinterp.c3d._writer import encode
 
-    back = mocapinterp.read("y", _buf=b"".join(bytes(c) for c in encode(t)))
+    back = mocapinterp.c3d.read("y", _buf=b"".join(bytes(c) for c in encode(t)))
     assert back.labels == t.labels and np.array_equal(back.missing, t.missing)
 
 
@@ -681,7 +681,7 @@ def test_a_huge_parameter_section_of_tiny_records_is_bounded():
     130 MB; records are now followed to at most 255 blocks, the most a section can hold."""
     data = _tiny_records_file(300_000)
     t0 = time.perf_counter()
-    t = mocapinterp.read("x", _buf=data)
+    t = mocapinterp.c3d.read("x", _buf=data)
     assert time.perf_counter() - t0 < TIME_LIMIT_S  # measured without tracemalloc
     assert t.points.shape == (10, 0, 3)
     assert len(t.parameters["POINT"].params) == 8704  # what fits in 255 blocks
