@@ -876,7 +876,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
         "evaluate", help="measure gap-filling accuracy on artificial gaps in real trials",
         description="Hide artificial gaps at reproducible random positions in truly valid "
                     "data, fill them with each method and report the 3-D RMSE.")
-    p.add_argument("files", nargs="+", metavar="FILE", help="C3D trials")
+    p.add_argument("files", nargs="+", metavar="FILE", help="C3D (or TRC) trials")
     p.add_argument("--lengths", nargs="+", type=float, default=list(DEFAULT_LENGTHS),
                    metavar="S", help="gap lengths in seconds (default: %(default)s)")
     p.add_argument("--frames", nargs="+", type=int, default=None, metavar="N",
