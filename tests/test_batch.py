@@ -174,7 +174,7 @@ def test_batch_resume_finishes_a_stopped_batch(tmp_path, sample_path, capsys,
     for name in ("b.c3d", "c.c3d", "c.report.json"):
         (out / name).unlink()
     if not summary_written:  # killed before the summary: a's counts come from its report
-        (out / "summary.csv").unlink()
+        (out / "summary.csv").write_bytes(b"\xff\xfe garbage, not a summary")
     a_before = (out / "a.c3d").stat().st_mtime_ns
     capsys.readouterr()
     assert main(argv + ["--resume"]) == 0

@@ -244,7 +244,8 @@ def _row_from_report(dst: str, op: str) -> dict:
 
 
 def read_summary(path: str | os.PathLike) -> dict[str, dict]:
-    """An earlier ``summary.csv``'s rows by their ``input`` ({} when there is none).
+    """An earlier ``summary.csv``'s rows by their ``input`` ({} when there is none, or it
+    cannot be read as one).
 
     Examples
     --------
@@ -255,10 +256,11 @@ def read_summary(path: str | os.PathLike) -> dict[str, dict]:
     ...     read_summary(p)["a.c3d"]["status"]
     'ok'
     """
-    if not os.path.exists(path):
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            return {r["input"]: r for r in csv.DictReader(f) if r.get("input")}
+    except (OSError, UnicodeDecodeError, csv.Error):  # none, or not ours: rows from reports
         return {}
-    with open(path, newline="") as f:
-        return {r["input"]: r for r in csv.DictReader(f) if r.get("input")}
 
 
 def _options(args: argparse.Namespace) -> dict:
