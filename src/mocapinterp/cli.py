@@ -1,10 +1,9 @@
 """mocapinterp: fill gaps in and resample motion-capture trajectories (C3D in, C3D out).
 
-Every subcommand reads its input with :func:`mocapinterp.read` (a ``.trc`` file with
-:func:`mocapinterp.read_trc`; ``fill`` and ``resample`` write one for an output named
-``.trc``) and answers bad
-input or bad usage with one line, ``error: FILE: what is wrong``, and exit
-status 2. Outputs are written atomically and never onto the input.
+Every subcommand reads its input with :func:`mocapinterp.read` (C3D, or TRC for a
+name ending in ``.trc``; ``fill``, ``resample`` and ``convert`` write TRC for an output
+so named) and answers bad input or bad usage with one line, ``error: FILE: what is
+wrong``, and exit status 2. Outputs are written atomically and never onto the input.
 """
 
 from __future__ import annotations
