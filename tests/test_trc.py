@@ -65,6 +65,10 @@ def test_model_outputs_are_left_out_unless_named(tmp_path):
     assert read_trc(named).labels == ["LKneeAngles", "LKNE"]
     with pytest.raises(KeyError, match="no marker 'NOPE'"):
         write_trc(t, tmp_path / "c.trc", markers=["NOPE"])
+    bad = _trial(np.array([[[1.0, np.inf, 0.0]]]), rate=100.0)
+    with pytest.raises(ValueError, match="infinite coordinates"):
+        write_trc(bad, tmp_path / "d.trc")
+    assert not (tmp_path / "d.trc").exists()
 
 
 @pytest.mark.parametrize(("name", "text", "expected"), [

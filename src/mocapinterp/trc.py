@@ -56,7 +56,7 @@ def _clean_label(label: str, i: int) -> str:
 
 
 def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
-                    decimals: int = 6) -> Iterator[bytes]:
+                decimals: int = 6) -> Iterator[bytes]:
     """The TRC file of ``trial``'s markers ``columns``, as pieces of bytes.
 
     Examples
@@ -156,6 +156,8 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if decimals > 17:
         raise ValueError(f"decimals must be 17 or fewer, got {decimals}")
     columns = _marker_columns(trial, markers)
+    if np.isinf(trial.points[:, columns]).any():
+        raise ValueError("the points hold infinite coordinates, which a TRC file cannot")
     target = Path(path)
     if trial.source and target.exists():
         try:
