@@ -331,3 +331,45 @@ def test_the_packages_read_and_write_choose_the_format_by_name(tmp_path, sample_
     # the format modules keep to their format
     with pytest.raises(C3DError, match="not a C3D file"):
         mocapinterp.c3d.read(tmp_path / "t.TRC")
+
+
+def test_mutated_trc_files_are_read_or_refused_never_crash(tmp_path, sample_path):
+    """300 seeded mutants of a small TRC file (bytes changed, cut, deleted, inserted,
+    lines repeated): each is read as a consistent trial or refused with C3DError."""
+    import random
+
+    t = mocapinterp.read(sample_path)
+    base = write_trc(t.replace(points=t.points[:40], residuals=t.residuals[:40],
+                               filled=t.filled[:40], camera_masks=t.camera_masks[:40]),
+                     tmp_path / "base.trc").read_bytes()
+    rng = random.Random(27)
+    inserts = [b"\t", b"\n", b"\t\t", b"1e999", b"nan", b"-", b"\n\n", "é".encode()]
+    outcomes = {"read": 0, "refused": 0}
+    for _ in range(300):
+        b = bytearray(base)
+        for _ in range(rng.randint(1, 6)):
+            op, at = rng.random(), rng.randrange(len(b) + 1)
+            if op < 0.3 and at < len(b):
+                b[at] = rng.choice(b"\t\n\r 0123456789.-+eEnaNxX\x00\xff")
+            elif op < 0.5:
+                b = b[:at]
+            elif op < 0.7:
+                del b[at:at + rng.randint(1, 200)]
+            elif op < 0.85:
+                b[at:at] = rng.choice(inserts)
+            else:
+                lines = bytes(b).split(b"\n")
+                lines.insert(rng.randrange(len(lines)), rng.choice(lines))
+                b = bytearray(b"\n".join(lines))
+        p = tmp_path / "m.trc"
+        p.write_bytes(bytes(b))
+        try:
+            r = read_trc(p)
+        except C3DError:
+            outcomes["refused"] += 1
+            continue
+        outcomes["read"] += 1
+        assert r.points.shape == (r.n_frames, len(r.labels), 3)
+        assert np.array_equal(r.missing, np.isnan(r.points).any(axis=2))
+        assert not np.isinf(r.points).any()
+    assert outcomes["read"] > 10 and outcomes["refused"] > 100
