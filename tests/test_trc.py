@@ -373,3 +373,21 @@ def test_mutated_trc_files_are_read_or_refused_never_crash(tmp_path, sample_path
         assert np.array_equal(r.missing, np.isnan(r.points).any(axis=2))
         assert not np.isinf(r.points).any()
     assert outcomes["read"] > 10 and outcomes["refused"] > 100
+
+
+@pytest.mark.parametrize("via_trc", [False, True])
+def test_float_data_to_integers_gets_a_step_that_keeps_it(tmp_path, via_trc):
+    # a trial in metres: a float file's scale (1) as the integer step would lose 0.5 m
+    rng = np.random.default_rng(5)
+    p = rng.uniform(-1.3, 2.6, (60, 4, 3))
+    p[10:14, 1] = np.nan
+    t = _trial(p, rate=100.0, units="m")
+    src = tmp_path / ("t.trc" if via_trc else "t.c3d")
+    mocapinterp.write(t, src)
+    out = tmp_path / "i.c3d"
+    assert main(["convert", str(src), "-o", str(out), "--storage", "int"]) == 0
+    back = mocapinterp.read(out)
+    step = np.nanmax(np.abs(p)) / 32000
+    assert back.format.storage == "int" and back.format.scale == pytest.approx(step, rel=1e-6)
+    assert np.array_equal(back.missing, t.missing)
+    assert np.nanmax(np.abs(back.points - p)) <= 0.5 * step * (1 + 1e-5) + 1e-6

@@ -230,6 +230,15 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     # --- scale: keep the file's, choose one for a new integer file
     scale = float(trial.format.scale) if trial.format.scale else 1.0
     peak = float(np.nanmax(np.abs(trial.points), initial=0.0)) if storage == "int" else 0.0
+    if storage == "int" and trial.format.storage != "int" and peak > 0:
+        # float (or TRC, or in-memory) data to integers: a float file's POINT:SCALE
+        # only scales its residuals, and as a step it can be a whole unit (0.5 m lost
+        # in a trial in metres). It is kept only where it holds the data exactly (an
+        # integer file written as float and back); else the finest step that fits
+        steps = trial.points / scale  # on the grid: to float32 rounding of both
+        off = np.abs(steps - np.rint(steps)) - (1e-6 + 4e-7 * np.abs(steps))
+        if np.nanmax(off, initial=0.0) > 0:
+            scale = peak / 32000.0
     if storage == "int" and peak / scale > 32767:
         if trial.format.storage == "int" and trial._raw_fourth is not None:
             raise ValueError(f"a coordinate ({peak:g}) exceeds what 16-bit integers hold at "
