@@ -107,6 +107,12 @@ def test_trc_files_as_others_write_them(tmp_path, name, text, expected):
      "DataRate is 0: not a positive rate"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1.5\nFrame#\tTime\tA\n\t\tX1\n",
      "NumMarkers is 1.5: not a count"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\tinf\nFrame#\tTime\tA\n\t\tX1\n",
+     "NumMarkers is inf: not a count"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n100\tnan\nFrame#\tTime\tA\n\t\tX1\n",
+     "NumMarkers is nan: not a count"),
+    ("PathFileType\t4\nDataRate\tNumMarkers\n1e40\t1\nFrame#\tTime\tA\n\t\tX1\n",
+     "DataRate is 1e40: not a positive rate a file can hold"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t3\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
      "1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n", "its first frame has 11 numbers, but 2 markers make 8"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t2\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
@@ -391,3 +397,46 @@ def test_float_data_to_integers_gets_a_step_that_keeps_it(tmp_path, via_trc):
     assert back.format.storage == "int" and back.format.scale == pytest.approx(step, rel=1e-6)
     assert np.array_equal(back.missing, t.missing)
     assert np.nanmax(np.abs(back.points - p)) <= 0.5 * step * (1 + 1e-5) + 1e-6
+
+
+
+@pytest.mark.parametrize(("name", "text", "labels", "warnings"), [
+    # a byte-order mark, as Windows editors save
+    ("bom", "\ufeffPathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n"
+     "\t\tX1\n\n1\t0\t1\t2\t3\n", ["A"], []),
+    # no names and a huge NumMarkers: the first frame says how many (not 300 million)
+    ("huge", "PathFileType\t4\nDataRate\tNumMarkers\n100\t300000000\nFrame#\tTime\n"
+     "\t\tX1\n\n1\t0\t1\t2\t3\n", ["M1"],
+     ["no marker names; named them M1 to M1 (the header says NumMarkers 300000000)"]),
+    # a header split by spaces over frames split by tabs, frame numbers that jump, and a
+    # stray line of a tab at the end
+    ("mixed", "PathFileType 4\nDataRate NumMarkers\n100 1\nFrame# Time A\nX1 Y1 Z1\n\n"
+     "1\t0\t1\t2\t3\n3\t0.01\t1\t2\t3\n\t\n", ["A"],
+     ["its frame numbers do not count up by one; read as consecutive frames at 100 Hz"]),
+    ("twice", "PathFileType\t4\nDataRate\tNumMarkers\n100\t2\nFrame#\tTime\tA\t\t\tA\n"
+     "\t\tX1\n\n1\t0\t1\t2\t3\t4\t5\t6\n", ["A", "A"], ["marker names used twice: A"]),
+])
+def test_trc_quirks_are_read_with_a_warning(tmp_path, name, text, labels, warnings):
+    p = tmp_path / f"{name}.trc"
+    p.write_bytes(text.encode())
+    t = read_trc(p)
+    assert t.labels == labels and t.warnings == warnings
+    assert t.points[0, 0].tolist() == [1.0, 2.0, 3.0]
+
+
+
+def test_saving_over_the_source_needs_overwrite_as_for_c3d(tmp_path, sample_path):
+    src = write_trc(mocapinterp.read(sample_path), tmp_path / "own.trc")
+    t = read_trc(src)
+    with pytest.raises(C3DError, match="refusing to write onto the input file"):
+        mocapinterp.write(t, src)
+    filled, _ = mocapinterp.fill(t, "cr", estimate=False)
+    mocapinterp.write(filled, src, overwrite=True)  # a library user's explicit save
+    assert read_trc(src).missing.sum() < t.missing.sum()
+
+
+def test_a_rate_a_c3d_file_cannot_hold_is_refused_before_writing(tmp_path):
+    t = _trial(np.zeros((3, 1, 3)), rate=1e40)
+    with pytest.raises(ValueError, match="not a positive rate a C3D file"):
+        mocapinterp.write(t, tmp_path / "r.c3d")
+    assert not (tmp_path / "r.c3d").exists()

@@ -110,8 +110,8 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     ----------
     trial : Trial
     path : str or path-like
-        The output; an existing file is replaced only with ``overwrite=True``, and the
-        trial's own source file never.
+        The output; an existing file, the trial's own source file too, is replaced
+        only with ``overwrite=True`` (as :func:`mocapinterp.c3d.write`).
     markers : sequence of str, optional
         The markers to write, in this order. Default: every point that is not a model
         output (:attr:`~mocapinterp.trial.Trial.computed`).
@@ -159,10 +159,11 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if np.isinf(trial.points[:, columns]).any():
         raise ValueError("the points hold infinite coordinates, which a TRC file cannot")
     target = Path(path)
-    if trial.source and target.exists():
+    if trial.source and target.exists() and not overwrite:
         try:
             if os.path.samefile(trial.source, target):
-                raise C3DError(path, "refusing to write onto the input file")
+                raise C3DError(path, "refusing to write onto the input file "
+                                     "(use --force / overwrite=True)")
         except OSError:
             pass
     try:
@@ -178,6 +179,26 @@ def _number(text: str, what: str, path: str | os.PathLike) -> float:
         return float(text)
     except ValueError:
         raise C3DError(path, f"not a TRC file: {what} is {text!r}, not a number") from None
+
+
+def _without_blank_tail(body: str) -> str:
+    """``body`` without its trailing lines of nothing but blanks (the last frame keeps
+    its own trailing tabs: they may be a missing last marker's cells)."""
+    tail = body[-65536:]
+    content = tail.rstrip(" \t\n")
+    if not content and len(tail) < len(body):  # a long blank tail: look at all of it
+        tail, content = body, body.rstrip(" \t\n")
+    end = body.find("\n", len(body) - len(tail) + len(content))
+    return body if end < 0 else body[:end]
+
+
+def _first_line(body: str) -> str:
+    """The first line of ``body`` that is not blank (without splitting all of it)."""
+    for size in (1 << 20, len(body) + 1):
+        for line in body[:size].split("\n")[:-1] if size <= len(body) else body.split("\n"):
+            if line.strip():
+                return line.rstrip()
+    return ""
 
 
 def read_trc(path: str | os.PathLike) -> Trial:
@@ -217,7 +238,7 @@ def read_trc(path: str | os.PathLike) -> Trial:
     except OSError as exc:
         raise C3DError(path, f"cannot read: {exc.strerror or exc}") from None
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # (a byte-order mark, as Windows editors save)
     except UnicodeDecodeError:
         text = raw.decode("latin-1")
     del raw
@@ -236,31 +257,44 @@ def read_trc(path: str | os.PathLike) -> Trial:
     if "DataRate" not in header or "NumMarkers" not in header:
         raise C3DError(path, "not a TRC file: no DataRate or NumMarkers in its header")
     rate = _number(header["DataRate"], "DataRate", path)
-    if not (np.isfinite(rate) and rate > 0):
-        raise C3DError(path, f"DataRate is {header['DataRate']}: not a positive rate")
+    rate32 = np.float32(rate) if np.isfinite(rate) and abs(rate) < 3e38 else np.float32(0)
+    if not (np.isfinite(rate) and rate > 0 and np.isfinite(rate32) and rate32 > 0):
+        raise C3DError(path, f"DataRate is {header['DataRate'].strip()}: not a positive rate "
+                             "a file can hold")
     n_markers = _number(header["NumMarkers"], "NumMarkers", path)
-    if n_markers != int(n_markers) or n_markers < 0:
-        raise C3DError(path, f"NumMarkers is {header['NumMarkers']}: not a count")
-    names = [s.strip() for s in lines[3].split(sep)[2:]]
+    if not np.isfinite(n_markers) or n_markers != int(n_markers) or n_markers < 0:
+        raise C3DError(path, f"NumMarkers is {header['NumMarkers'].strip()}: not a count")
+    n_markers = int(n_markers)
+    names = [s.strip() for s in lines[3].split("\t" if "\t" in lines[3] else None)[2:]]
     labels = [s for s in names if s]
-    warnings = []
-    if not labels and n_markers:  # no names: the header's count, named M1, M2, ...
-        labels = [f"M{i + 1}" for i in range(int(n_markers))]
-        warnings.append(f"no marker names; named them M1 to M{len(labels)}")
-    elif len(labels) != n_markers:  # the names (and then the frames' width) decide
-        warnings.append(f"the header says NumMarkers {header['NumMarkers'].strip()} but "
-                        f"names {len(labels)} markers; read {len(labels)}")
-    m = len(labels)
     body = lines[5] if len(lines) > 5 else ""
+    body = _without_blank_tail(body)
+    first_line = _first_line(body)
+    dsep = "\t" if "\t" in first_line or (sep == "\t" and not first_line) else None
+    warnings = []
+    if not labels and n_markers:  # no names: as many as the first frame holds
+        cells = len(first_line.split(dsep)) if first_line else 2 + 3 * n_markers
+        m = max(0, (cells - 2) // 3)
+        labels = [f"M{i + 1}" for i in range(m)]
+        warnings.append(f"no marker names; named them M1 to M{m}"
+                        + (f" (the header says NumMarkers {n_markers})"
+                           if m != n_markers else ""))
+    elif len(labels) != n_markers:  # the names (and then the frames' width) decide
+        warnings.append(f"the header says NumMarkers {n_markers} but names {len(labels)} "
+                        f"markers; read {len(labels)}")
+    if len(set(labels)) < len(labels):
+        twice = sorted({s for s in labels if labels.count(s) > 1})
+        warnings.append(f"marker names used twice: {', '.join(twice[:5])}")
+    m = len(labels)
     width = 2 + 3 * m
     if not body.strip():
         pts = np.zeros((0, width))
     else:
-        cells = body.lstrip().split("\n", 1)[0].rstrip().split(sep)
+        cells = first_line.split(dsep)
         if len(cells) > width and any(c.strip() for c in cells[width:]):
             raise C3DError(path, f"its first frame has {len(cells)} numbers, but {m} markers "
                                  f"make {width}")
-        if sep == "\t":
+        if dsep == "\t":
             # empty cells (missing samples) become "nan", which loadtxt reads in C (two
             # passes: the first leaves every other cell of a run of empty ones)
             body = "\n" + body + "\n"
@@ -268,7 +302,7 @@ def read_trc(path: str | os.PathLike) -> Trial:
                 body = body.replace("\t\t", "\tnan\t")
             body = body.replace("\t\n", "\tnan\n").replace("\n\t", "\nnan\t")
         try:  # (loadtxt skips the blank lines)
-            pts = np.loadtxt(body.split("\n"), delimiter=sep, ndmin=2, usecols=range(width))
+            pts = np.loadtxt(body.split("\n"), delimiter=dsep, ndmin=2, usecols=range(width))
         except ValueError as exc:
             first = str(exc).splitlines()[0] if str(exc) else "unreadable numbers"
             raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
@@ -281,7 +315,12 @@ def read_trc(path: str | os.PathLike) -> Trial:
     xyz = pts[:, 2:].reshape(n, m, 3)
     missing = np.isnan(xyz).any(axis=2)
     xyz[missing] = np.nan
-    first = int(pts[0, 0]) if n and np.isfinite(pts[0, 0]) else 1
+    frames = pts[:, 0]
+    ok = np.isfinite(frames).all() and (np.abs(frames) < 2**31).all()
+    first = int(frames[0]) if n and ok else 1
+    if n > 1 and not (ok and (np.diff(frames) == 1).all()):
+        warnings.append("its frame numbers do not count up by one; read as consecutive "
+                        f"frames at {rate:g} Hz")
     units = header.get("Units", "mm").strip() or "mm"
     said = header.get("NumFrames", "").strip()
     if said and said != str(n):

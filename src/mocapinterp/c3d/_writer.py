@@ -209,6 +209,11 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     check_choice("processor", processor, _PROCESSORS)
     check_choice("storage", storage, _STORAGES)
     F, M = trial.n_frames, trial.n_markers
+    with np.errstate(over="ignore"):
+        rate32 = np.float32(trial.rate) if np.isfinite(trial.rate) else np.float32(0)
+    if not (np.isfinite(rate32) and rate32 > 0):
+        raise ValueError(f"point rate {trial.rate:g} Hz: not a positive rate a C3D file "
+                         "(float32) can hold")
     n_a = trial.n_analog
     if n_a:
         ratio_f = trial.analog_rate / trial.rate
