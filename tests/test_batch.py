@@ -236,3 +236,49 @@ def test_batch_writes_trc_for_opensim(tmp_path, sample_path, capsys):
     assert main(["batch", "fill", str(src), "--out-dir", str(tmp_path / "y"), "--trc",
                  "--storage", "int"]) == 2
     assert "not with storage" in capsys.readouterr().err
+
+
+def test_batch_resume_redoes_what_failed_or_changed_and_checks_the_options(
+        tmp_path, sample_path, capsys):
+    src = _copies(tmp_path, sample_path, ["a.c3d", "b.c3d"])
+    out = tmp_path / "out"
+    argv = ["batch", "fill", str(src), "--out-dir", str(out), "--method", "cr", "--jobs", "1"]
+    assert main(argv) == 0
+    # a's input broken after its output was written, and the batch run again: a fails,
+    # its old output stays; --resume must not call that output "kept"
+    (src / "a.c3d").write_bytes(b"not a c3d file" * 100)
+    assert main(argv + ["--force"]) == 2
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 2
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["error", "kept"]
+    # an input changed since its output was written is done again
+    shutil.copy(sample_path, src / "a.c3d")
+    os.utime(out / "b.c3d", (1, 1))
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    # another operation or other options: refused, nothing touched
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in out.iterdir())
+    capsys.readouterr()
+    for other in (["batch", "resample", str(src), "--out-dir", str(out), "--rate", "100"],
+                  argv[:-2] + ["--max-gap", "5", "--jobs", "1"]):
+        assert main(other + ["--resume"]) == 2
+        err = capsys.readouterr().err
+        assert "the batch being resumed ran with other options" in err
+        assert err.count("\n") == 1
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in out.iterdir()) == before
+    # a new batch of other options into the folder of a stopped one (no summary yet)
+    (out / "summary.csv").unlink()
+    assert main(["batch", "resample", str(src), "--out-dir", str(out), "--rate", "100"]) == 2
+    assert "the folder holds the outputs of another batch" in capsys.readouterr().err
+
+
+def test_two_inputs_that_would_share_a_report_are_refused(tmp_path, sample_path, capsys):
+    src = _copies(tmp_path, sample_path, ["a.c3d"])
+    mocapinterp.write(mocapinterp.read(sample_path), src / "a.trc")
+    assert main(["batch", "fill", str(src / "a.c3d"), str(src / "a.trc"), "--out-dir",
+                 str(tmp_path / "o"), "--method", "cr"]) == 2
+    assert "would both write" in capsys.readouterr().err
+    assert not (tmp_path / "o" / "a.report.json").exists()

@@ -12,8 +12,10 @@ TRC inputs named on the command line are read as such (folders give their ``*.c3
 
 ``--resume`` takes up a batch that was stopped (or had failures): an input whose
 output is already in ``DIR`` is not done again (outputs appear whole or not at all,
-so one there is complete), its row is carried over from the previous
-``summary.csv``, and the summary is written again for every input.
+so one there is complete) unless it failed then or changed since, its row is carried
+over from the previous ``summary.csv``, and the summary is written again for every
+input. The batch's operation and options are recorded in ``DIR/batch.json`` when it
+starts; ``--resume`` with other ones is refused.
 """
 
 from __future__ import annotations
@@ -81,7 +83,7 @@ def _output_name(src: Path, inputs: list[Path]) -> str:
 
 def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
-    op, src, dst, options, force, force_report, storage = task
+    op, src, dst, options, force, force_report, storage = task  # force: of the output
     from ._files import read, write  # C3D, or TRC for a name ending in .trc
     from .fill import fill, report_text
 
@@ -188,21 +190,35 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         dsts = [str(Path(d).with_suffix(".trc")) for d in dsts]
     seen: dict[str, Path] = {}
     for src, dst in zip(inputs, dsts, strict=True):
-        if dst and dst.lower() in seen:
-            raise ValueError(f"{seen[dst.lower()]} and {src} would both write {dst}")
-        seen[dst.lower()] = src
+        # an output, and for fill its report beside it (a.c3d and a.trc share one)
+        if not dst:
+            continue
+        for path in [dst, str(Path(dst).with_suffix(".report.json"))][:2 if op == "fill" else 1]:
+            if path in seen:
+                raise ValueError(f"{seen[path]} and {src} would both write {path}")
+            seen[path] = src
     for src, dst in zip(inputs, dsts, strict=True):
         if dst and os.path.exists(dst) and os.path.samefile(src, dst):
             raise C3DError(dst, "is an input file; refusing to overwrite it")
+    if op != "info":
+        _check_or_record(out_dir, {"op": op, "options": options, "storage": storage,
+                                   "trc": trc}, resume, force)
+    for src, dst in zip(inputs, dsts, strict=True):
+        old = (previous or {}).get(str(src))
+        redo = False
         if resume and os.path.exists(dst):
-            old = (previous or {}).get(str(src)) or _row_from_report(dst, op)
-            rows.append({**old, "input": str(src), "output": dst, "status": "kept",
-                         "message": "output exists from an earlier run; not done again"})
-            continue
+            # done before, unless it failed then or its input changed since
+            redo = (old is not None and old.get("status") == "error") or \
+                os.path.getmtime(src) > os.path.getmtime(dst)
+            if not redo:
+                rows.append({**(old or _row_from_report(dst, op)), "input": str(src),
+                             "output": dst, "status": "kept",
+                             "message": "output exists from an earlier run; not done again"})
+                continue
         todo.append(len(rows))
         rows.append(None)
         # with resume, a report without its output is a stopped run's: replaced
-        tasks.append((op, str(src), dst, options, force, force or resume, storage))
+        tasks.append((op, str(src), dst, options, force or redo, force or resume, storage))
     done = []
     n_workers = workers(jobs)
     if n_workers == 1 or len(tasks) <= 1:
@@ -222,6 +238,41 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     for i, row in zip(todo, done, strict=True):
         rows[i] = row
     return rows  # type: ignore[return-value]
+
+
+#: the batch's operation and options, in its output folder, for --resume to check
+RECORD_NAME = "batch.json"
+
+
+def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> None:
+    """Write the batch's operation and options into ``out_dir`` (a new batch), or check
+    that those of the batch being resumed are the same. A new batch into a folder that
+    holds another's record needs ``force``: else a later ``--resume`` could keep the
+    other batch's outputs as its own."""
+    import json
+
+    from ._json import json_ready
+
+    path = out_dir / RECORD_NAME
+    text = json.dumps(json_ready(record), sort_keys=True)
+    try:
+        before = json.loads(path.read_text())
+    except (OSError, ValueError):
+        before = None
+    same = before is not None and json.dumps(before, sort_keys=True) == text
+    if resume:
+        if before is None:
+            raise C3DError(path, "no record of the batch to resume (its operation and "
+                                 "options); run it again with --force")
+        if not same:
+            raise C3DError(path, f"the batch being resumed ran with other options: "
+                                 f"{before}; now {json.loads(text)} (run it again with "
+                                 "--force)")
+        return
+    if before is not None and not same and not force:
+        raise C3DError(path, f"the folder holds the outputs of another batch ({before}); "
+                             "use --force to replace them, or another --out-dir")
+    atomic_write_bytes((text + "\n").encode(), path, overwrite=True)
 
 
 def _row_from_report(dst: str, op: str) -> dict:
