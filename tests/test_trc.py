@@ -349,7 +349,8 @@ def test_mutated_trc_files_are_read_or_refused_never_crash(tmp_path, sample_path
                                filled=t.filled[:40], camera_masks=t.camera_masks[:40]),
                      tmp_path / "base.trc").read_bytes()
     rng = random.Random(27)
-    inserts = [b"\t", b"\n", b"\t\t", b"1e999", b"nan", b"-", b"\n\n", "é".encode()]
+    inserts = [b"\t", b"\n", b"\t\t", b"1e999", b"nan", b"-", b"\n\n", "é".encode(),
+               b"inf", b"1e40", b"300000000", b"\xef\xbb\xbf", b" ", b"\t\n"]
     outcomes = {"read": 0, "refused": 0}
     for _ in range(300):
         b = bytearray(base)
