@@ -82,6 +82,11 @@ def test_model_outputs_are_left_out_unless_named(tmp_path):
     ("crlf", "PathFileType\t4\t(X/Y/Z)\tx.trc\r\nDataRate\tCameraRate\tNumFrames\tNumMarkers"
      "\tUnits\r\n100\t100\t2\t2\tm\r\nFrame#\tTime\tA\t\t\tB\r\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2"
      "\r\n1\t0\t\t\t\t4\t5\t6\r\n2\t0.01\t1\t2\t3\t\t\t\r\n", [[None, 4], [1, None]]),
+    # rows that leave out a missing last marker's cells (with and without a last tab)
+    ("ragged", "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers"
+     "\tUnits\n100\t100\t3\t2\tmm\nFrame#\tTime\tA\t\t\tB\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n"
+     "1\t0\t1\t2\t3\n2\t0.01\t1\t2\t3\t4\t5\t6\n3\t0.02\t\t\t\t4\t5\t6\n",
+     [[1, None], [1, 4], [None, 4]]),
     # separated by spaces
     ("spaces", "PathFileType 4 (X/Y/Z) x.trc\nDataRate CameraRate NumFrames NumMarkers Units\n"
      "100 100 2 2 mm\nFrame# Time A B\nX1 Y1 Z1 X2 Y2 Z2\n1 0 1 2 3 4 5 6\n2 0.01 1 2 3 4 5 6\n",

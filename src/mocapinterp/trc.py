@@ -201,6 +201,45 @@ def _first_line(body: str) -> str:
     return ""
 
 
+def _frames(body: str, sep: str | None, width: int) -> np.ndarray:
+    """The frame lines as numbers (frames x ``width``), read by numpy in C."""
+    if sep == "\t":
+        # empty cells (missing samples) become "nan" (two passes: the first leaves every
+        # other cell of a run of empty ones)
+        body = "\n" + body + "\n"
+        for _ in range(2):
+            body = body.replace("\t\t", "\tnan\t")
+        body = body.replace("\t\n", "\tnan\n").replace("\n\t", "\nnan\t")
+    # (loadtxt skips the blank lines)
+    return np.loadtxt(body.split("\n"), delimiter=sep, ndmin=2, usecols=range(width))
+
+
+def _pad_rows(body: str, width: int) -> str:
+    r"""``body`` with tabs added at the end of each frame line that stops after a whole
+    marker with fewer than ``width`` cells, counted for all lines at once with numpy.
+
+    Examples
+    --------
+    >>> _pad_rows("1\t0\t1\t2\t3\t4\t5\t6\n2\t0.1\t1\t2\t3\n\n3\t0.2\t1\t2", 8).replace("\t", "|")
+    '1|0|1|2|3|4|5|6\n2|0.1|1|2|3|||\n\n3|0.2|1|2'
+    """
+    raw = np.frombuffer(body.encode(), dtype=np.uint8)
+    ends = np.flatnonzero(raw == 10)
+    if ends.size == 0 or ends[-1] != raw.size - 1:
+        ends = np.append(ends, raw.size)  # the last line, without its line break
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    tabs = np.concatenate([[0], np.cumsum(raw == 9)])
+    text = np.concatenate([[0], np.cumsum(~np.isin(raw, (9, 10, 13, 32)))])
+    blank = text[ends] == text[starts]
+    cells = tabs[ends] - tabs[starts] + 1
+    # only rows that stop after a whole marker (and, maybe, one tab more): a row cut
+    # inside a marker stays as it is, and is refused
+    last_tab = raw[np.maximum(ends - 1, 0)] == 9
+    whole = ((cells - 2) % 3 == 0) | (last_tab & ((cells - 3) % 3 == 0))
+    add = np.where(blank | ~whole, 0, np.maximum(width - cells, 0))
+    return np.insert(raw, np.repeat(ends, add), 9).tobytes().decode()
+
+
 def read_trc(path: str | os.PathLike) -> Trial:
     """Read a TRC file's markers into a :class:`~mocapinterp.trial.Trial`.
 
@@ -294,19 +333,20 @@ def read_trc(path: str | os.PathLike) -> Trial:
         if len(cells) > width and any(c.strip() for c in cells[width:]):
             raise C3DError(path, f"its first frame has {len(cells)} numbers, but {m} markers "
                                  f"make {width}")
-        if dsep == "\t":
-            # empty cells (missing samples) become "nan", which loadtxt reads in C (two
-            # passes: the first leaves every other cell of a run of empty ones)
-            body = "\n" + body + "\n"
-            for _ in range(2):
-                body = body.replace("\t\t", "\tnan\t")
-            body = body.replace("\t\n", "\tnan\n").replace("\n\t", "\nnan\t")
-        try:  # (loadtxt skips the blank lines)
-            pts = np.loadtxt(body.split("\n"), delimiter=dsep, ndmin=2, usecols=range(width))
+        try:
+            pts = _frames(body, dsep, width)
         except ValueError as exc:
-            first = str(exc).splitlines()[0] if str(exc) else "unreadable numbers"
-            raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
-                from None
+            if dsep != "\t":
+                first = str(exc).splitlines()[0] if str(exc) else "unreadable numbers"
+                raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
+                    from None
+            # rows that leave out a missing last marker's empty cells: padded, once
+            try:
+                pts = _frames(_pad_rows(body, width), dsep, width)
+            except ValueError as exc2:
+                first = str(exc2).splitlines()[0] if str(exc2) else "unreadable numbers"
+                raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
+                    from None
     n = pts.shape[0]
     if np.isinf(pts[:, 2:]).any():
         row = int(np.flatnonzero(np.isinf(pts[:, 2:]).any(axis=1))[0])
