@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from ._validate import check_bool, check_int, check_labels
-from .c3d import C3DError, atomic_write_bytes
+from .c3d import C3DError
+from .c3d._writer import write_trial_file
 from .trial import Trial, mm_per_unit
 
 __all__ = ["read_trc", "read_trc_info", "write_trc"]
@@ -159,18 +160,8 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if np.isinf(trial.points[:, columns]).any():
         raise ValueError("the points hold infinite coordinates, which a TRC file cannot")
     target = Path(path)
-    if trial.source and target.exists() and not overwrite:
-        try:
-            if os.path.samefile(trial.source, target):
-                raise C3DError(path, "refusing to write onto the input file "
-                                     "(use --force / overwrite=True)")
-        except OSError:
-            pass
-    try:
-        atomic_write_bytes(_trc_blocks(trial, columns, target.name, decimals), target,
-                           overwrite=overwrite, durable=check_bool("durable", durable))
-    except FileExistsError:
-        raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
+    write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
+                     overwrite=overwrite, durable=check_bool("durable", durable))
     return target
 
 

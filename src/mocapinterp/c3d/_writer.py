@@ -604,6 +604,23 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
         chunks = encode(trial, processor=processor, storage=storage, _stream=True)
     except ValueError as exc:
         raise C3DError(path, f"cannot write: {exc}") from None
+    try:
+        write_trial_file(trial, path, chunks, overwrite=overwrite, durable=durable)
+    except C3DError:
+        raise
+    except ValueError as exc:  # from data encoded while it is written
+        raise C3DError(path, f"cannot write: {exc}") from None
+    except OSError as exc:
+        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
+
+
+def write_trial_file(trial: Trial, path: str | os.PathLike,
+                     chunks: _BytesLike | Iterable[_BytesLike | Iterator[_BytesLike]], *,
+                     overwrite: bool, durable: bool = True) -> None:
+    """Write a file made from ``trial`` (C3D or TRC: ``chunks`` as for
+    :func:`atomic_write_bytes`) atomically: never onto the trial's own source file
+    unless ``overwrite``, and an existing file only with it, each refusal a
+    :class:`C3DError` naming ``path``."""
     target = Path(path)
     if trial.source and target.exists() and not overwrite:
         try:
@@ -616,7 +633,3 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
         atomic_write_bytes(chunks, target, overwrite=overwrite, durable=durable)
     except FileExistsError:
         raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
-    except ValueError as exc:  # from data encoded while it is written
-        raise C3DError(path, f"cannot write: {exc}") from None
-    except OSError as exc:
-        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
