@@ -15,7 +15,8 @@ from .trial import Trial
 __all__ = ["read", "read_info", "write"]
 
 
-def _is_trc(path: str | os.PathLike) -> bool:
+def is_trc(path: str | os.PathLike) -> bool:
+    """Whether ``path`` names a TRC file (by its name: ``.trc``, any case)."""
     return os.fspath(path).lower().endswith(".trc")
 
 
@@ -35,7 +36,7 @@ def read(path: str | os.PathLike) -> Trial:
     >>> t.points.shape, t.rate, t.labels[:3]
     ((450, 26, 3), 50.0, ['RFT1', 'RFT2', 'RFT3'])
     """
-    return trc.read_trc(path) if _is_trc(path) else c3d.read(path)
+    return trc.read_trc(path) if is_trc(path) else c3d.read(path)
 
 
 def read_info(path: str | os.PathLike) -> dict:
@@ -48,7 +49,7 @@ def read_info(path: str | os.PathLike) -> dict:
     >>> info["markers"], info["frames"], info["gaps"]
     (26, 450, 12)
     """
-    return trc.read_trc_info(path) if _is_trc(path) else c3d.read_info(path)
+    return trc.read_trc_info(path) if is_trc(path) else c3d.read_info(path)
 
 
 def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None,
@@ -77,7 +78,7 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
     ...      mocapinterp.read(os.path.join(d, "t.trc")).n_markers)
     ('dec', 26)
     """
-    if _is_trc(path):
+    if is_trc(path):
         if processor is not None or storage is not None:
             raise ValueError(f"{os.fspath(path)}: processor and storage are for C3D files; "
                              "a TRC file is text")

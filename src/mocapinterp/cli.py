@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import __version__
-from ._files import read, read_info, write
+from ._files import is_trc, read, read_info, write
 from ._json import json_ready
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
@@ -44,10 +44,6 @@ class _Parser(argparse.ArgumentParser):
 def _warn(trial, path: str) -> None:
     for w in trial.warnings:
         sys.stderr.write(f"warning: {path}: {w}\n")
-
-
-def _is_trc(path: str | os.PathLike) -> bool:
-    return str(path).lower().endswith(".trc")
 
 
 def _load(path: str):
@@ -83,7 +79,7 @@ def _check_output(args: argparse.Namespace) -> None:
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
         raise C3DError(out, f"folder {folder} does not exist")
-    if _is_trc(out) and getattr(args, "storage", None) is not None:
+    if is_trc(out) and getattr(args, "storage", None) is not None:
         raise C3DError(out, "--storage is for C3D outputs; a TRC file is text")
 
 
@@ -343,7 +339,7 @@ def cmd_fill(args: argparse.Namespace) -> int:
     _save(out, args)
     n_filled = sum(r.filled for r in report)
     samples = int(out.filled.sum() - t.filled.sum())
-    flags = ("flagged with residual 0" if not _is_trc(args.output) else
+    flags = ("flagged with residual 0" if not is_trc(args.output) else
              "TRC holds no flags: " + ("the report names them" if args.report is not None
                                        else "use --report to keep which they are"))
     print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
@@ -389,7 +385,7 @@ def cmd_resample(args: argparse.Namespace) -> int:
 
 def cmd_convert(args: argparse.Namespace) -> int:
     _check_output(args)
-    trc_out = _is_trc(args.output)
+    trc_out = is_trc(args.output)
     if trc_out and args.processor is not None:
         raise C3DError(args.output, "--processor is for C3D outputs; a TRC file is text")
     if args.markers is not None and not trc_out:
@@ -410,6 +406,13 @@ def cmd_convert(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------- parser
+def _input_output(s: argparse.ArgumentParser) -> None:
+    """The input file and ``-o OUT`` of the commands that write a trial."""
+    s.add_argument("file", help="a C3D file (or a TRC file)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
+
+
 def _storage_option(s: argparse.ArgumentParser) -> None:
     s.add_argument("--storage", choices=_STORAGES, default=None,
                    help="how the output stores coordinates (default: as the input); float "
@@ -463,9 +466,7 @@ def build_parser() -> argparse.ArgumentParser:
     methods = available_methods()
     s = sub.add_parser("fill", help="fill gaps and write a C3D file",
                        epilog="methods: " + "; ".join(f"{k}: {v}" for k, v in methods.items()))
-    s.add_argument("file", help="a C3D file (or a TRC file)")
-    s.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
+    _input_output(s)
     s.add_argument("--method", default=None,
                    help=f"one of {', '.join(methods)} (default {default_method()})")
     s.add_argument("--max-gap", type=max_gap_arg, metavar="N",
@@ -494,9 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_fill)
 
     s = sub.add_parser("resample", help="resample trajectories and write a C3D file")
-    s.add_argument("file", help="a C3D file (or a TRC file)")
-    s.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
+    _input_output(s)
     how = s.add_mutually_exclusive_group(required=True)
     how.add_argument("--frames", type=_positive_int, metavar="N")
     how.add_argument("--rate", type=float, metavar="HZ")
@@ -512,9 +511,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_resample)
 
     s = sub.add_parser("convert", help="C3D to TRC, TRC to C3D, or C3D to another encoding")
-    s.add_argument("file", help="a C3D file (or a TRC file)")
-    s.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="the output: C3D, or TRC (OpenSim) for a name ending in .trc")
+    _input_output(s)
     s.add_argument("--processor", choices=("intel", "dec", "mips"), default=None,
                    help="C3D output: the processor type (default: as the input; intel for a "
                         "TRC input)")
