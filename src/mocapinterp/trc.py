@@ -26,6 +26,7 @@ frames at a time by one string operation, not a loop per frame.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -175,21 +176,18 @@ def _number(text: str, what: str, path: str | os.PathLike) -> float:
 def _without_blank_tail(body: str) -> str:
     """``body`` without its trailing lines of nothing but blanks (the last frame keeps
     its own trailing tabs: they may be a missing last marker's cells)."""
-    tail = body[-65536:]
-    content = tail.rstrip(" \t\n")
-    if not content and len(tail) < len(body):  # a long blank tail: look at all of it
-        tail, content = body, body.rstrip(" \t\n")
-    end = body.find("\n", len(body) - len(tail) + len(content))
+    end = body.find("\n", len(body.rstrip(" \t\n")))
     return body if end < 0 else body[:end]
 
 
 def _first_line(body: str) -> str:
-    """The first line of ``body`` that is not blank (without splitting all of it)."""
-    for size in (1 << 20, len(body) + 1):
-        for line in body[:size].split("\n")[:-1] if size <= len(body) else body.split("\n"):
-            if line.strip():
-                return line.rstrip()
-    return ""
+    """The first line of ``body`` that is not blank (found without splitting it)."""
+    found = re.search(r"\S", body)
+    if found is None:
+        return ""
+    start = body.rfind("\n", 0, found.start()) + 1
+    end = body.find("\n", found.start())
+    return body[start:end if end >= 0 else len(body)].rstrip()
 
 
 def _frames(body: str, sep: str | None, width: int) -> np.ndarray:
@@ -203,6 +201,23 @@ def _frames(body: str, sep: str | None, width: int) -> np.ndarray:
         body = body.replace("\t\n", "\tnan\n").replace("\n\t", "\nnan\t")
     # (loadtxt skips the blank lines)
     return np.loadtxt(body.split("\n"), delimiter=sep, ndmin=2, usecols=range(width))
+
+
+def _read_frames(path: str | os.PathLike, body: str, sep: str | None,
+                 width: int) -> np.ndarray:
+    """:func:`_frames`, and once more with short rows padded (:func:`_pad_rows`) for
+    tab-separated frames; one :class:`C3DError` when neither reads."""
+    try:
+        return _frames(body, sep, width)
+    except ValueError as exc:
+        error = exc
+    if sep == "\t":  # rows that leave out a missing last marker's empty cells
+        try:
+            return _frames(_pad_rows(body, width), sep, width)
+        except ValueError as exc:
+            error = exc
+    first = str(error).splitlines()[0] if str(error) else "unreadable numbers"
+    raise C3DError(path, f"its frames are not {width} numbers each: {first}") from None
 
 
 def _pad_rows(body: str, width: int) -> str:
@@ -297,8 +312,7 @@ def read_trc(path: str | os.PathLike) -> Trial:
     n_markers = int(n_markers)
     names = [s.strip() for s in lines[3].split("\t" if "\t" in lines[3] else None)[2:]]
     labels = [s for s in names if s]
-    body = lines[5] if len(lines) > 5 else ""
-    body = _without_blank_tail(body)
+    body = _without_blank_tail(lines[5] if len(lines) > 5 else "")
     first_line = _first_line(body)
     dsep = "\t" if "\t" in first_line or (sep == "\t" and not first_line) else None
     warnings = []
@@ -317,27 +331,14 @@ def read_trc(path: str | os.PathLike) -> Trial:
         warnings.append(f"marker names used twice: {', '.join(twice[:5])}")
     m = len(labels)
     width = 2 + 3 * m
-    if not body.strip():
+    if not first_line:  # no frames, only blank lines
         pts = np.zeros((0, width))
     else:
         cells = first_line.split(dsep)
         if len(cells) > width and any(c.strip() for c in cells[width:]):
             raise C3DError(path, f"its first frame has {len(cells)} numbers, but {m} markers "
                                  f"make {width}")
-        try:
-            pts = _frames(body, dsep, width)
-        except ValueError as exc:
-            if dsep != "\t":
-                first = str(exc).splitlines()[0] if str(exc) else "unreadable numbers"
-                raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
-                    from None
-            # rows that leave out a missing last marker's empty cells: padded, once
-            try:
-                pts = _frames(_pad_rows(body, width), dsep, width)
-            except ValueError as exc2:
-                first = str(exc2).splitlines()[0] if str(exc2) else "unreadable numbers"
-                raise C3DError(path, f"its frames are not {width} numbers each: {first}") \
-                    from None
+        pts = _read_frames(path, body, dsep, width)
     n = pts.shape[0]
     if np.isinf(pts[:, 2:]).any():
         row = int(np.flatnonzero(np.isinf(pts[:, 2:]).any(axis=1))[0])
