@@ -326,19 +326,19 @@ def fill_hermite(points: np.ndarray, gaps: GapSet, *, rate: float = 1.0,
         n = points.shape[0]
         m, s, e = gaps.marker[g], gaps.start[g], gaps.stop[g]
 
-        def at(f):  # the marker's samples at frames f (clipped: unused where invalid)
+        def sample(f):  # the marker's samples at frames f (clipped: unused where invalid)
             return points[np.clip(f, 0, n - 1), m]
 
-        p0, p1 = at(s - 1), at(e)
+        p0, p1 = sample(s - 1), sample(e)
         dur = (e - (s - 1)).astype(float)[:, None]
         # one valid sample on a side (a neighbouring gap) gives no velocity there: the
         # chord across the gap stands in for it; with two, their difference; with three,
         # the second-order one-sided difference, every gap at once
         chord = (p1 - p0) / dur
-        v0 = np.where((nb[g] >= 3)[:, None], (3 * p0 - 4 * at(s - 2) + at(s - 3)) / 2.0,
-                      np.where((nb[g] == 2)[:, None], p0 - at(s - 2), chord))
-        v1 = np.where((na[g] >= 3)[:, None], (-3 * p1 + 4 * at(e + 1) - at(e + 2)) / 2.0,
-                      np.where((na[g] == 2)[:, None], at(e + 1) - p1, chord))
+        v0 = np.where((nb[g] >= 3)[:, None], (3 * p0 - 4 * sample(s - 2) + sample(s - 3)) / 2.0,
+                      np.where((nb[g] == 2)[:, None], p0 - sample(s - 2), chord))
+        v1 = np.where((na[g] >= 3)[:, None], (-3 * p1 + 4 * sample(e + 1) - sample(e + 2)) / 2.0,
+                      np.where((na[g] == 2)[:, None], sample(e + 1) - p1, chord))
         at, _, of = gaps.sample_index()  # every gap sample's frame and gap
         rows = np.flatnonzero(good[of])
         place = np.zeros(len(gaps), np.int64)
