@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from mocapinterp import Trial
@@ -226,3 +226,72 @@ def test_cmp_zero_denominators_are_reported():
     assert any("2 knots" in w and "defined as 0" in w for w in out.warnings)
     assert np.isfinite(out.points).all()
     assert not any("knots" in w for w in resample(t, rate=100.0, method="cr").warnings)
+
+
+# ------------------------------------------------------------------------------------------
+# samples on original frames are those frames (never lost next to a gap)
+
+@settings(deadline=None, max_examples=150)
+@given(a=st.integers(1, 60), b=st.integers(1, 60), c=st.floats(0.05, 500.0),
+       n=st.integers(3, 120), miss=st.integers(0, 119))
+def test_samples_on_frames_are_those_frames_by_rate(a, b, c, n, miss):
+    """rate a·c -> b·c Hz: sample k lies on frame k·a/b whenever b divides k·a; its position
+    is that whole number and its value, residual and flag are that frame's, bit for bit,
+    even when the frame beside it is missing."""
+    assume((n - 1) * b >= a)  # at least 2 output frames
+    rate, new_rate = a * c, b * c
+    s = rate_positions(n, rate, new_rate)
+    assert s.size == (n - 1) * b // a + 1
+    k = np.arange(s.size)
+    on = (k * a) % b == 0
+    np.testing.assert_array_equal(s[on], (k[on] * a) // b)
+    p = _line(n)[:, None, :] + np.sin(np.arange(n))[:, None, None]
+    p[miss % n] = np.nan
+    res = np.where(np.isnan(p[..., 0]), -1.0, 1.0 + np.arange(n)[:, None] / 8)
+    out = resample(Trial(p, res, ["M"], rate=rate), rate=new_rate)
+    f = (k[on] * a) // b
+    np.testing.assert_array_equal(out.points[on], p[f])  # NaN only on the missing frame
+    np.testing.assert_array_equal(out.residuals[on], res[f])
+    assert not out.filled[on].any()
+
+
+@settings(deadline=None, max_examples=150)
+@given(n_in=st.integers(2, 1500), n_out=st.integers(2, 400), miss=st.integers(0, 1499))
+@example(n_in=1000, n_out=100, miss=112)  # Δa·11 was 111.00000000000001
+def test_samples_on_frames_are_those_frames_by_count(n_in, n_out, miss):
+    s = frame_positions(n_in, n_out)
+    d = np.arange(n_out)
+    on = (d * (n_in - 1)) % (n_out - 1) == 0
+    np.testing.assert_array_equal(s[on], d[on] * (n_in - 1) // (n_out - 1))
+    p = _line(n_in)[:, None, :] + np.cos(np.arange(n_in))[:, None, None]
+    p[miss % n_in] = np.nan
+    res = np.where(np.isnan(p[..., 0]), -1.0, 3.0)
+    out = resample(Trial(p, res, ["M"], rate=100.0), frames=n_out)
+    f = d[on] * (n_in - 1) // (n_out - 1)
+    np.testing.assert_array_equal(out.points[on], p[f])
+    np.testing.assert_array_equal(out.residuals[on], res[f])
+
+
+@pytest.mark.parametrize(("n", "kw", "sample", "frame", "gap"), [
+    (40, dict(rate=59.94), 22, 11, 10),     # 29.97 -> 59.94 Hz: 22 · 29.97 / 59.94 < 11
+    (1000, dict(frames=100), 11, 111, 112),  # Δa·11 = 111.00000000000001
+    (1000, dict(frames=100), 11, 111, 110),
+])
+def test_the_reviewed_cases_keep_their_frame(n, kw, sample, frame, gap):
+    p = _line(n)[:, None, :]
+    p[gap] = np.nan
+    tr = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["M"],
+               rate=29.97 if "rate" in kw else 100.0)
+    out = resample(tr, **kw)
+    assert out.points[sample, 0].tolist() == p[frame, 0].tolist()
+    assert out.residuals[sample, 0] == 1.0
+
+
+def test_interpolate_at_snaps_positions_next_to_frames():
+    p = _line(12)[:, None, :]
+    p[4] = np.nan
+    s = np.array([5.0 - 2e-15, 5.0 + 5e-10, 3.0 + 1e-12, 4.5])
+    got = interpolate_at(p, s)
+    np.testing.assert_array_equal(got[:3, 0], p[[5, 5, 3], 0])
+    assert np.isnan(got[3]).all()
+    assert s[0] == 5.0 - 2e-15  # the caller's positions are not changed

@@ -4,20 +4,24 @@ Two ways of choosing the new samples:
 
 By frame count (the paper's procedure)
     ``Δa = (n_o - 1) / (n_d - 1)``; new sample ``d`` lies at original position
-    ``Δa·d``, in the segment ``i = ⌊Δa·d⌋`` at ``u = Δa·d - i``. The first and
-    the last sample are kept unchanged. The new rate is
+    ``Δa·d``, in the segment ``i = ⌊Δa·d⌋`` at ``u = Δa·d - i`` (computed as
+    ``d·(n_o - 1) / (n_d - 1)``, one rounding, so that a sample on an original
+    frame is exactly that frame). The first and the last sample are kept
+    unchanged. The new rate is
     ``rate · (n_d - 1) / (n_o - 1)`` so that the first and last sample keep their
     times.
 By rate
     New sample ``k`` is at time ``k / new_rate`` from the first frame, exactly
-    (its original position is computed as ``k · rate / new_rate``, so positions
-    that fall on original frames are exact). Samples run up to the last
-    original frame's time.
+    (its original position is computed as ``k · rate / new_rate``, and one
+    within 1e-9 frame of a whole frame is that frame exactly, so positions that
+    fall on original frames are exact). Samples run up to the last original
+    frame's time.
 
 Each sample comes from the segment of four samples around it (see
 :mod:`mocapinterp.interp`). Missing data stay missing: a sample between two
 original frames is computed only when both are present; a sample that falls on
-an original frame is that frame's value.
+an original frame (within 1e-9 frame) is that frame's value, bit for bit, even
+next to a gap.
 
 Boundaries: at the end of a run of present samples (the trial's ends, or a
 gap) a segment lacks its outer neighbour. ``boundary="linear"`` (the default)
@@ -51,6 +55,9 @@ __all__ = [
 #: Boundary rules for the missing outer neighbour of a run's first and last segment.
 BOUNDARIES = ("linear", "clamp")
 
+#: A position this close to a whole frame (in frames) is that frame exactly.
+KNOT_TOLERANCE = 1e-9
+
 _CHUNK = 4096  # output frames evaluated at once (bounds memory for wide trials)
 
 
@@ -66,31 +73,54 @@ def frame_positions(n_in: int, n_out: int) -> np.ndarray:
     n_out = check_int("n_frames", n_out, minimum=2 if n_in > 1 else 1)
     if n_out == 1 or n_in == 1:
         return np.zeros(n_out)
-    da = (n_in - 1) / (n_out - 1)
-    s = da * np.arange(n_out, dtype=np.float64)
+    # d·(n_in - 1) is a whole number (exact in float64 below 2**53): one division, so
+    # that a sample on an original frame is that frame exactly (Δa·d is not)
+    s = (np.arange(n_out, dtype=np.float64) * float(n_in - 1)) / float(n_out - 1)
     s[-1] = n_in - 1  # the last sample is kept: no rounding at the end
+    return _snap(s)
+
+
+def _snap(s: np.ndarray) -> np.ndarray:
+    """Positions within :data:`KNOT_TOLERANCE` of a whole frame set to that frame, in place.
+
+    Examples
+    --------
+    >>> _snap(np.array([10.999999999999998, 0.5, 111.00000000000001])).tolist()
+    [11.0, 0.5, 111.0]
+    """
+    r = np.rint(s)
+    np.copyto(s, r, where=np.abs(s - r) <= KNOT_TOLERANCE)
     return s
+
+
+def _rate_count(n_in: int, rate: float, new_rate: float) -> int:
+    """Samples at ``new_rate`` from the first frame up to the last original frame's time."""
+    return int(math.floor((n_in - 1) * new_rate / rate + KNOT_TOLERANCE)) + 1
 
 
 def rate_positions(n_in: int, rate: float, new_rate: float, n_out: int | None = None
                    ) -> np.ndarray:
     """Original positions (in frames) of samples at ``new_rate``, on an exact time axis.
 
-    Sample ``k`` is at time ``k / new_rate``, i.e. at position ``k · rate / new_rate``.
-    By default the samples run up to the last original frame.
+    Sample ``k`` is at time ``k / new_rate``, i.e. at position ``k · rate / new_rate``;
+    a position within 1e-9 frame of a whole frame is that frame exactly (so that a
+    sample on an original frame takes that frame's value). By default the samples
+    run up to the last original frame.
 
     Examples
     --------
     >>> rate_positions(3, 50.0, 100.0).tolist()
     [0.0, 0.5, 1.0, 1.5, 2.0]
+    >>> float(rate_positions(40, 29.97, 59.94)[22])  # 22 · 29.97 / 59.94 is 10.999999999999998
+    11.0
     """
     n_in = check_int("number of input frames", n_in, minimum=1)
     rate = check_positive_float("rate", rate)
     new_rate = check_positive_float("new_rate", new_rate)
     if n_out is None:
-        n_out = int(math.floor((n_in - 1) * new_rate / rate + 1e-9)) + 1
+        n_out = _rate_count(n_in, rate, new_rate)
     k = np.arange(n_out, dtype=np.float64)
-    return k * rate / new_rate
+    return _snap(k * rate / new_rate)
 
 
 def _missing(pts: np.ndarray) -> np.ndarray:
@@ -180,7 +210,8 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
     points : ndarray, shape (frames, markers, 3) or (frames, 3)
         NaN = missing.
     positions : ndarray, shape (n,)
-        Positions in frames, within ``[0, frames - 1]``.
+        Positions in frames, within ``[0, frames - 1]``. A position within 1e-9
+        of a whole frame is that frame (its value, even next to a gap).
     method : {"cr", "bp", "cmp", "cmp-published"}
     boundary : {"linear", "clamp"}
         Phantom outer neighbour at the ends of runs of present samples:
@@ -215,7 +246,7 @@ def interpolate_at(points: np.ndarray, positions: np.ndarray, method: str = "cr"
         pts = pts[:, None, :]
     if pts.ndim != 3 or pts.shape[2] != 3:
         raise ValueError(f"points must be frames x markers x 3, got shape {pts.shape}")
-    s = np.asarray(positions, dtype=np.float64).ravel()
+    s = _snap(np.array(positions, dtype=np.float64).ravel())  # a copy: the caller's stays
     n_frames, n_markers = pts.shape[:2]
     if s.size and (not np.all(np.isfinite(s)) or s.min() < 0 or s.max() > n_frames - 1 + 1e-9):
         raise ValueError(f"positions must lie within [0, {n_frames - 1}]")
@@ -429,7 +460,7 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
                             + ("defined as 0)" if method == "cmp" else "left undefined)"))
     pts = interpolate_at(trial.points, s, method, boundary=boundary)
     missing = np.isnan(pts[..., 0])  # interpolate_at returns whole missing samples
-    on_knot = np.abs(s - np.round(s)) < 1e-9
+    on_knot = s == np.rint(s)  # positions near a frame are snapped onto it
     knot = np.round(s).astype(np.int64)
     kr = np.flatnonzero(on_knot)
     residuals = np.zeros((n_new, trial.n_markers))
