@@ -295,3 +295,76 @@ def test_interpolate_at_snaps_positions_next_to_frames():
     np.testing.assert_array_equal(got[:3, 0], p[[5, 5, 3], 0])
     assert np.isnan(got[3]).all()
     assert s[0] == 5.0 - 2e-15  # the caller's positions are not changed
+
+
+# ------------------------------------------------------------------------------------------
+# the first sample keeps its time: first frame number and events move with the rate
+
+def _tree_with_events(times_s):
+    from mocapinterp import Parameter, ParameterTree
+
+    tree = ParameterTree()
+    v = np.array([[m, sec] for m, sec in times_s], dtype=float).T  # 2 x n (minutes, seconds)
+    tree.set("EVENT", Parameter.from_numbers("TIMES", v))
+    tree.set("EVENT", Parameter.from_numbers("USED", [len(times_s)], type=2))
+    return tree
+
+
+def _header_with_events(times):
+    from mocapinterp.c3d._header import Header
+
+    return Header(param_block=2, key=0x50, n_points=1, analog_per_frame=0, first_frame=1,
+                  last_frame=1, max_gap=0, scale=-1.0, data_start=3, analog_ratio=0, rate=1.0,
+                  events={"times": list(times), "flags": [1] * len(times),
+                          "labels": ["E"] * len(times), "key": 12345})
+
+
+@pytest.mark.parametrize(("rate", "first", "kw", "new_first", "shift"), [
+    (100.0, 63, dict(rate=50.0), 32, 0.0),          # 0.62 s is frame 32 at 50 Hz
+    (100.0, 64, dict(rate=50.0), 33, 0.01),          # 0.63 s: frame 33 (0.64 s)
+    (100.0, 705, dict(rate=30.0), 212, 211 / 30 - 7.04),
+    (50.0, 10, dict(rate=200.0), 37, 0.0),
+    (50.0, 1, dict(rate=25.0), 1, 0.0),
+    (50.0, 11, dict(frames=399), 21, 0.0),           # 100 Hz
+    (120.0, 7, dict(rate=50.0), 3, 2 / 50 - 6 / 120),  # 2.5 frames: to even
+])
+def test_events_stay_at_the_same_point_of_the_data(rate, first, kw, new_first, shift):
+    n = 200
+    events = [(0, 0.9), (0, 1.25), (1, 0.001)]  # (minutes, seconds)
+    tree = _tree_with_events(events)
+    header = _header_with_events([0.9, 1.25])
+    tr = Trial(_line(n)[:, None, :], np.ones((n, 1)), ["M"], rate=rate, first_frame=first,
+               parameters=tree, _header=header)
+    out = resample(tr, **kw)
+    assert out.first_frame == new_first
+    v = out.parameters.get("EVENT", "TIMES").value.reshape(-1, 2).astype(float)
+    before = np.array([60 * m + sec for m, sec in events]) - (first - 1) / rate
+    after = 60 * v[:, 0] + v[:, 1] - (new_first - 1) / out.rate
+    np.testing.assert_allclose(after, before, atol=1e-5)  # float32 storage
+    assert (v[:, 1] >= 0).all()  # a shift below 0 s borrows a minute
+    np.testing.assert_allclose(np.array(out._header.events["times"]),
+                               np.array([0.9, 1.25]) + shift, rtol=0, atol=1e-12)
+    assert out._header.events["labels"] == ["E", "E"] and out._header.key == 0x50
+    # the input is not modified
+    assert tree.get("EVENT", "TIMES").value.reshape(-1, 2)[:, 1].tolist() == pytest.approx(
+        [sec for _, sec in events])
+    assert header.events["times"] == [0.9, 1.25] and tr.first_frame == first
+
+
+def test_events_survive_a_write_and_a_read(tmp_path):
+    import mocapinterp as mi
+    from mocapinterp.paper import bundled_trial_path
+
+    t = mi.read(bundled_trial_path())  # 50 Hz, header events at 2.72, 5.4, 7.32 s
+    tree = t.parameters.copy()
+    for p in _tree_with_events([(0, 2.72), (0, 5.4)])["EVENT"].params.values():
+        tree.set("EVENT", p)
+    t = t.replace(first_frame=64, parameters=tree)  # the first sample at 1.26 s
+    out = resample(t, rate=25.0)  # 1.26 s is 31.5 frames at 25 Hz: to even, 32 (1.28 s)
+    mi.write(out, tmp_path / "r.c3d")
+    back = mi.read(tmp_path / "r.c3d")
+    assert back.first_frame == 33 and back.rate == 25.0
+    got = back.parameters.get("EVENT", "TIMES").value.reshape(-1, 2)[:, 1] - 32 / 25
+    np.testing.assert_allclose(got, np.array([2.72, 5.4]) - 63 / 50, atol=1e-5)
+    np.testing.assert_allclose(np.array(back._header.events["times"]) - 32 / 25,
+                               np.array([2.72, 5.4, 7.32]) - 63 / 50, atol=1e-5)

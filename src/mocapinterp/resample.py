@@ -34,7 +34,9 @@ computed from across a gap.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
@@ -349,6 +351,60 @@ def _resample_analog(analog: np.ndarray, old_rate: float, new_rate: float, n: in
     return out
 
 
+def _events_moved(trial: Trial, new_rate: float) -> tuple[int, Any, Any, float]:
+    """The first frame number at ``new_rate`` and the parameters and header with the
+    events moved, so that every event keeps its time relative to the first sample.
+
+    The first sample keeps its time: its number becomes
+    ``round((first_frame - 1) · new_rate / rate) + 1`` (at least 1), and events
+    (``EVENT:TIMES``, in seconds, with the C3D mapping frame = time · rate + 1; and
+    the header's event times) move by what that rounding leaves:
+    ``(new_first - 1) / new_rate - (first_frame - 1) / rate``.
+
+    Returns
+    -------
+    first_frame : int
+    parameters : ParameterTree or None
+        A copy when events moved; the trial's own otherwise.
+    header
+        A copy (``dataclasses.replace``) when its events moved; the trial's own otherwise.
+    shift : float
+        Seconds every event moved by.
+
+    Examples
+    --------
+    >>> t = Trial(np.zeros((4, 1, 3)), np.ones((4, 1)), ["M"], rate=100.0, first_frame=63)
+    >>> _events_moved(t, 50.0)[0], _events_moved(t, 50.0)[3]  # 0.62 s: frame 32 at 50 Hz
+    (32, 0.0)
+    >>> first, _, _, shift = _events_moved(t.replace(first_frame=64), 50.0)  # 0.63 s
+    >>> first, round(shift, 12)  # frame 33 at 50 Hz is at 0.64 s: events 0.01 s later
+    (33, 0.01)
+    """
+    first = int(trial.first_frame)
+    new_first = max(1, int(round((first - 1) * new_rate / trial.rate)) + 1)
+    shift = (new_first - 1) / new_rate - (first - 1) / trial.rate
+    params, header = trial.parameters, trial._header
+    if shift == 0.0:
+        return new_first, params, header, 0.0
+    get = getattr(params, "get", None)
+    times = get("EVENT", "TIMES") if get is not None else None
+    if times is not None and times.type == 4 and times.dims and times.dims[0] == 2:
+        params = params.copy()
+        p = params.get("EVENT", "TIMES")
+        v = np.asarray(p.value, dtype=np.float64).reshape(-1, 2)  # (minutes, seconds) per event
+        sec = v[:, 1] + shift
+        borrow = (sec < 0) & (v[:, 0] >= 1)  # keep the seconds from going below 0
+        v[:, 0] -= borrow
+        sec += 60.0 * borrow
+        v[:, 1] = sec
+        p.value = v.ravel().astype(np.float32)
+    events = getattr(header, "events", None)
+    if dataclasses.is_dataclass(header) and events and events.get("times"):
+        moved = (np.asarray(events["times"], dtype=np.float64) + shift).tolist()
+        header = dataclasses.replace(header, events={**events, "times": moved})
+    return new_first, params, header, shift
+
+
 def resample(trial: Trial, *, frames: int | None = None, rate: float | None = None,
              method: str = "cr", analog: str = "auto", boundary: str = "linear") -> Trial:
     """Resample a trial's markers to a frame count or a rate, keeping it consistent.
@@ -382,7 +438,10 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     Trial
         New points, rate and frame count; interpolated samples are flagged in
         ``filled`` (residual 0), samples on original frames keep their residual,
-        missing samples stay missing (residual -1).
+        missing samples stay missing (residual -1). The first sample keeps its
+        time: ``first_frame`` becomes ``round((first_frame - 1) · new_rate / rate)
+        + 1`` and the events (``EVENT:TIMES`` and the header's) move by what that
+        rounding leaves, so each stays at the same point of the data.
 
     Examples
     --------
@@ -471,8 +530,10 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     masks = np.zeros((n_new, trial.n_markers), dtype=np.uint8)
     masks[kr] = trial.camera_masks[knot[kr]]
     np.copyto(masks, 0, where=missing)
+    first, params, header, _ = _events_moved(trial, new_rate)
     return trial.replace(
         points=pts, residuals=residuals, rate=float(new_rate), filled=filled,
         camera_masks=masks, analog=ana, analog_rate=float(ana_rate), warnings=warnings,
+        first_frame=first, parameters=params, _header=header,
         _raw_fourth=None, _raw_analog=None if ana is not trial.analog else trial._raw_analog,
     )
