@@ -163,7 +163,7 @@ def test_trial_resample_by_rate_keeps_analog_in_step():
 
 
 def test_trial_resample_refuses_rates_that_break_the_analog():
-    with pytest.raises(ValueError, match="valid rates: 200, 100, 66.6667, 50"):
+    with pytest.raises(ValueError, match="valid rates: 200, 100, 66.666667, 50"):
         resample(_trial(), rate=120.0)
     out = resample(_trial(), rate=120.0, analog="resample")
     assert out.analog_rate == 240.0 and out.analog.shape[1] == out.n_frames * 2
@@ -176,14 +176,14 @@ def test_trial_resample_by_frames():
     out = resample(t, frames=199)
     assert out.n_frames == 199 and out.rate == pytest.approx(100.0)
     assert out.analog_rate == 200.0 and out.analog.shape == (2, 199 * 2)
-    odd = resample(t, frames=37, method="bp")
-    assert odd.n_frames == 37 and odd.analog.shape[1] == 37 * int(odd.analog_rate / odd.rate)
-    np.testing.assert_array_equal(odd.points[0], t.points[0])
-    np.testing.assert_array_equal(odd.points[-1], t.points[-1])
+    up = resample(t, frames=301, method="bp")  # upsampling: the analog data cover it
+    assert up.n_frames == 301 and up.analog.shape[1] == 301 * round(up.analog_rate / up.rate)
+    np.testing.assert_array_equal(up.points[0], t.points[0])
+    np.testing.assert_array_equal(up.points[-1], t.points[-1])
     with pytest.raises(ValueError, match="either frames or rate"):
         resample(t)
     with pytest.raises(ValueError, match="unknown analog"):
-        resample(t, rate=100.0, analog="drop")
+        resample(t, rate=100.0, analog="discard")
 
 
 def test_resampled_trial_writes_and_reads_back(tmp_path):
@@ -368,3 +368,86 @@ def test_events_survive_a_write_and_a_read(tmp_path):
     np.testing.assert_allclose(got, np.array([2.72, 5.4]) - 63 / 50, atol=1e-5)
     np.testing.assert_allclose(np.array(back._header.events["times"]) - 32 / 25,
                                np.array([2.72, 5.4, 7.32]) - 63 / 50, atol=1e-5)
+
+
+# ------------------------------------------------------------------------------------------
+# analog data are never extrapolated; valid rates can be typed back; analog="drop"
+
+@pytest.mark.parametrize(("kw", "n_frames", "k", "dropped"), [
+    (dict(frames=37), 36, 11, "dropped the last 1 point frame(s), kept 36 of the 37 asked"),
+    (dict(frames=2), None, 0, r"leaves 1 frame\(s\) of a 1.98 s trial \(the analog"),
+    (dict(frames=34), 33, 12, "dropped the last 1 point frame(s), kept 33 of the 34 asked"),
+    (dict(rate=29.97, analog="resample"), 59, 7, "kept 59 of the 60 up to the last frame"),
+    (dict(frames=199), 199, 2, None),
+    (dict(frames=301), 301, 2, None),
+    (dict(rate=120.0, analog="resample"), 238, 2, None),
+])
+def test_analog_data_are_never_invented(kw, n_frames, k, dropped):
+    t = _trial()  # 100 frames at 50 Hz; 400 analog samples at 200 Hz (to 1.995 s)
+    if n_frames is None:
+        with pytest.raises(ValueError, match=dropped):
+            resample(t, **kw)
+        return
+    out = resample(t, **kw)
+    assert out.n_frames == n_frames and out.analog.shape == (2, n_frames * k)
+    assert round(out.analog_rate / out.rate) == k
+    last = (out.analog.shape[1] - 1) / out.analog_rate
+    assert last <= (t.analog.shape[1] - 1) / t.analog_rate + 1e-12  # inside the recording
+    t_new = np.arange(out.analog.shape[1]) / out.analog_rate
+    want = np.stack([np.interp(t_new, np.arange(400) / 200.0, c) for c in t.analog])
+    np.testing.assert_allclose(out.analog, want, rtol=0, atol=1e-12)
+    said = [w for w in out.warnings if "point frame(s)" in w]
+    assert (said and dropped in said[0] and "not extrapolated" in said[0]) if dropped \
+        else not said
+    if "frames" in kw:  # the frames kept are the paper's first ones
+        np.testing.assert_array_equal(
+            out.points, resample_points(t.points, kw["frames"])[:n_frames])
+
+
+def test_drop_keeps_every_frame_without_analog():
+    t = _trial()
+    out = resample(t, frames=37, analog="drop")
+    assert out.n_frames == 37 and out.n_analog == 0 and out.analog_rate == 0.0
+    assert out.analog_labels == []
+    trc = resample(t, rate=29.97, analog="drop")  # the rate is free: a TRC output
+    assert trc.rate == 29.97 and trc.n_frames == 60 and trc.n_analog == 0
+    assert t.n_analog == 2  # the input keeps its channels
+
+
+def test_every_listed_valid_rate_is_accepted_back():
+    t = _trial()
+    with pytest.raises(ValueError, match="valid rates: ") as info:
+        resample(t, rate=29.97)
+    listed = str(info.value).split("valid rates: ")[1].split(" ...")[0].split(", ")
+    assert listed[:4] == ["200", "100", "66.666667", "50"] and len(listed) == 12
+    for k, text in enumerate(listed, start=1):
+        out = resample(t, rate=float(text))
+        assert out.rate == 200.0 / k and out.analog_rate == 200.0  # exactly in step
+        assert out.analog.shape[1] == out.n_frames * k
+        np.testing.assert_array_equal(out.analog, t.analog[:, :out.n_frames * k])
+
+
+@pytest.mark.parametrize(("typed", "exact", "warned"), [
+    (66.6667, 200 / 3, True),
+    (28.5714, 200 / 7, True),
+    (50.0, 50.0, False),
+])
+def test_a_rounded_valid_rate_is_taken_as_the_exact_one(typed, exact, warned):
+    out = resample(_trial(), rate=typed)
+    assert out.rate == exact
+    assert any("taken as" in w for w in out.warnings) is warned
+    with pytest.raises(ValueError, match="does not divide"):
+        resample(_trial(), rate=typed * (1 + 3e-6))
+
+
+@pytest.mark.parametrize(("kw", "msg"), [
+    (dict(rate=1e300, analog="drop"), "more than the 1.07e\\+09 allowed"),
+    (dict(frames=10**20), "more than the 1.07e\\+09 allowed"),
+    (dict(rate=0.2), "leaves 0 frame\\(s\\) of a 1.98 s trial \\(the analog data cover 0"),
+    (dict(rate=1e300), "does not divide the analog rate"),
+    (dict(rate=1e-6), "leaves 0 frame\\(s\\) of a 1.98 s trial \\(the analog data cover 0"),
+    (dict(rate=0.2, analog="drop"), "leaves 1 frame\\(s\\) of a 1.98 s trial; at least 2"),
+])
+def test_outputs_too_small_or_too_large_are_refused_with_their_own_message(kw, msg):
+    with pytest.raises(ValueError, match=msg):
+        resample(_trial(), **kw)

@@ -46,6 +46,7 @@ from .interp._paper import BP_M, CR_M, PAPER_METHODS, paper_segments, zero_denom
 from .trial import Trial
 
 __all__ = [
+    "ANALOG_MODES",
     "BOUNDARIES",
     "frame_positions",
     "interpolate_at",
@@ -57,8 +58,18 @@ __all__ = [
 #: Boundary rules for the missing outer neighbour of a run's first and last segment.
 BOUNDARIES = ("linear", "clamp")
 
+#: What :func:`resample` does with the analog channels.
+ANALOG_MODES = ("auto", "keep", "resample", "drop")
+
 #: A position this close to a whole frame (in frames) is that frame exactly.
 KNOT_TOLERANCE = 1e-9
+
+#: Relative tolerance on ``analog rate / new rate`` being whole, for a rate given by hand
+#: (the writer's own test of a whole number of analog samples per frame).
+RATE_TOLERANCE = 1e-6
+
+#: The most values (frames x markers x 3, plus analog samples) a resampled trial may hold.
+MAX_VALUES = 2**30
 
 _CHUNK = 4096  # output frames evaluated at once (bounds memory for wide trials)
 
@@ -335,20 +346,39 @@ def resample_points(points: np.ndarray, n_frames: int | None = None, *,
 
 
 def _valid_rates(analog_rate: float, rate: float) -> str:
+    """The first rates that divide ``analog_rate``, printed so that each is accepted back.
+
+    Eight significant digits: within 5e-8 of the exact rate, well inside
+    :data:`RATE_TOLERANCE`.
+
+    Examples
+    --------
+    >>> _valid_rates(200.0, 50.0)
+    '200, 100, 66.666667, 50, 40, 33.333333, 28.571429, 25, 22.222222, 20, 18.181818, 16.666667'
+    """
     rates = [analog_rate / k for k in range(1, 65)]
-    shown = [f"{r:g}" for r in rates if r >= min(rate, analog_rate) / 8][:12]
+    shown = [f"{r:.8g}" for r in rates if r >= min(rate, analog_rate) / 8][:12]
     return ", ".join(shown)
 
 
 def _resample_analog(analog: np.ndarray, old_rate: float, new_rate: float, n: int
                      ) -> np.ndarray:
-    """Linear resampling of analog channels onto ``n`` samples at ``new_rate``."""
+    """Linear resampling of analog channels onto ``n`` samples at ``new_rate``.
+
+    The caller keeps ``n`` within the recording (no sample after the last one).
+    """
     t_old = np.arange(analog.shape[1]) / old_rate
     t_new = np.arange(n) / new_rate
     out = np.empty((analog.shape[0], n))
     for c in range(analog.shape[0]):  # few channels; each one is vectorised
         out[c] = np.interp(t_new, t_old, analog[c])
     return out
+
+
+def _analog_covered(n_samples: int, old_rate: float, new_rate: float) -> int:
+    """How many samples at ``new_rate`` (from time 0) lie within a recording of
+    ``n_samples`` at ``old_rate`` (up to its last sample's time)."""
+    return int(math.floor((n_samples - 1) * new_rate / old_rate + KNOT_TOLERANCE)) + 1
 
 
 def _events_moved(trial: Trial, new_rate: float) -> tuple[int, Any, Any, float]:
@@ -420,16 +450,19 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
         New point rate in Hz (exact time axis: frame ``k`` at ``k / rate``),
         up to the last original frame's time.
     method : {"cr", "bp", "cmp", "cmp-published"}
-    analog : {"auto", "keep", "resample"}
+    analog : {"auto", "keep", "resample", "drop"}
         A C3D file needs a whole number of analog samples per point frame.
         ``"keep"``: analog data are kept sample for sample; the new rate must
-        divide the analog rate (otherwise a ValueError names the valid rates);
-        the analog tail after the last new frame (less than one old frame) is
-        dropped. ``"resample"``: analog channels are resampled linearly to
-        ``k · new rate`` Hz, ``k = ⌈analog rate / new rate⌉``, so they stay in
-        step. ``"auto"`` (default): keep when possible; otherwise resample the
-        analog data when ``frames`` was given, and refuse (naming valid rates)
-        when ``rate`` was given.
+        divide the analog rate (otherwise a ValueError names the valid rates; a
+        ``rate`` within a relative 1e-6 of one is taken as that rate exactly,
+        ``analog rate / k``, with a warning); the analog tail after the last new
+        frame (less than one old frame) is dropped. ``"resample"``: analog
+        channels are resampled linearly to ``k · new rate`` Hz,
+        ``k = ⌈analog rate / new rate⌉``, so they stay in step. ``"auto"``
+        (default): keep when possible; otherwise resample the analog data when
+        ``frames`` was given, and refuse (naming valid rates) when ``rate`` was
+        given. ``"drop"``: the output has no analog channels (for a TRC file,
+        which holds none); the rate is then free.
     boundary : {"linear", "clamp"}
         See :func:`interpolate_at`.
 
@@ -438,10 +471,24 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     Trial
         New points, rate and frame count; interpolated samples are flagged in
         ``filled`` (residual 0), samples on original frames keep their residual,
-        missing samples stay missing (residual -1). The first sample keeps its
+        missing samples stay missing (residual -1). Analog data are never
+        extrapolated: when the last point frames would need analog samples after
+        the last recorded one (when ``frames`` lowers the rate, the last frame's
+        analog samples span more time than the recording has left; likewise a
+        ``rate`` whose last frame the analog data cannot fill), those frames are
+        dropped, and a warning says how many (with ``frames`` the output then has
+        fewer frames than asked, and its last frame is not the original last
+        one; ``analog="drop"`` keeps them all). The first sample keeps its
         time: ``first_frame`` becomes ``round((first_frame - 1) · new_rate / rate)
         + 1`` and the events (``EVENT:TIMES`` and the header's) move by what that
         rounding leaves, so each stays at the same point of the data.
+
+    Raises
+    ------
+    ValueError
+        For bad arguments, an analog rate the new rate does not divide (with
+        ``"keep"``, or ``"auto"`` and ``rate``), fewer than 2 output frames, or an
+        output of more than :data:`MAX_VALUES` values.
 
     Examples
     --------
@@ -453,7 +500,8 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     (7, 100.0, [0.0, 0.5, 1.0])
     """
     check_choice("method", method, PAPER_METHODS)
-    check_choice("analog", analog, ["auto", "keep", "resample"])
+    check_choice("analog", analog, ANALOG_MODES)
+    check_choice("boundary", boundary, BOUNDARIES)
     if (frames is None) == (rate is None):
         raise ValueError("give either frames or rate, not both or neither")
     nf = trial.n_frames
@@ -462,54 +510,94 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     if frames is not None:
         frames = check_int("frames", frames, minimum=2)
         new_rate = trial.rate * (frames - 1) / (nf - 1)
-        s = frame_positions(nf, frames)
+        n_new = frames
     else:
         new_rate = check_positive_float("rate", rate)
-        s = rate_positions(nf, trial.rate, new_rate)
-    n_new = s.size
+        n_new = _rate_count(nf, trial.rate, new_rate)
+    warnings = list(trial.warnings)
 
     # ---------------------------------------------------------------- analog
     ana = trial.analog
     ana_rate = trial.analog_rate
-    warnings = list(trial.warnings)
-    if trial.n_analog and ana.shape[1]:
+    ana_labels = trial.analog_labels
+    n_ana = ana.shape[1] if trial.n_analog else 0
+    if analog == "drop" or (trial.n_analog and not n_ana):
+        ana, ana_labels, ana_rate, n_ana = np.zeros((0, 0)), [], 0.0, 0
+    k = 0
+    if n_ana:
         ratio = ana_rate / new_rate
-        whole = abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1
-        k = int(round(ratio)) if whole else 0
-        if whole and frames is None and n_new * k > ana.shape[1]:
-            # Downsampling can leave the last new frame without a full set of analog
-            # samples: drop that frame rather than invent analog data.
-            n_new = ana.shape[1] // k
-            s = s[:n_new]
-            warnings.append("resample: dropped the last point frame (not covered by analog data)")
-        fits = whole and n_new * k <= ana.shape[1]
+        k = int(round(ratio))
+        # a rate typed by hand may be a rounded valid rate (66.6667 for 200 / 3)
+        tol = RATE_TOLERANCE * ratio if frames is None else KNOT_TOLERANCE
+        whole = k >= 1 and abs(ratio - k) <= tol
         mode = analog
         if mode == "auto":
-            mode = "keep" if fits else ("resample" if frames is not None else "refuse")
+            mode = ("keep" if whole and (frames is None or n_new * k <= n_ana)
+                    else "resample" if frames is not None else "refuse")
         if mode in ("keep", "refuse") and not whole:
             raise ValueError(
-                f"new rate {new_rate:g} Hz does not divide the analog rate {ana_rate:g} Hz, "
+                f"new rate {new_rate:.8g} Hz does not divide the analog rate {ana_rate:.8g} Hz, "
                 f"so the analog data cannot stay in step; valid rates: "
                 f"{_valid_rates(ana_rate, trial.rate)} ... (or resample the analog channels "
-                f"too: analog='resample', or --analog resample)"
+                f"too: analog='resample', or --analog resample; or leave them out: "
+                f"analog='drop')"
             )
         if mode == "keep":
-            need = n_new * k
-            if need > ana.shape[1]:
+            if frames is None and new_rate != ana_rate / k:
+                exact = ana_rate / k
+                warnings.append(f"resample: rate {new_rate:.8g} Hz taken as {exact:.10g} Hz "
+                                f"(analog rate {ana_rate:.10g} Hz / {k}), so the analog "
+                                f"data stay in step")
+                new_rate = exact
+                n_new = _rate_count(nf, trial.rate, new_rate)
+            cover = n_ana // k  # frames with a full set of analog samples
+            if frames is not None and n_new > cover:
                 raise ValueError(
-                    f"{n_new} frames at {new_rate:g} Hz need {need} analog samples, the trial "
-                    f"has {ana.shape[1]}; use analog='resample'")
-            if need < ana.shape[1]:
-                warnings.append(f"resample: dropped the last {ana.shape[1] - need} analog "
+                    f"{n_new} frames at {new_rate:.8g} Hz need {n_new * k} analog samples, "
+                    f"the trial has {n_ana}; use analog='resample'")
+        else:
+            k = max(1, math.ceil(ratio - KNOT_TOLERANCE))
+            new_ana_rate = k * new_rate
+            cover = _analog_covered(n_ana, ana_rate, new_ana_rate) // k
+        if n_new > cover:
+            # The last frames' analog samples would lie after the last recorded one:
+            # drop those frames rather than invent analog data.
+            asked = "asked" if frames is not None else "up to the last frame's time"
+            warnings.append(
+                f"resample: dropped the last {n_new - cover} point frame(s), kept {cover} of "
+                f"the {n_new} {asked}: the analog data end at "
+                f"{(n_ana - 1) / ana_rate:.6g} s and are not extrapolated (analog='drop' "
+                f"keeps every frame, without the analog channels)")
+            n_new = cover
+    if n_new < 2:
+        why = (f" (the analog data cover {max(n_new, 0)} frame(s) of it; analog='drop' "
+               "leaves them out)" if n_ana else "")
+        dur = (nf - 1) / trial.rate
+        raise ValueError(
+            f"resampling to {new_rate:.8g} Hz leaves {max(n_new, 0)} frame(s) of a {dur:g} s "
+            f"trial{why}; at least 2 are needed")
+    size = n_new * (trial.n_markers * 3 + k * ana.shape[0])
+    if size > MAX_VALUES:
+        raise ValueError(
+            f"resampling to {n_new} frames at {new_rate:.8g} Hz would make "
+            f"{size:.3g} values ({size * 8 / 2**30:.3g} GiB), more than the {MAX_VALUES:.3g} "
+            f"allowed")
+    if n_ana:
+        if mode == "keep":
+            need = n_new * k
+            if need < n_ana:
+                warnings.append(f"resample: dropped the last {n_ana - need} analog "
                                 f"samples (after the last point frame)")
                 ana = ana[:, :need]
         else:
-            k = max(1, math.ceil(ratio - 1e-9))
-            new_ana_rate = k * new_rate
             ana = _resample_analog(ana, ana_rate, new_ana_rate, n_new * k)
-            warnings.append(f"resample: analog channels resampled linearly from {ana_rate:g} "
-                            f"to {new_ana_rate:g} Hz")
+            warnings.append(f"resample: analog channels resampled linearly from "
+                            f"{ana_rate:.10g} to {new_ana_rate:.10g} Hz")
             ana_rate = new_ana_rate
+    if frames is not None:
+        s = frame_positions(nf, frames)[:n_new]
+    else:
+        s = rate_positions(nf, trial.rate, new_rate, n_out=n_new)
 
     # ---------------------------------------------------------------- points
     if method in ("cmp", "cmp-published"):
@@ -520,7 +608,7 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     pts = interpolate_at(trial.points, s, method, boundary=boundary)
     missing = np.isnan(pts[..., 0])  # interpolate_at returns whole missing samples
     on_knot = s == np.rint(s)  # positions near a frame are snapped onto it
-    knot = np.round(s).astype(np.int64)
+    knot = np.rint(s).astype(np.int64)
     kr = np.flatnonzero(on_knot)
     residuals = np.zeros((n_new, trial.n_markers))
     residuals[kr] = trial.residuals[knot[kr]]
@@ -533,7 +621,8 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     first, params, header, _ = _events_moved(trial, new_rate)
     return trial.replace(
         points=pts, residuals=residuals, rate=float(new_rate), filled=filled,
-        camera_masks=masks, analog=ana, analog_rate=float(ana_rate), warnings=warnings,
-        first_frame=first, parameters=params, _header=header,
+        camera_masks=masks, analog=ana, analog_labels=list(ana_labels),
+        analog_rate=float(ana_rate), warnings=warnings, first_frame=first,
+        parameters=params, _header=header,
         _raw_fourth=None, _raw_analog=None if ana is not trial.analog else trial._raw_analog,
     )
