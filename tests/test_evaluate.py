@@ -427,10 +427,29 @@ def test_evaluate_json_is_strict_json(capsys):
     assert row["median"] is None and row["n_unfilled"] == 2
 
 
-def test_the_same_file_three_times_gives_three_per_file_rows():
-    r = E.evaluate([SAMPLE] * 3, lengths=[0.1], methods=["linear"], per_length=2)
+def test_three_files_of_one_name_give_three_per_file_rows(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for d in ("s1", "s2", "."):
+        (tmp_path / d).mkdir(exist_ok=True)
+        (tmp_path / d / "walk.c3d").write_bytes(Path(SAMPLE).read_bytes())
+    files = ["s1/walk.c3d", "s2/walk.c3d", "walk.c3d"]  # the last: name and path taken
+    r = E.evaluate(files, lengths=[0.1], methods=["linear"], per_length=2)
     names = [row["file"] for row in r["per_file"]]
-    assert names == ["Eb015pi.c3d", str(SAMPLE), f"{SAMPLE} (3)"]
+    assert names == ["walk.c3d", "s2/walk.c3d", "walk.c3d (2)"]
+    assert [row["n"] for row in r["pooled"]] == [6]
+
+
+@pytest.mark.parametrize(("files", "msg"), [
+    (["walk.c3d", "walk.c3d"], "walk.c3d: given twice; its gaps would count twice"),
+    (["walk.c3d", "./walk.c3d"], "./walk.c3d: given twice \\(also as walk.c3d\\)"),
+    (["walk.c3d", "link.c3d"], "link.c3d: given twice \\(also as walk.c3d\\)"),
+])
+def test_a_file_given_twice_is_refused(tmp_path, monkeypatch, files, msg):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "walk.c3d").write_bytes(Path(SAMPLE).read_bytes())
+    (tmp_path / "link.c3d").symlink_to(tmp_path / "walk.c3d")
+    with pytest.raises(ValueError, match=msg):
+        E.evaluate(files, lengths=[0.1], methods=["linear"], per_length=2)
 
 
 def _without_times(records: list[dict]) -> str:
@@ -497,3 +516,95 @@ def test_a_worker_that_dies_leaves_its_tasks_to_this_process(monkeypatch):
     one = E.evaluate([SAMPLE], jobs=1, **kw)
     assert _without_times(two["records"]) == _without_times(one["records"])
     assert len(two["records"]) == 12 and calls[-1] == (12, 12)
+
+
+# ------------------------------------------------------------------------------------------
+# lengths that are the same number of frames in a file keep their own rows
+
+@pytest.fixture(scope="module")
+def at_100_hz(tmp_path_factory):
+    """The bundled trial's samples labelled 100 Hz (a second rate, all measured)."""
+    import mocapinterp
+
+    t = mocapinterp.read(SAMPLE)
+    path = tmp_path_factory.mktemp("e100") / "e100.c3d"
+    mocapinterp.write(t.replace(rate=100.0, analog_rate=2 * t.analog_rate), path)
+    return path
+
+
+def test_two_lengths_of_one_frame_count_both_get_rows():
+    # at 50 Hz: 0.04 s is 2 frames, 0.05 s too (2.5, halves to even), 0.06 s is 3
+    r = E.evaluate([SAMPLE], lengths=[0.04, 0.05, 0.06], methods=["linear"], per_length=4)
+    rows = {x["length"]: x for x in r["pooled"]}
+    assert sorted(rows) == [0.04, 0.05, 0.06]
+    assert [rows[k]["frames"] for k in (0.04, 0.05, 0.06)] == [[2], [2], [3]]
+    assert all(rows[k]["n"] == 4 for k in rows)
+    assert rows[0.04]["median"] == rows[0.05]["median"]  # the same gaps
+    assert {x["length"] for x in r["per_file"]} == {0.04, 0.05, 0.06}
+    gaps = {k: [(x["marker_index"], x["start"]) for x in r["records"]
+                if x["length_key"] == k] for k in (0.04, 0.05)}
+    assert gaps[0.04] == gaps[0.05] and len(gaps[0.04]) == 4
+    assert r["notes"] == ["Eb015pi.c3d: 0.04 s and 0.05 s are both 2 frames at 50 Hz: the same "
+                          "gaps are scored under each"]
+
+
+def test_pooled_rows_say_which_frame_counts_they_hold(at_100_hz):
+    r = E.evaluate([SAMPLE, at_100_hz], lengths=[0.04, 0.05], methods=["linear"],
+                   per_length=3, against="linear")
+    pooled = {x["length"]: x for x in r["pooled"]}
+    assert {k: (v["n"], v["frames"]) for k, v in pooled.items()} == {
+        0.04: (6, [2, 4]), 0.05: (6, [2, 5])}
+    per_file = {(x["file"], x["length"]): x["frames"] for x in r["per_file"]}
+    assert per_file == {("Eb015pi.c3d", 0.04): [2], ("Eb015pi.c3d", 0.05): [2],
+                        ("e100.c3d", 0.04): [4], ("e100.c3d", 0.05): [5]}
+    assert len(r["notes"]) == 1 and r["notes"][0].startswith("Eb015pi.c3d: 0.04 s and 0.05 s")
+    table = E.format_table(r)
+    assert "frames" in table.splitlines()[0]
+    assert any(line.split()[:3] == ["0.04s", "2,4", "linear"] for line in table.splitlines())
+
+
+# ------------------------------------------------------------------------------------------
+# command-line details: conflicting options, the seed, the CSV
+
+@pytest.mark.parametrize(("argv", "msg"), [
+    (["--frames", "3", "--lengths", "0.1"], "give lengths \\(seconds\\) or frames, not both"),
+    (["--seed", "-1"], "seed must be at least 0, got -1"),
+])
+def test_cli_refuses_conflicting_or_bad_options(argv, msg):
+    args = _parser().parse_args(["evaluate", str(SAMPLE), "--methods", "linear"] + argv)
+    with pytest.raises(ValueError, match=msg):
+        args.func(args)
+
+
+def test_cli_default_lengths_are_the_documented_ones(capsys):
+    args = _parser().parse_args(["evaluate", str(SAMPLE), "--methods", "linear",
+                                 "--per-length", "1", "--json"])
+    assert args.lengths is None
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert sorted({r["length"] for r in out["pooled"]}) == list(E.DEFAULT_LENGTHS)
+
+
+def test_csv_quotes_names_and_leaves_missing_values_empty(tmp_path, capsys):
+    import shutil
+
+    odd = tmp_path / "walk,1.c3d"
+    shutil.copy(SAMPLE, odd)
+    args = _parser().parse_args(["evaluate", str(odd), "--frames", "3", "--methods", "linear",
+                                 "--per-length", "2", "--csv"])
+    assert args.func(args) == 0
+    text = capsys.readouterr().out
+    rows = list(csv.reader(io.StringIO(text)))
+    assert all(len(row) == len(rows[0]) for row in rows) and rows[0][-1] == "frames"
+    (per_file,) = [dict(zip(rows[0], row, strict=True)) for row in rows[1:]
+                   if row[0] == "file"]
+    assert per_file["file"] == "walk,1.c3d" and per_file["frames"] == "3"
+    assert "nan" not in text
+    res = {"pooled": [dict(method="m", length=3, frames=[3], n=2, n_unfilled=2,
+                           median=float("nan"), mean=float("nan"), p90=float("inf"),
+                           median_max=float("nan"),
+                           median_ci=(float("nan"), float("nan")))], "per_file": []}
+    row = dict(zip(rows[0], next(csv.reader(io.StringIO(E._csv(res).splitlines()[1]))),
+                   strict=True))
+    assert row["median"] == row["mean"] == row["p90"] == row["median_ci_low"] == ""
+    assert row["n_unfilled"] == "2" and row["frames"] == "3"

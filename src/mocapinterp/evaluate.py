@@ -24,8 +24,10 @@ truth to score against.
 from __future__ import annotations
 
 import argparse
+import csv
 import functools
 import hashlib
+import io
 import json
 import os
 import sys
@@ -467,9 +469,24 @@ def _paired(recs: list[dict], against: str, ref: dict) -> dict:
                       better=float(np.mean(a[both] < b[both])))
 
 
+def _frame_counts(recs: list[dict]) -> list[int]:
+    """The distinct gap lengths (frames) of ``recs``, sorted.
+
+    Examples
+    --------
+    >>> _frame_counts([{"length": 5}, {"length": 2}, {"length": 5}])
+    [2, 5]
+    """
+    return sorted({int(x["length"]) for x in recs})
+
+
 def summarise(records: list[dict], lengths_label: dict[int, str] | None = None, *,
               against: str | None = None) -> dict:
     """Pooled and per-file statistics of :func:`evaluate_trial` records.
+
+    Rows are keyed by ``length_key`` (the length asked for, where the records carry it)
+    and say in ``frames`` the gap lengths in frames they hold, sorted: a length in
+    seconds is a different number of frames at different rates.
 
     With ``against`` (a method among the records), every other method's rows also say how
     its errors compare with that method's on the same gaps (:func:`_paired`): ``ratio``
@@ -489,12 +506,14 @@ def summarise(records: list[dict], lengths_label: dict[int, str] | None = None, 
     for x in records:
         key = (x["method"], x.get("length_key", x["length"]))
         by.setdefault(key, []).append(x)
-    pooled = [dict(method=k[0], length=k[1], **stats(k[0], v)) for k, v in by.items()]
+    pooled = [dict(method=k[0], length=k[1], frames=_frame_counts(v), **stats(k[0], v))
+              for k, v in by.items()]
     per_file: dict[tuple, list] = {}
     for x in records:
         key = (x["file"], x["method"], x.get("length_key", x["length"]))
         per_file.setdefault(key, []).append(x)
-    files = [dict(file=k[0], method=k[1], length=k[2], **stats(k[1], v))
+    files = [dict(file=k[0], method=k[1], length=k[2], frames=_frame_counts(v),
+                  **stats(k[1], v))
              for k, v in per_file.items()]
     used: dict[tuple, dict] = {}
     for x in records:
@@ -516,10 +535,16 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     """Run the harness on files and return ``{"pooled", "per_file", "chosen", "records",
     "notes"}``.
 
-    ``lengths`` are in seconds (converted per file with its rate, at least one frame);
-    ``frames`` gives lengths in frames instead. The ``length`` key of every result is
-    the length in seconds (or in frames when ``frames`` was given). ``notes`` says, per
-    file, where no artificial gap could be hidden, and why (see :func:`_no_gap_note`).
+    ``lengths`` are in seconds (converted per file with its rate to the nearest frame,
+    halves to even as Python's ``round``, at least one frame); ``frames`` gives lengths
+    in frames instead. The ``length`` key of every result is the length in seconds (or
+    in frames when ``frames`` was given), and ``frames`` lists the gap lengths in frames
+    the row holds (a pooled row of a length in seconds holds each file's own). Every
+    length asked for gets its rows in every file: where two lengths are the same number
+    of frames in a file, the same gaps are scored under each, and a note says so. A file
+    given twice (the same file by any path) is refused: its gaps would count twice.
+    ``notes`` says, per file, where no artificial gap could be hidden, and why (see
+    :func:`_no_gap_note`).
     ``against`` names one of the methods: the others are then also compared with it gap
     by gap (see :func:`summarise`). ``jobs`` worker processes share the work (0: one
     per core), a few gaps of one file and length at a time; the numbers are the same
@@ -544,7 +569,7 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     """
     per_length = check_int("per_length", per_length, minimum=1)
     margin = check_int("margin", margin, minimum=1)
-    seed = check_int("seed", seed)
+    seed = check_int("seed", seed, minimum=0)
     jobs = check_int("jobs", jobs, minimum=0)
     estimates = check_bool("estimates", estimates)
     if frames is not None and lengths is not None:
@@ -569,15 +594,20 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
     where: list[tuple[dict, int]] = []  # per task: its lengths' keys and its file's index
     notes: list[str] = []
     names: set[str] = set()
+    seen: dict[str, str] = {}
+    for f in files:
+        real = os.path.realpath(f)
+        if real in seen:
+            also = "" if seen[real] == str(f) else f" (also as {seen[real]})"
+            raise ValueError(f"{f}: given twice{also}; its gaps would count twice: give "
+                             "each file once")
+        seen[real] = str(f)
     for file_index, f in enumerate(files):
         trial = load_trial(f)
         seed_name = trial.name
         # files of one name from different folders (subject1/walk.c3d, subject2/walk.c3d)
-        # keep their own rows: the later ones go by their path as given
-        k = 1
-        while trial.name in names:
-            k += 1
-            trial.name = str(f) if k == 2 else f"{f} ({k})"
+        # keep their own rows: the later ones go by their path as given (then numbered)
+        trial.name = next(c for c in _unique_names(trial.name, str(f)) if c not in names)
         names.add(trial.name)
         if frames is not None:
             lf = list(frames)
@@ -585,9 +615,18 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
         else:
             lf = [max(1, int(round(x * trial.rate))) for x in lengths]
             keys = list(lengths)
-        key_of = dict(zip(lf, keys, strict=False))
+        key_of: dict[int, list] = {}  # frame count -> every length asked that is it
+        for f_, key in zip(lf, keys, strict=True):
+            if key not in key_of.setdefault(f_, []):
+                key_of[f_].append(key)
+        for f_, same in key_of.items():
+            if len(same) > 1:
+                notes.append(
+                    f"{trial.name}: {' and '.join(f'{x:g} s' for x in same)} are "
+                    f"{'both' if len(same) == 2 else 'all'} {f_} frames at {trial.rate:g} Hz: "
+                    "the same gaps are scored under each")
         found = set()
-        for length in sorted(set(lf)):
+        for length in sorted(key_of):
             n = len(hidden_gaps(trial, length, per_length=per_length, seed=seed,
                                 margin=margin, labels_for_seed=seed_name))
             if n:
@@ -596,25 +635,45 @@ def evaluate(files: Sequence[str | os.PathLike], *, lengths: Sequence[float] | N
                 tasks.append(_Task(str(f), trial.name, seed_name, length, lo,
                                    min(lo + TASK_GAPS, n), list(chosen), per_length, seed,
                                    margin, estimates))
-                where.append((key_of, file_index))
+                where.append((key_of[length], file_index))
         note = _no_gap_note(trial, [k for f_, k in zip(lf, keys, strict=True)
                                     if f_ not in found],
                             out_unit="frames" if frames is not None else "s", margin=margin)
         if note:
             notes.append(note)
     records: list[dict] = []
-    for (key_of, file_index), recs in zip(where, _run_tasks(tasks, jobs, progress),
-                                          strict=True):
-        for x in recs:
-            x["length_key"] = key_of[x["length"]]
-            x["file_index"] = file_index
-        records.extend(recs)
+    for (same, file_index), recs in zip(where, _run_tasks(tasks, jobs, progress),
+                                        strict=True):
+        for j, key in enumerate(same):  # one copy of each record per length it is
+            for x in recs:
+                y = x if j == 0 else dict(x)
+                y["length_key"] = key
+                y["file_index"] = file_index
+                records.append(y)
     out = summarise(records, against=against)
     out["against"] = against
     out["records"] = records
     out["notes"] = notes
     out["unit"] = "frames" if frames is not None else "s"
     return out
+
+
+def _unique_names(name: str, path: str):
+    """The names a file may go by in the results, first choice first: its own name, its
+    path as given, then the path numbered from 2.
+
+    Examples
+    --------
+    >>> import itertools
+    >>> list(itertools.islice(_unique_names("walk.c3d", "s2/walk.c3d"), 4))
+    ['walk.c3d', 's2/walk.c3d', 's2/walk.c3d (2)', 's2/walk.c3d (3)']
+    """
+    yield name
+    yield path
+    k = 2
+    while True:
+        yield f"{path} ({k})"
+        k += 1
 
 
 def _run_tasks(tasks: list[_Task], jobs: int, progress) -> list[list[dict]]:
@@ -710,7 +769,9 @@ def format_table(result: dict) -> str:
     lines = []
     rows = sorted(result["pooled"], key=lambda r: (r["length"], r["median"]
                                                     if np.isfinite(r["median"]) else 1e99))
-    lines.append(f"{'length':>8} {'method':<10} {'n':>5} {'unfilled':>8} {'median':>8} "
+    in_s = unit == "s"
+    lines.append(f"{'length':>8} " + (f"{'frames':>7} " if in_s else "")
+                 + f"{'method':<10} {'n':>5} {'unfilled':>8} {'median':>8} "
                  f"{'95% CI':>11} {'mean':>8} {'p90':>8} {'med.max':>8} {'est<=2x':>8} "
                  f"{'95% CI':>8} {'in 80%':>7} {'95% CI':>8}")
     against = result.get("against")
@@ -719,8 +780,10 @@ def format_table(result: dict) -> str:
     for r in rows:
         est = r.get("estimate_within_2x")
         inr = r.get("estimate_in_range")
+        frames = ",".join(str(n) for n in r.get("frames", ()))
         line = (
-            f"{str(r['length']) + unit:>8} {r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
+            f"{str(r['length']) + unit:>8} " + (f"{frames:>7} " if in_s else "")
+            + f"{r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
             f"{_fmt(r['median']):>8} {_fmt_ci(r.get('median_ci')):>11} {_fmt(r['mean']):>8} "
             f"{_fmt(r['p90']):>8} {_fmt(r['median_max']):>8} "
             f"{('-' if est is None else f'{100 * est:.0f}%'):>8} "
@@ -738,19 +801,44 @@ def format_table(result: dict) -> str:
                  "RMSE is inside the 80 % range given with the estimate; 95% CI: where "
                  "another draw of gaps from the same files could put the figure "
                  "(bootstrap)")
+    if in_s:
+        lines.append("frames: the gap lengths in frames the row holds (each file's rate "
+                     "turns the seconds into its own number of frames)")
     if against:
         lines.append(f"x {against}: geometric mean over the gaps of the RMSE / {against}'s "
                      f"RMSE on the same gap; better: share of gaps with the lower RMSE")
     return "\n".join(lines)
 
 
+def _cell(v: object) -> object:
+    """A CSV cell: empty for a missing value (None, NaN, infinite), frame counts joined
+    by spaces."""
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return ""
+    if isinstance(v, list | tuple):
+        return " ".join(str(x) for x in v)
+    return v
+
+
 def _csv(result: dict) -> str:
+    """The pooled and per-file rows as CSV (quoted where needed; missing values empty).
+
+    Examples
+    --------
+    >>> row = dict(file="walk,1.c3d", method="linear", length=0.1, frames=[5], n=2,
+    ...            n_unfilled=2, median=float("nan"), mean=float("nan"),
+    ...            p90=float("nan"), median_max=float("nan"))
+    >>> print(_csv({"pooled": [], "per_file": [row]}).splitlines()[1])
+    file,"walk,1.c3d",linear,0.1,2,2,,,,,,,,,,,,,,,,,,,5
+    """
     cols = ["scope", "file", "method", "length", "n", "n_unfilled", "median", "median_ci_low",
             "median_ci_high", "mean", "p90", "median_max", "estimate_within_2x",
             "estimate_within_2x_ci_low", "estimate_within_2x_ci_high", "estimate_in_range",
             "estimate_in_range_ci_low", "estimate_in_range_ci_high", "estimate_range_width",
-            "against", "ratio", "ratio_ci_low", "ratio_ci_high", "better"]
-    lines = [",".join(cols)]
+            "against", "ratio", "ratio_ci_low", "ratio_ci_high", "better", "frames"]
+    buf = io.StringIO()
+    out = csv.writer(buf, lineterminator="\n")
+    out.writerow(cols)
     for scope, rows in (("pooled", result["pooled"]), ("file", result["per_file"])):
         for r in rows:
             mci = r.get("median_ci", ("", ""))
@@ -761,9 +849,10 @@ def _csv(result: dict) -> str:
                     r.get("estimate_within_2x", ""), eci[0], eci[1],
                     r.get("estimate_in_range", ""), rci[0], rci[1],
                     r.get("estimate_range_width", ""), r.get("against", ""),
-                    r.get("ratio", ""), *r.get("ratio_ci", ("", "")), r.get("better", "")]
-            lines.append(",".join(str(v) for v in vals))
-    return "\n".join(lines)
+                    r.get("ratio", ""), *r.get("ratio_ci", ("", "")), r.get("better", ""),
+                    r.get("frames", "")]
+            out.writerow([_cell(v) for v in vals])
+    return buf.getvalue().rstrip("\n")
 
 
 def _atomic_write(path: Path, write, force: bool) -> None:
@@ -848,10 +937,10 @@ def _handler(args: argparse.Namespace) -> int:
     check_side_output(args.plot, args.files, args.force)  # before the evaluation's work
     show = _Progress("evaluate") if sys.stderr.isatty() else None
     try:
-        res = evaluate(args.files, lengths=args.lengths if args.frames is None else None,
-                       frames=args.frames, methods=args.methods, per_length=args.per_length,
-                       seed=args.seed, margin=args.margin, against=args.against,
-                       jobs=args.jobs, estimates=args.estimates, progress=show)
+        res = evaluate(args.files, lengths=args.lengths, frames=args.frames,
+                       methods=args.methods, per_length=args.per_length, seed=args.seed,
+                       margin=args.margin, against=args.against, jobs=args.jobs,
+                       estimates=args.estimates, progress=show)
     finally:
         if show is not None:
             show.done()
@@ -877,8 +966,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
         description="Hide artificial gaps at reproducible random positions in truly valid "
                     "data, fill them with each method and report the 3-D RMSE.")
     p.add_argument("files", nargs="+", metavar="FILE", help="C3D (or TRC) trials")
-    p.add_argument("--lengths", nargs="+", type=float, default=list(DEFAULT_LENGTHS),
-                   metavar="S", help="gap lengths in seconds (default: %(default)s)")
+    p.add_argument("--lengths", nargs="+", type=float, default=None, metavar="S",
+                   help="gap lengths in seconds (default: "
+                        f"{' '.join(f'{x:g}' for x in DEFAULT_LENGTHS)})")
     p.add_argument("--frames", nargs="+", type=int, default=None, metavar="N",
                    help="gap lengths in frames instead of seconds")
     p.add_argument("--methods", nargs="+", default=None, metavar="NAME",
