@@ -608,3 +608,20 @@ def test_csv_quotes_names_and_leaves_missing_values_empty(tmp_path, capsys):
                    strict=True))
     assert row["median"] == row["mean"] == row["p90"] == row["median_ci_low"] == ""
     assert row["n_unfilled"] == "2" and row["frames"] == "3"
+
+
+def test_the_plot_gets_the_mode_of_any_other_output_and_no_rows_no_warning(tmp_path):
+    import warnings
+
+    r = E.evaluate([SAMPLE], frames=[3], methods=["linear"], per_length=2)
+    E.plot(r, tmp_path / "p.png")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (tmp_path / "p.png").stat().st_mode & 0o777 == 0o666 & ~umask
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+    assert os.listdir(tmp_path) == ["p.png"]  # no temporary file left
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's "No artists with labels" is a warning
+        E.plot({"pooled": [], "per_file": []}, tmp_path / "empty.png")
+    with pytest.raises(ValueError, match="exists; use --force"):
+        E.plot(r, tmp_path / "p.png")

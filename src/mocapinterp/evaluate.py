@@ -31,7 +31,6 @@ import io
 import json
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -856,18 +855,16 @@ def _csv(result: dict) -> str:
 
 
 def _atomic_write(path: Path, write, force: bool) -> None:
+    """Write a file atomically through :func:`~mocapinterp.c3d.atomic_write_bytes` (which
+    gives it the mode a plain ``open`` would, not ``mkstemp``'s 0600): ``write(buffer)``
+    fills a bytes buffer first."""
+    from .c3d import atomic_write_bytes
+
     if path.exists() and not force:
         raise ValueError(f"{path} exists; use --force to overwrite")
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
-                               suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    buf = io.BytesIO()
+    write(buf)
+    atomic_write_bytes(buf.getvalue(), path, overwrite=force)
 
 
 def _lines_with_intervals(ax, rows: list[dict], key: str, scale: float = 1.0) -> None:
@@ -902,7 +899,8 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
     _lines_with_intervals(ax, result["pooled"], "median")
     ax.set_yscale("log")
     ax.set(xlabel=unit, ylabel="median 3-D RMSE (mm)")
-    ax.legend(fontsize=8, ncol=2)
+    if ax.get_lines():  # no rows, no legend (and no warning about it)
+        ax.legend(fontsize=8, ncol=2)
     if rated:  # how often a method's own estimate was within a factor 2 of its error
         ax2 = axes[0, 1]
         _lines_with_intervals(ax2, rated, "estimate_within_2x", 100.0)
@@ -921,9 +919,11 @@ def plot(result: dict, path: str | os.PathLike, *, force: bool = False) -> None:
         ax2.legend(fontsize=8)
     fig.tight_layout()
     path = Path(path)
-    _atomic_write(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".") or "png"),
-                  force)
-    plt.close(fig)
+    try:
+        _atomic_write(path, lambda buf: fig.savefig(buf, format=path.suffix.lstrip(".")
+                                                    or "png"), force)
+    finally:
+        plt.close(fig)
 
 
 def _handler(args: argparse.Namespace) -> int:
