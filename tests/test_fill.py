@@ -327,3 +327,120 @@ def test_max_gap_as_a_duration_is_whole_frames_at_the_trials_rate(sample_path):
     assert pv2.reason == "longer than max_gap (12 > 11 frames, 0.239 s at 50 Hz)"
     with pytest.raises(ValueError, match="shorter than one frame at 50 Hz"):
         mocapinterp.fill(trial, method="linear", max_gap="10ms")
+
+
+def _shared_label_trial():
+    """Three markers, the first and the last both labelled A (files do that: dynamic.C3D
+    has eight such pairs), each with its own interior gap."""
+    t = line_trial(n=40, gaps=(), markers=3)
+    pts = t.points.copy()
+    pts[10:14, 0] = np.nan
+    pts[20:23, 2] = np.nan
+    return Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0), ["A", "B", "A"], rate=100.0)
+
+
+@pytest.mark.parametrize(("markers", "expected"), [
+    (["A"], [(0, 10, 14), (2, 20, 23)]),  # every marker of the label, not the first only
+    (["A", "A"], [(0, 10, 14), (2, 20, 23)]),
+    (["B"], []),
+    (None, [(0, 10, 14), (2, 20, 23)]),
+])
+def test_a_label_selects_every_marker_that_carries_it(markers, expected):
+    out, report = fill(_shared_label_trial(), "linear", markers=markers, estimate=False)
+    assert [(r.marker_index, r.start, r.stop) for r in report] == expected
+    assert all(r.filled and r.marker == "A" for r in report)
+    assert not np.isnan(out.points).any() if expected else np.isnan(out.points).any()
+    rows = [r.as_dict() for r in report]  # the report tells the two A's apart
+    assert [(d["marker"], d["marker_index"]) for d in rows] == [("A", m) for m, _, _ in expected]
+
+
+def test_check_labels_keeps_the_order_asked():
+    from mocapinterp._validate import check_labels
+
+    assert check_labels("markers", ["B", "A"], ["A", "B", "A"]) == [1, 0, 2]
+    assert check_labels("markers", "A", ["A", "B", "A"]) == [0, 2]
+    assert check_labels("markers", None, ["A", "B"]) == [0, 1]
+
+
+@pytest.mark.parametrize(("kwargs", "error", "message"), [
+    ({"trial": None}, TypeError, "trial must be a mocapinterp.Trial (mocapinterp.read(path) "
+                                 "gives one), got None"),
+    ({"trial": "walk.c3d"}, TypeError, "trial must be a mocapinterp.Trial (mocapinterp.read("
+                                       "path) gives one), got str 'walk.c3d'"),
+    ({"trial": np.zeros((5, 1, 3))}, TypeError, "trial must be a mocapinterp.Trial "
+                                                "(mocapinterp.read(path) gives one), got ndarray"),
+    ({"markers": 5}, TypeError, "markers must be a list of marker labels (str), got 5"),
+    ({"markers": [0]}, TypeError, "markers must be marker labels (str), got 0 among them"),
+    ({"markers": []}, ValueError, "markers is empty: name at least one marker (or None for "
+                                  "every marker)"),
+    ({"progress": 5}, TypeError, "progress must be a function progress(done, total) or None, "
+                                 "got 5"),
+    ({"max_gap": np.float64(2.5)}, ValueError, "max_gap must be an integer"),
+    ({"max_gap": np.bool_(True)}, ValueError, "max_gap must be an integer"),
+    ({"max_error": np.bool_(True)}, ValueError, "max_error must be a number"),
+    ({"max_gap": "1e307s"}, ValueError, "max_gap must be a duration of at most 1e+09 s, got "
+                                        "'1e307s'"),
+    ({"max_gap": "1e10s"}, ValueError, "max_gap must be a duration of at most 1e+09 s"),
+    ({"max_gap": "infs"}, ValueError, "max_gap must be a positive duration"),
+    ({"max_gap": "nanms"}, ValueError, "max_gap must be a positive duration"),
+    ({"max_gap": float("inf")}, ValueError, "max_gap must be an integer, got inf"),
+    ({"max_error_on": "high"}, ValueError, "max_error_on='high' (--max-error-on high) "
+                                           "compares max_error"),
+])
+def test_parameter_checks_name_the_parameter(kwargs, error, message):
+    kwargs = {"trial": line_trial(), "method": "linear", **kwargs}
+    with pytest.raises(error, match="^" + re.escape(message)):
+        fill(**kwargs)
+
+
+def test_a_duration_at_a_huge_rate_is_refused_naming_max_gap():
+    # 1e9 s is the longest duration taken; at 1e300 Hz it is more frames than a float holds
+    t = line_trial()
+    fast = Trial(t.points, t.residuals, t.labels, rate=1e300)
+    with pytest.raises(ValueError, match=r"^max_gap 1e\+09 s at 1e\+300 Hz is more frames"):
+        fill(fast, "linear", max_gap="1e9s")
+    _, report = fill(t, "linear", max_gap="1e9s")  # the longest duration: every gap
+    assert [r.filled for r in report] == [True]
+
+
+@pytest.mark.parametrize(("kwargs", "python"), [
+    ({"max_gap": np.int64(5)}, {"max_gap": 5}),
+    ({"max_gap": np.uint8(5)}, {"max_gap": 5}),
+    ({"max_gap": np.float64(5)}, {"max_gap": 5}),
+    ({"max_gap": np.int64(3)}, {"max_gap": 3}),  # the 4-frame gap left
+    ({"jobs": np.int64(1)}, {"jobs": 1}),
+    ({"max_error": np.float32(1e5)}, {"max_error": 1e5}),
+    ({"max_error": np.int64(100000)}, {"max_error": 100000}),
+])
+def test_numpy_numbers_are_taken_as_python_numbers(kwargs, python):
+    t = line_trial()
+    out, report = fill(t, "linear", **kwargs)
+    same, expected = fill(t, "linear", **python)
+    assert report == expected
+    assert np.array_equal(out.points, same.points, equal_nan=True)
+
+
+@pytest.mark.parametrize(("method", "how"), [
+    ("linear", "(method 'linear' cannot; auto, lpca, pattern, pca, rigid can, with "
+               "extrapolate=True or --extrapolate)"),
+    ("xpred", "(method 'xpred' cannot; auto, lpca, pattern, pca, rigid can, with "
+              "extrapolate=True or --extrapolate)"),
+    ("lpca", "(ask with extrapolate=True, or --extrapolate)"),
+])
+def test_an_edge_gap_says_how_to_extrapolate_to_python_and_cli_users_alike(method, how):
+    t = line_trial(gaps=((0, 3), (10, 14)), markers=3)
+    _, report = fill(t, method, estimate=False)
+    assert report[0].reason == f"leading gap: not extrapolated {how}"
+    assert report[0].method is None  # no method was tried on it
+
+
+def test_method_names_what_was_tried_on_a_gap_it_left():
+    # documented in FillRecord: a gap tried and left keeps the method; one never tried, None
+    p = noisy_sines_with_gap()  # marker 0 missing on 300..305: filled, its error 0.3 mm
+    p[400:450, 1] = np.nan
+    t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), list("ABCD"), rate=100.0)
+    _, report = fill(t, "pchip", max_gap=10, max_error=1e-6)
+    assert [(r.marker, r.filled, r.method) for r in report] == [("A", False, "pchip"),
+                                                                ("B", False, None)]
+    assert report[0].reason.startswith("estimated error ")
+    assert report[1].reason == "longer than max_gap (50 > 10 frames)"

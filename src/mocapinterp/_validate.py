@@ -1,23 +1,71 @@
 """One place that checks public parameters, so every function fails the same way.
 
 Every public function calls these first, before any work. Each raises
-:class:`ValueError` (or :class:`KeyError` for unknown labels) with a message
-that names the parameter, what it got, and what would be valid. The command
-line turns these messages into ``error: FILE: message`` lines.
+:class:`ValueError` (or :class:`KeyError` for unknown labels, :class:`TypeError` for
+an argument of the wrong kind: not a trial, markers that are not labels, a progress
+that cannot be called) with a message that names the parameter, what it got, and what
+would be valid. Numbers may be Python's or numpy's (``np.int64(20)``,
+``np.float32(5)``), never a bool. The command line turns these messages into
+``error: FILE: message`` lines.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable, Sequence
 
 __all__ = [
+    "MAX_DURATION_S",
     "check_bool",
+    "check_callable",
     "check_choice",
     "check_int",
     "check_labels",
     "check_positive_float",
+    "check_trial",
 ]
+
+#: the longest duration ``max_gap`` takes, in seconds (about 32 years: longer is no gap
+#: length, and at a trial's rate it may not even be a number of frames)
+MAX_DURATION_S = 1e9
+
+
+def _is_bool(value: object) -> bool:
+    return isinstance(value, bool) or type(value).__name__ == "bool_"
+
+
+def check_trial(name: str, value: object) -> None:
+    """``value`` must be a :class:`~mocapinterp.Trial` (TypeError otherwise).
+
+    >>> check_trial("trial", "walk.c3d")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    TypeError: trial must be a mocapinterp.Trial (mocapinterp.read(path) gives one), got ...
+    """
+    from .trial import Trial
+
+    if not isinstance(value, Trial):
+        what = ("None" if value is None else f"{type(value).__name__} {value!r}"
+                if isinstance(value, str | int | float) else type(value).__name__)
+        raise TypeError(f"{name} must be a mocapinterp.Trial (mocapinterp.read(path) gives "
+                        f"one), got {what}")
+
+
+def check_callable(name: str, value: object, *, allow_none: bool = False) -> None:
+    """``value`` must be callable (or None with ``allow_none``; TypeError otherwise).
+
+    >>> check_callable("progress", print, allow_none=True)
+    >>> check_callable("progress", 5, allow_none=True)
+    Traceback (most recent call last):
+    ...
+    TypeError: progress must be a function progress(done, total) or None, got 5
+    """
+    if value is None and allow_none:
+        return
+    if not callable(value):
+        raise TypeError(f"{name} must be a function {name}(done, total)"
+                        f"{' or None' if allow_none else ''}, got {value!r}")
 
 
 def check_bool(name: str, value: object) -> bool:
@@ -47,13 +95,14 @@ def check_int(name: str, value: object, *, minimum: int | None = None, allow_non
               ) -> int | None:
     """``value`` must be an integer (not a bool) no smaller than ``minimum``.
 
-    >>> check_int("max_gap", 10, minimum=1)
-    10
+    >>> import numpy as np
+    >>> check_int("max_gap", 10, minimum=1), check_int("jobs", np.int64(2))
+    (10, 2)
     """
     if value is None and allow_none:
         return None
-    if isinstance(value, bool) or not isinstance(value, int | float) or (
-        isinstance(value, float) and not value.is_integer()
+    if _is_bool(value) or not isinstance(value, numbers.Real) or (
+        not isinstance(value, numbers.Integral) and not float(value).is_integer()
     ):
         raise ValueError(f"{name} must be an integer, got {value!r}")
     value = int(value)
@@ -65,12 +114,13 @@ def check_int(name: str, value: object, *, minimum: int | None = None, allow_non
 def check_positive_float(name: str, value: object, *, allow_none: bool = False) -> float | None:
     """``value`` must be a finite number greater than 0.
 
-    >>> check_positive_float("rate", 200)
-    200.0
+    >>> import numpy as np
+    >>> check_positive_float("rate", 200), check_positive_float("max_error", np.float32(5))
+    (200.0, 5.0)
     """
     if value is None and allow_none:
         return None
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if _is_bool(value) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} must be a number, got {value!r}")
     value = float(value)
     if not math.isfinite(value) or value <= 0:
@@ -79,22 +129,42 @@ def check_positive_float(name: str, value: object, *, allow_none: bool = False) 
 
 
 def check_labels(name: str, wanted: Sequence[str] | None, labels: Sequence[str]) -> list[int]:
-    """Indices of the ``wanted`` labels in ``labels`` (all markers when ``wanted`` is None).
+    """Indices of the ``wanted`` labels in ``labels`` (all markers when ``wanted`` is None),
+    in the order wanted: a label that several markers share selects every one of them.
 
     >>> check_labels("markers", ["B"], ["A", "B"])
     [1]
+    >>> check_labels("markers", ["B", "A"], ["A", "B", "A"])
+    [1, 0, 2]
+
+    An empty selection is almost surely a mistake (None means every marker):
+
+    >>> check_labels("markers", [], ["A"])
+    Traceback (most recent call last):
+    ...
+    ValueError: markers is empty: name at least one marker (or None for every marker)
     """
     if wanted is None:
         return list(range(len(labels)))
     if isinstance(wanted, str):
         wanted = [wanted]
+    elif not isinstance(wanted, Iterable):
+        raise TypeError(f"{name} must be a list of marker labels (str), got {wanted!r}")
+    wanted = list(wanted)
+    if not wanted:
+        raise ValueError(f"{name} is empty: name at least one marker (or None for every "
+                         "marker)")
+    labels = list(labels)
     out = []
     for w in wanted:
-        if w not in labels:
+        if not isinstance(w, str):
+            raise TypeError(f"{name} must be marker labels (str), got {w!r} among them")
+        found = [i for i, lab in enumerate(labels) if lab == w]
+        if not found:
             raise KeyError(
                 f"no marker {w!r} ({name}); markers are: {', '.join(labels) or '(none)'}"
             )
-        out.append(list(labels).index(w))
+        out.extend(found)
     return out
 
 
@@ -107,6 +177,10 @@ def check_max_gap(name: str, value: object) -> int | float | None:
     (20, 20)
     >>> check_max_gap("max_gap", "0.25s"), check_max_gap("max_gap", "200 ms")
     (0.25, 0.2)
+    >>> check_max_gap("max_gap", "1e307s")
+    Traceback (most recent call last):
+    ...
+    ValueError: max_gap must be a duration of at most 1e+09 s, got '1e307s'
     """
     if value is None:
         return None
@@ -120,6 +194,9 @@ def check_max_gap(name: str, value: object) -> int | float | None:
                     break
                 if not math.isfinite(seconds) or seconds <= 0:
                     raise ValueError(f"{name} must be a positive duration, got {value!r}")
+                if seconds > MAX_DURATION_S:
+                    raise ValueError(f"{name} must be a duration of at most "
+                                     f"{MAX_DURATION_S:g} s, got {value!r}")
                 return seconds
         else:
             if text.lstrip("+-").isdigit():

@@ -14,6 +14,7 @@ import csv
 import inspect
 import io
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 
@@ -22,11 +23,13 @@ import numpy as np
 from ._json import json_ready
 from ._validate import (
     check_bool,
+    check_callable,
     check_choice,
     check_int,
     check_labels,
     check_max_gap,
     check_positive_float,
+    check_trial,
 )
 from .gaps import GapSet, find_gaps
 from .trial import Trial, mm_per_unit
@@ -187,9 +190,37 @@ def default_method() -> str:
 
 @dataclass
 class FillRecord:
-    """One row of the fill report: what happened to one gap (``estimated_rmse`` and its
-    range, ``estimated_rmse_low`` to ``estimated_rmse_high``, which should hold the
-    actual RMSE four times in five, in millimetres whatever the trial's units).
+    """One row of the fill report: what happened to one gap.
+
+    Attributes
+    ----------
+    marker : str
+        The marker's label (labels may repeat in a file: ``marker_index`` tells such
+        markers apart).
+    start, stop, length : int
+        The gap's 0-based samples, ``stop`` exclusive, and its number of frames.
+    kind : str
+        ``"interior"``, ``"leading"``, ``"trailing"`` or ``"never"``.
+    method : str or None
+        The method that filled the gap, or that was tried on it and left it (its error
+        estimate over ``max_error``, or it could not fill it: ``filled`` is False and
+        ``reason`` says why); for ``auto``, the method it chose (``blend:...`` for a
+        blend). None for a gap no method was tried on (longer than ``max_gap``, at an
+        end without ``extrapolate``, never visible, a computed point). Select fills by
+        ``filled``, not by ``method``.
+    filled : bool
+    reason : str or None
+        Why the gap was left (None when filled).
+    estimated_rmse, estimated_rmse_low, estimated_rmse_high : float or None
+        The fill's estimated RMSE and its 80 % range (which should hold the actual RMSE
+        four times in five), in millimetres whatever the trial's units.
+    estimate_how : str or None
+        How the estimate was made, or why there is none.
+    marker_index : int or None
+        The marker's 0-based column in the trial (None for a record made by hand).
+    first_frame : int
+        The file's number of sample 0: the report's ``start_frame``/``stop_frame`` are
+        ``start``/``stop`` plus it (the command line sets it to the written file's).
 
     Examples
     --------
@@ -199,8 +230,12 @@ class FillRecord:
     >>> r = next(r for r in report if r.kind == "interior")
     >>> r.marker, r.start, r.stop, r.filled, r.method, r.as_dict()["start_frame"]
     ('PV2', 343, 355, True, 'cr', 344)
-    >>> report[0].filled, report[0].reason  # doctest: +ELLIPSIS
-    (False, 'leading gap: not extrapolated ...')
+    >>> report[0].filled, report[0].method, report[0].marker_index
+    (False, None, 3)
+    >>> import textwrap  # a method that cannot extrapolate names those that can
+    >>> print(textwrap.fill(report[0].reason, 80))
+    leading gap: not extrapolated (method 'cr' cannot; auto, lpca, pattern, pca,
+    rigid can, with extrapolate=True or --extrapolate)
     """
 
     marker: str
@@ -215,6 +250,7 @@ class FillRecord:
     estimate_how: str | None = None
     estimated_rmse_low: float | None = None
     estimated_rmse_high: float | None = None
+    marker_index: int | None = None
     first_frame: int = field(default=1, repr=False)
 
     @property
@@ -225,17 +261,19 @@ class FillRecord:
         return None if est is None or not np.isfinite(est) else float(est)
 
     def as_dict(self) -> dict:
-        """The record as a JSON-ready dict; frame numbers in the file's own numbering too."""
+        """The record as a JSON-ready dict (the keys of ``REPORT_FIELDS``, in order);
+        frame numbers in the file's own numbering too."""
         d = asdict(self)
         ff = d.pop("first_frame")
         d["start_frame"] = self.start + ff
         d["stop_frame"] = self.stop + ff  # exclusive, like stop
-        return d
+        return {k: d[k] for k in REPORT_FIELDS}
 
 
-#: the columns of a CSV report, in order (:func:`report_text`)
-REPORT_FIELDS = ["marker", "start", "stop", "start_frame", "stop_frame", "length", "kind",
-                 "filled", "method", "estimated_rmse", "estimated_rmse_low",
+#: the columns of a CSV report, in order (:func:`report_text`; ``stop`` and
+#: ``stop_frame`` exclusive)
+REPORT_FIELDS = ["marker", "marker_index", "start", "stop", "start_frame", "stop_frame",
+                 "length", "kind", "filled", "method", "estimated_rmse", "estimated_rmse_low",
                  "estimated_rmse_high", "estimate_how", "reason"]
 
 
@@ -247,10 +285,10 @@ def report_text(report: Sequence[FillRecord], kind: str = "json") -> str:
     Examples
     --------
     >>> r = [FillRecord("PV2", 343, 355, 12, "interior", "xpred", True, None, 0.84,
-    ...                 "validation")]
+    ...                 "validation", marker_index=9)]
     >>> print(report_text(r, "csv"), end="")
-    marker,start,stop,start_frame,stop_frame,length,kind,filled,method,estimated_rmse,estimated_rmse_low,estimated_rmse_high,estimate_how,reason
-    PV2,343,355,344,356,12,interior,True,xpred,0.84,,,validation,
+    marker,marker_index,start,stop,start_frame,stop_frame,length,kind,filled,method,estimated_rmse,estimated_rmse_low,estimated_rmse_high,estimate_how,reason
+    PV2,9,343,355,344,356,12,interior,True,xpred,0.84,,,validation,
     """
     check_choice("kind", kind, ("json", "csv"))
     rows = json_ready([r.as_dict() for r in report])  # no estimate (NaN): null, empty
@@ -289,7 +327,8 @@ def fill(
         Longest gap to fill, in frames, or as a duration (``"0.2s"``, ``"200ms"``: the
         whole frames within it at the trial's rate); longer gaps stay missing.
     markers : list of str, optional
-        Only fill these markers (default: all).
+        Only fill these markers (default: all); a label that several markers share
+        selects every one of them. An empty list is refused.
     max_error : float, optional
         Leave a gap unfilled when the method's own error estimate is larger, in
         millimetres whatever the trial's units. Gaps without an estimate are left
@@ -344,6 +383,7 @@ def fill(
     >>> bool(np.isnan(out.points).any()), report[0].filled
     (False, True)
     """
+    check_trial("trial", trial)
     _load_methods()
     if method is None:
         method = default_method()
@@ -352,7 +392,11 @@ def fill(
     gap_text = "frames"
     if isinstance(max_gap, float):  # a duration: the whole frames within it
         seconds = max_gap
-        max_gap = int(np.floor(seconds * trial.rate + 1e-9))
+        frames = seconds * trial.rate
+        if not math.isfinite(frames):
+            raise ValueError(f"max_gap {seconds:g} s at {trial.rate:g} Hz is more frames "
+                             "than a number holds")
+        max_gap = int(np.floor(frames + 1e-9))
         if max_gap < 1:
             raise ValueError(f"max_gap {seconds:g} s is shorter than one frame at "
                              f"{trial.rate:g} Hz")
@@ -360,6 +404,7 @@ def fill(
     max_error, extrapolate, estimate = check_estimate_options(max_error, max_error_on,
                                                               extrapolate, estimate)
     jobs = check_int("jobs", jobs, minimum=0, allow_none=True)
+    check_callable("progress", progress, allow_none=True)
     chosen = set(check_labels("markers", markers, trial.labels))
     spec = _REGISTRY[method]
     if extrapolate and not spec.extrapolates:
@@ -382,6 +427,12 @@ def fill(
     model = ~is_marker[gaps.marker]
     eligible = ~never & ~(edge & (not extrapolate)) & ~too_long & ~model
     reasons = np.full(n, None, dtype=object)
+    if spec.extrapolates:
+        edge_how = "ask with extrapolate=True, or --extrapolate"
+    else:  # said for the Python user and the command line's alike
+        can = [k for k, v in sorted(_REGISTRY.items()) if v.extrapolates]
+        edge_how = (f"method {method!r} cannot; {', '.join(can) or '(none built)'} can, with "
+                    "extrapolate=True or --extrapolate")
     # the first reason that applies, in this order of precedence
     for mask, text in ((model, "model"),
                        (too_long & ~never & ~(edge & (not extrapolate)) & ~model, None),
@@ -391,8 +442,7 @@ def fill(
             if text is None:
                 reasons[i] = f"longer than max_gap ({int(lengths[i])} > {max_gap} {gap_text})"
             elif text == "edge":
-                reasons[i] = (f"{kinds[i]} gap: not extrapolated "
-                              "(use --extrapolate with a multi-marker method)")
+                reasons[i] = f"{kinds[i]} gap: not extrapolated ({edge_how})"
             elif text == "model":
                 reasons[i] = COMPUTED_REASON
             else:
@@ -476,7 +526,7 @@ def fill(
                    method=u if e else None, filled=d, reason=r,
                    estimated_rmse=x if x == x else None, estimate_how=h,
                    estimated_rmse_low=lo if lo == lo else None,
-                   estimated_rmse_high=hi if hi == hi else None,
+                   estimated_rmse_high=hi if hi == hi else None, marker_index=m,
                    first_frame=trial.first_frame)
         for m, a, b, k, u, e, d, r, x, h, (lo, hi) in zip(
             gaps.marker.tolist(), gaps.start.tolist(), gaps.stop.tolist(), kinds.tolist(),
@@ -501,9 +551,16 @@ def check_estimate_options(max_error: float | None, max_error_on: str, extrapola
     Traceback (most recent call last):
     ...
     ValueError: max_error needs the error estimates: they cannot be turned off with it ...
+    >>> check_estimate_options(None, "high", False, True)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: max_error_on='high' (--max-error-on high) compares max_error ...
     """
     max_error = check_positive_float("max_error", max_error, allow_none=True)
     check_choice("max_error_on", max_error_on, ("estimate", "high"))
+    if max_error_on == "high" and max_error is None:
+        raise ValueError("max_error_on='high' (--max-error-on high) compares max_error "
+                         "(--max-error MM) with the estimates' range: it needs max_error")
     extrapolate = check_bool("extrapolate", extrapolate)
     estimate = check_bool("estimate", estimate)
     if max_error is not None and not estimate:
