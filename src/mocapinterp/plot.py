@@ -26,8 +26,8 @@ from .trial import Trial, mm_per_unit
 if TYPE_CHECKING:  # annotations only: importing this module stays light
     from .fill import FillRecord
 
-__all__ = ["MEASURED", "FILLED", "MISSING", "gap_map", "markers_to_show", "plot_error_curves",
-           "plot_fill", "plot_gaps", "plot_trajectories"]
+__all__ = ["MEASURED", "FILLED", "MISSING", "check_figure_path", "gap_map", "markers_to_show",
+           "plot_error_curves", "plot_fill", "plot_gaps", "plot_trajectories"]
 
 #: the codes of :func:`gap_map`
 MEASURED, FILLED, MISSING = 0, 1, 2
@@ -42,13 +42,67 @@ def _pyplot():
     return plt
 
 
+def figure_formats() -> list[str]:
+    """The picture formats matplotlib writes, as name endings (``png``, ``svg``, ...)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    return sorted(FigureCanvasAgg.get_supported_filetypes())
+
+
+def check_figure_path(path: str | os.PathLike) -> None:
+    """Refuse, before anything is drawn, a picture's name whose ending is no format
+    matplotlib writes, or whose folder does not exist (it is not made: as for every other
+    output). :class:`ValueError` or :class:`FileNotFoundError`, text ``PATH: what``.
+
+    Examples
+    --------
+    >>> check_figure_path("/nonexistent/folder/p.png")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: /nonexistent/folder/p.png: folder /nonexistent/folder does not exist
+    >>> check_figure_path("p.txt")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: p.txt: a picture's name ends in its format: one of ..., .png, ...
+    """
+    suffix = Path(path).suffix.lower().lstrip(".")
+    formats = figure_formats()
+    if suffix not in formats:
+        raise ValueError(f"{os.fspath(path)}: a picture's name ends in its format: one of "
+                         f"{', '.join('.' + f for f in formats)}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise FileNotFoundError(f"{os.fspath(path)}: folder {folder} does not exist")
+
+
 def _save(fig, path: str | os.PathLike) -> Path:
+    check_figure_path(path)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    try:
+        fig.savefig(tmp, dpi=110, format=path.suffix.lower().lstrip("."))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
     return path
+
+
+def _nothing_to_draw(trial: Trial, path: str | os.PathLike) -> Path | None:
+    """For a trial with no frames or no markers: a picture that says there is nothing to
+    draw (written to ``path``, returned); None for any other trial."""
+    n_frames, n_markers = trial.points.shape[:2]
+    if n_frames and n_markers:
+        return None
+    plt = _pyplot()
+    fig = plt.figure(figsize=(6, 1.2))
+    what = (f"no frames ({n_markers} marker{'s' if n_markers != 1 else ''})" if not n_frames
+            else f"no markers ({n_frames} frame{'s' if n_frames != 1 else ''})")
+    fig.text(0.5, 0.5, f"nothing to draw: the trial has {what}", ha="center", va="center",
+             fontsize=10)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
 
 
 def plot_trajectories(trajectories: Sequence[np.ndarray], names: Sequence[str],
@@ -208,7 +262,9 @@ def plot_gaps(trial: Trial, path: str | os.PathLike, trial_after: Trial | None =
               markers: Sequence[str] | None = None) -> Path:
     """Every marker's samples frame by frame: measured and missing (with ``trial_after``,
     a fill of ``trial``: also what it filled), one row per marker (:func:`gap_map`);
-    ``markers``: only these, in the trial's order.
+    ``markers``: only these (every marker of a label that several share), in the trial's
+    order. A trial with no frames or no markers gets a picture that says there is nothing
+    to draw.
 
     Examples
     --------
@@ -220,10 +276,16 @@ def plot_gaps(trial: Trial, path: str | os.PathLike, trial_after: Trial | None =
     ...               os.path.join(d, "gaps.png")).exists()
     True
     """
-    from ._validate import check_labels
+    from ._validate import check_labels, check_trial
 
+    check_trial("trial", trial)
+    if trial_after is not None:
+        check_trial("trial_after", trial_after)
     rows = np.arange(trial.points.shape[1]) if markers is None else np.array(
         sorted(set(check_labels("markers", markers, trial.labels))), dtype=int)
+    empty = _nothing_to_draw(trial, path)
+    if empty is not None:
+        return empty
     plt = _pyplot()
     fig = plt.figure(figsize=(11, min(12.0, max(1.6, 0.14 * rows.size)) + 0.9))
     codes = gap_map(trial, trial if trial_after is None else trial_after)[rows]
@@ -316,7 +378,8 @@ def plot_fill(trial_before: Trial, trial_after: Trial, marker_labels: Sequence[s
     trial_before, trial_after : Trial
         The trial before and after filling (same frames and markers).
     marker_labels : str or sequence of str
-        Markers to draw (one row each).
+        Markers to draw (one row each; a label that several markers share draws every
+        one of them).
     path : path-like
         PNG to write.
     report : sequence of FillRecord, optional
@@ -332,6 +395,11 @@ def plot_fill(trial_before: Trial, trial_after: Trial, marker_labels: Sequence[s
     -------
     Path
 
+    Notes
+    -----
+    A trial with no frames or no markers gets a picture that says there is nothing to
+    draw (``marker_labels`` may then be empty).
+
     Examples
     --------
     >>> import tempfile, os
@@ -345,13 +413,26 @@ def plot_fill(trial_before: Trial, trial_after: Trial, marker_labels: Sequence[s
     ...     plot_fill(a, b, ["M"], os.path.join(d, "fill.png")).exists()
     True
     """
+    from ._validate import check_labels, check_trial
+
+    check_trial("trial_before", trial_before)
+    check_trial("trial_after", trial_after)
     if isinstance(marker_labels, str):
         marker_labels = [marker_labels]
     if trial_before.points.shape != trial_after.points.shape:
         raise ValueError("trial_before and trial_after must have the same frames and markers")
-    idx = [trial_after.marker_index(lab) for lab in marker_labels]
-    if not idx:
+    marker_labels = list(marker_labels)
+    if not marker_labels:
+        empty = _nothing_to_draw(trial_after, path)
+        if empty is not None:
+            return empty
         raise ValueError("no markers to plot")
+    # every marker of each label, in the order asked, each once
+    idx = list(dict.fromkeys(check_labels("marker_labels", marker_labels,
+                                          trial_after.labels)))
+    empty = _nothing_to_draw(trial_after, path)
+    if empty is not None:
+        return empty
     plt = _pyplot()
     t = trial_after.times
     map_h = min(6.0, max(1.2, 0.12 * trial_after.points.shape[1])) if overview else 0.0
@@ -371,7 +452,8 @@ def plot_fill(trial_before: Trial, trial_after: Trial, marker_labels: Sequence[s
         after = trial_after.points[:, m]
         new = np.isnan(before).any(axis=1) & ~np.isnan(after).any(axis=1)
         label = trial_after.labels[m]
-        gaps = [r for r in (report or ()) if r.marker == label and r.filled]
+        gaps = [r for r in (report or ()) if r.filled and (
+            r.marker_index == m if r.marker_index is not None else r.marker == label)]
         for c, axis_name in enumerate("XYZ"):
             ax = axes[row, c]
             ax.plot(t, after[:, c], color="0.6", lw=0.8)
@@ -405,10 +487,10 @@ def plot_fill(trial_before: Trial, trial_after: Trial, marker_labels: Sequence[s
 
 
 def _gap_summary(gaps: Sequence, shown: int = 2, sep: str = "; ") -> str:
-    """'343..355 xpred ±0.8 mm (0.4-1.9); ...' for a marker's filled gaps (the first
-    ``shown``, joined by ``sep``; 0-based samples, stop exclusive, as the command line's
-    messages have them; the report's estimates, and their 80 % range where there is one,
-    in mm).
+    """'frames 344..355 xpred ±0.8 mm (0.4-1.9); ...' for a marker's filled gaps (the
+    first ``shown``, joined by ``sep``; the file's frame numbers, first and last, as
+    ``gaps`` and the command line's messages have them; the report's estimates, and their
+    80 % range where there is one, in mm).
 
     Examples
     --------
@@ -417,15 +499,16 @@ def _gap_summary(gaps: Sequence, shown: int = 2, sep: str = "; ") -> str:
     ...                 estimated_rmse_low=0.41, estimated_rmse_high=1.9),
     ...      FillRecord("PV2", 400, 402, 2, "interior", "gcv", True)]
     >>> _gap_summary(r)
-    '343..355 xpred ±0.84 mm (0.41-1.9); 400..402 gcv'
+    'frames 344..355 xpred ±0.84 mm (0.41-1.9); frames 401..402 gcv'
     >>> _gap_summary(r, shown=1)
-    '343..355 xpred ±0.84 mm (0.41-1.9); +1 more'
+    'frames 344..355 xpred ±0.84 mm (0.41-1.9); +1 more'
     """
     parts = []
     for r in gaps[:shown]:
         est = "" if r.estimate_mm is None else f" ±{r.estimate_mm:.2g} mm"
         if est and r.estimated_rmse_low is not None and r.estimated_rmse_high is not None:
             est += f" ({r.estimated_rmse_low:.2g}-{r.estimated_rmse_high:.2g})"
-        parts.append(f"{r.start}..{r.stop} {r.method}{est}")
+        parts.append(f"frames {r.start + r.first_frame}..{r.stop - 1 + r.first_frame} "
+                     f"{r.method}{est}")
     more = f"; +{len(gaps) - shown} more" if len(gaps) > shown else ""
     return sep.join(parts) + more
