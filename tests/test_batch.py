@@ -282,3 +282,31 @@ def test_two_inputs_that_would_share_a_report_are_refused(tmp_path, sample_path,
                  str(tmp_path / "o"), "--method", "cr"]) == 2
     assert "would both write" in capsys.readouterr().err
     assert not (tmp_path / "o" / "a.report.json").exists()
+
+
+def test_batch_fill_reports_each_marker_of_a_shared_label(tmp_path, capsys):
+    """A label two markers share: both are filled, the report beside the output tells them
+    apart by marker_index, and a stopped batch's row read back from that report counts
+    both (batch._row_from_report)."""
+    import numpy as np
+
+    from mocapinterp.batch import _row_from_report
+
+    k = np.arange(60.0)[:, None]
+    pts = np.stack([np.hstack([k + 10 * j, 2 * k, 0 * k + j]) for j in range(3)], 1) + 100.0
+    pts[10:14, 0] = np.nan
+    pts[30:33, 2] = np.nan
+    src = tmp_path / "in"
+    src.mkdir()
+    mocapinterp.write(mocapinterp.Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0),
+                                        ["A", "B", "A"], rate=100.0), src / "dup.c3d")
+    out = tmp_path / "out"
+    assert main(["batch", "fill", str(src), "--out-dir", str(out), "--method", "linear",
+                 "--no-estimate", "--jobs", "1"]) == 0
+    records = json.loads((out / "dup.report.json").read_text())
+    assert [(r["marker"], r["marker_index"], r["start_frame"], r["filled"]) for r in records] \
+        == [("A", 0, 11, True), ("A", 2, 31, True)]
+    (row,) = csv.DictReader((out / "summary.csv").open())
+    assert (row["gaps"], row["filled_gaps"], row["filled_samples"]) == ("2", "2", "7")
+    assert _row_from_report(str(out / "dup.c3d"), "fill") == {
+        "gaps": 2, "filled_gaps": 2, "filled_samples": 7, "worst_estimate_mm": ""}

@@ -212,12 +212,14 @@ def test_fill_sums_up_many_gaps_it_leaves_by_reason(capsys, tmp_path):
     lines = out.splitlines()
     assert code == 0 and lines[0].endswith("filled 0 of 40 gaps (0 samples, flagged with "
                                            "residual 0); method linear")
-    assert lines[1] == ("  left 20 gaps of 20 markers: leading gap: not extrapolated (use "
-                        "--extrapolate with a multi-marker method); e.g. M0 0..5, M1 0..5, "
-                        "M2 0..5, ...")
+    # the gaps in the file's frame numbers, first and last, as `gaps` prints them
+    assert lines[1] == ("  left 20 gaps of 20 markers: leading gap: not extrapolated (method "
+                        "'linear' cannot; auto, lpca, pattern, pca, rigid can, with "
+                        "extrapolate=True or --extrapolate); e.g. M0 1..5, M1 1..5, "
+                        "M2 1..5, ...")
     # the gaps' own sizes differ (3 or 4 frames): "..." in their place
     assert lines[2] == ("  left 20 gaps of 20 markers: longer than max_gap (... > 2 frames); "
-                        "e.g. M0 100..103, M1 100..104, M2 100..103, ...")
+                        "e.g. M0 101..103, M1 101..104, M2 101..103, ...")
     assert lines[3] == "  --report R.json (or R.csv) lists every gap"
 
 
@@ -241,7 +243,7 @@ def test_fill_and_batch_take_max_gap_as_a_duration(capsys, sample_path, tmp_path
 
     code, out, _ = run(capsys, "fill", str(sample_path), "-o", str(tmp_path / "f.c3d"),
                        "--method", "cr", "--max-gap", "239ms")
-    assert code == 0 and "PV2 343..355 (12 frames): longer than max_gap (12 > 11 frames, " \
+    assert code == 0 and "PV2 344..355 (12 frames): longer than max_gap (12 > 11 frames, " \
         "0.239 s at 50 Hz)" in out
     code, _, _ = run(capsys, "batch", "fill", str(sample_path), "--out-dir", str(tmp_path / "b"),
                      "--method", "cr", "--max-gap", "0.24s", "--jobs", "1")
@@ -266,7 +268,7 @@ def test_fill_names_the_fills_that_may_be_far_off(capsys, tmp_path):
     code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"))
     line = next(x for x in out.splitlines() if "estimated error over 10 mm" in x)
     assert code == 0 and line.startswith("  1 filled gap has an estimated error over 10 mm "
-                                         "(the worst: A 150..250, ")
+                                         "(the worst: A 151..250, ")
     assert line.endswith("); --max-error MM leaves such gaps unfilled")
     assert " mm, 80 % range " in line  # the estimate's range beside it
     code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "g.c3d"),
@@ -294,9 +296,209 @@ def test_fill_names_the_fills_it_could_not_estimate(capsys, tmp_path):
                                         ["B"], rate=100.0), src)
     code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"), "--method",
                        "cr")
-    assert code == 0 and ("  1 filled gap has no error estimate (e.g. B 2..4: no estimate: "
+    assert code == 0 and ("  1 filled gap has no error estimate (e.g. B 3..4: no estimate: "
                           "no valid stretch of this marker to validate a fill on); "
                           "--max-error MM leaves them unfilled") in out.splitlines()
     code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "g.c3d"), "--method",
                        "cr", "--no-estimate")
     assert code == 0 and "no error estimate" not in out  # none was asked for
+
+
+# ------------------------------------------------------------ review 28 of fill
+def _write_trial(path, labels=("A", "B", "A"), frames=60, first_frame=1):
+    """A small trial: marker 0 missing on 10..13, the last marker on 30..32."""
+    import numpy as np
+
+    import mocapinterp
+
+    k = np.arange(float(frames))[:, None]
+    pts = np.stack([np.hstack([k + 10 * j, 2 * k, 0 * k + j]) for j in range(len(labels))],
+                   1) if labels else np.zeros((frames, 0, 3))
+    pts += 100.0  # (0, 0, 0) reads as missing in a C3D file
+    if frames and labels:
+        pts[10:14, 0] = np.nan
+        pts[30:33, -1] = np.nan
+    mocapinterp.write(mocapinterp.Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0),
+                                        list(labels), rate=100.0, first_frame=first_frame),
+                      path)
+    return path
+
+
+@pytest.mark.parametrize("unbuffered", [True, False])
+@pytest.mark.parametrize("command", ["fill", "gaps"])
+def test_a_closed_stdout_loses_no_file_and_says_nothing(tmp_path, sample_path, unbuffered,
+                                                        command):
+    """`mocapinterp fill ... | head -1` once head has quit: every file is written, exit 0,
+    nothing on stderr (no "Exception ignored"), with or without PYTHONUNBUFFERED."""
+    import os
+    import subprocess
+    import sys
+
+    out, rep, png = tmp_path / "f.c3d", tmp_path / "r.json", tmp_path / "p.png"
+    argv = (["fill", str(sample_path), "-o", str(out), "--method", "cr", "--no-estimate",
+             "--report", str(rep), "--plot", str(png)] if command == "fill" else
+            ["gaps", str(sample_path), "--plot", str(png)])
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = "1"
+    r, w = os.pipe()
+    os.close(r)  # the reader has gone away
+    try:
+        p = subprocess.run([sys.executable, "-m", "mocapinterp", *argv], stdout=w,
+                           stderr=subprocess.PIPE, text=True, env=env, timeout=120)
+    finally:
+        os.close(w)
+    assert (p.returncode, p.stderr) == (0, "")
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    if command == "fill":
+        assert len(json.loads(rep.read_text())) == 12 and out.stat().st_size > 0
+
+
+def test_a_label_that_markers_share_selects_all_of_them(capsys, tmp_path):
+    src = _write_trial(tmp_path / "dup.c3d")
+    rep = tmp_path / "r.json"
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"), "--method",
+                       "linear", "--no-estimate", "--markers", "A", "--report", str(rep))
+    assert code == 0 and "filled 2 of 2 gaps (7 samples" in out
+    assert [(r["marker"], r["marker_index"], r["start_frame"], r["filled"])
+            for r in json.loads(rep.read_text())] == [("A", 0, 11, True), ("A", 2, 31, True)]
+    code, out, _ = run(capsys, "gaps", str(src), "--marker", "A", "--json")
+    assert code == 0 and [(r["marker"], r["marker_index"], r["start"], r["stop"])
+                          for r in json.loads(out)] == [("A", 0, 10, 14), ("A", 2, 30, 33)]
+    code, out, _ = run(capsys, "gaps", str(src), "--marker", "A", "--csv")
+    assert out.splitlines()[:2] == ["marker,marker_index,start,stop,start_frame,stop_frame,"
+                                    "length,kind", "A,0,10,14,11,15,4,interior"]
+
+
+@pytest.mark.parametrize(("argv", "bad", "needle"), [
+    (["--report", "{t}/nofolder/r.json"], "{t}/nofolder/r.json",
+     "folder {t}/nofolder does not exist"),
+    (["--report", "{t}/r.json", "--plot", "{t}/p.txt"], "{t}/p.txt",
+     "a picture's name ends in its format: one of "),
+    (["--plot", "{t}/p.jpeg2"], "{t}/p.jpeg2", "a picture's name ends in its format"),
+    (["--plot", "{t}/p"], "{t}/p", "a picture's name ends in its format"),
+    (["--plot", "{t}/new/deep/p.png"], "{t}/new/deep/p.png",
+     "folder {t}/new/deep does not exist"),
+    (["--report", "{t}/old.json"], "{t}/old.json", "exists (use --force to replace it)"),
+    (["--plot", "{t}/old.png"], "{t}/old.png", "exists (use --force to replace it)"),
+])
+@pytest.mark.parametrize("command", ["fill", "gaps"])
+def test_a_bad_report_or_plot_is_refused_before_any_work(capsys, sample_path, tmp_path, argv,
+                                                         bad, needle, command):
+    (tmp_path / "old.json").write_text("mine")
+    (tmp_path / "old.png").write_text("mine")
+    if command == "gaps":
+        if "--report" in argv:
+            return  # gaps writes no report
+        head = ["gaps", str(sample_path)]
+    else:
+        head = ["fill", str(sample_path), "-o", str(tmp_path / "f.c3d"), "--method", "cr"]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    code, out, err = run(capsys, *head, *(a.format(t=tmp_path) for a in argv))
+    assert (code, out) == (2, "")
+    (line,) = err.splitlines()
+    assert line.startswith(f"error: {bad.format(t=tmp_path)}: {needle.format(t=tmp_path)}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written, no folder
+    assert (tmp_path / "old.json").read_text() == "mine"
+
+
+@pytest.mark.parametrize(("suffix", "first"), [(".c3d", 1), (".trc", 0)])
+def test_the_reports_frames_are_those_of_the_file_written(capsys, tmp_path, suffix, first):
+    """A TRC file numbered from 0 filled to C3D (numbered from 1): the report's frames
+    are the C3D's; to TRC they stay the TRC's. `gaps` of the input says the same."""
+    import mocapinterp
+
+    src = _write_trial(tmp_path / "in.trc", labels=("A", "B", "C"), first_frame=0)
+    out, rep = tmp_path / f"out{suffix}", tmp_path / "r.json"
+    code, text, _ = run(capsys, "fill", str(src), "-o", str(out), "--method", "linear",
+                        "--no-estimate", "--max-gap", "3", "--report", str(rep))
+    assert code == 0 and mocapinterp.read(out).first_frame == first
+    records = json.loads(rep.read_text())
+    assert [(r["marker"], r["start"], r["start_frame"], r["stop_frame"]) for r in records] == [
+        ("A", 10, 10 + first, 14 + first), ("C", 30, 30 + first, 33 + first)]
+    # what fill prints is in the written file's frames too: first..last, as gaps has them
+    assert f"  left A {10 + first}..{13 + first} (4 frames): longer than max_gap" in text
+    code, text, _ = run(capsys, "gaps", str(out), "--json")  # A's gap, left, in the output
+    assert [(r["marker"], r["start_frame"], r["stop_frame"]) for r in json.loads(text)] == [
+        ("A", records[0]["start_frame"], records[0]["stop_frame"])]
+
+
+@pytest.mark.parametrize(("frames", "labels"), [(0, ("A", "B", "C")), (10, ())])
+def test_plot_of_a_trial_with_no_frames_or_no_markers(capsys, tmp_path, frames, labels):
+    import warnings
+
+    src = _write_trial(tmp_path / "empty.c3d", labels=labels, frames=frames)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no matplotlib warning on stderr either
+        code, out, err = run(capsys, "gaps", str(src), "--plot", str(tmp_path / "g.png"))
+        assert (code, err) == (0, "") and out.startswith("marker")
+        code, out, err = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"),
+                             "--method", "cr", "--plot", str(tmp_path / "p.png"),
+                             "--report", str(tmp_path / "r.json"))
+    assert (code, err) == (0, "")
+    assert out == (f"{tmp_path / 'f.c3d'}: filled 0 of 0 gaps (no gaps to fill: every sample "
+                   "written as it was); method cr\n")
+    assert json.loads((tmp_path / "r.json").read_text()) == []
+    for png in ("g.png", "p.png"):
+        assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("value", ["1e307s", "1e10s", "1e400s", "infs", "nans", "nan"])
+@pytest.mark.parametrize("command", ["fill", "batch"])
+def test_a_huge_max_gap_duration_is_one_error_line(capsys, sample_path, tmp_path, value,
+                                                   command):
+    argv = (["fill", str(sample_path), "-o", str(tmp_path / "f.c3d")] if command == "fill"
+            else ["batch", "fill", str(sample_path), "--out-dir", str(tmp_path / "b")])
+    code, out, err = run(capsys, *argv, "--method", "cr", "--max-gap", value)
+    assert (code, out) == (2, "")
+    (line,) = err.splitlines()
+    assert line.startswith("error: ") and "max_gap must be " in line and "internal" not in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["fill", "batch"])
+def test_max_error_on_needs_max_error(capsys, sample_path, tmp_path, command):
+    argv = (["fill", str(sample_path), "-o", str(tmp_path / "f.c3d")] if command == "fill"
+            else ["batch", "fill", str(sample_path), "--out-dir", str(tmp_path / "b")])
+    code, out, err = run(capsys, *argv, "--method", "cr", "--max-error-on", "high")
+    assert (code, out) == (2, "")
+    (line,) = err.splitlines()
+    assert line.startswith("error: ") and line.endswith(
+        "max_error_on='high' (--max-error-on high) compares max_error (--max-error MM) with "
+        "the estimates' range: it needs max_error")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_trial_without_gaps_is_said_to_have_none(capsys, tmp_path):
+    import numpy as np
+
+    import mocapinterp
+
+    pts = np.arange(60.0).reshape(20, 1, 3)
+    src = tmp_path / "full.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.ones((20, 1)), ["A"], rate=100.0), src)
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"), "--method",
+                       "cr")
+    assert code == 0 and out == (f"{tmp_path / 'f.c3d'}: filled 0 of 0 gaps (no gaps to fill: "
+                                 "every sample written as it was); method cr\n")
+    dup = _write_trial(tmp_path / "dup.c3d")
+    code, out, _ = run(capsys, "fill", str(dup), "-o", str(tmp_path / "g.c3d"), "--method",
+                       "cr", "--markers", "B")
+    assert code == 0 and out.endswith("g.c3d: filled 0 of 0 gaps (no gaps to fill in the markers "
+                                      "chosen: every sample written as it was); method cr\n")
+
+
+def test_fill_says_one_frame_not_one_frames(capsys, tmp_path):
+    import numpy as np
+
+    import mocapinterp
+
+    pts = np.arange(60.0).reshape(20, 1, 3)
+    pts[:1] = np.nan
+    src = tmp_path / "lead.c3d"
+    mocapinterp.write(mocapinterp.Trial(pts, np.ones((20, 1)), ["A"], rate=100.0), src)
+    code, out, _ = run(capsys, "fill", str(src), "-o", str(tmp_path / "f.c3d"), "--method",
+                       "cr")
+    assert code == 0 and out.splitlines()[1] == (
+        "  left A 1..1 (1 frame): leading gap: not extrapolated (method 'cr' cannot; auto, "
+        "lpca, pattern, pca, rigid can, with extrapolate=True or --extrapolate)")

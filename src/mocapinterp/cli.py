@@ -112,6 +112,20 @@ LEFT_LISTED = 12
 DOUBTFUL_MM = 10.0
 
 
+def _span(r) -> str:
+    """'PV2 344..355': a record's marker and gap in the file's frame numbers, first and
+    last (inclusive), as ``gaps`` prints them.
+
+    Examples
+    --------
+    >>> from mocapinterp.fill import FillRecord
+    >>> _span(FillRecord("PV2", 343, 355, 12, "interior", "cr", True))  # first frame 1
+    'PV2 344..355'
+    """
+    ff = r.first_frame
+    return f"{r.marker} {r.start + ff}..{r.stop - 1 + ff}"
+
+
 def _range_text(r) -> str:
     """', 80 % range 12-60' for a record with an estimate's range; '' without one.
 
@@ -137,9 +151,9 @@ def _estimates_line(report: Sequence) -> str | None:
     ...      FillRecord("B", 9, 20, 11, "interior", "cr", True, None, 3.1),
     ...      FillRecord("C", 30, 33, 3, "interior", "cr", True, None, 0.2)]
     >>> _estimates_line(r)
-    '  estimated errors of the 3 fills: median 0.42 mm, largest 3.1 mm (B 9..20)'
+    '  estimated errors of the 3 fills: median 0.42 mm, largest 3.1 mm (B 10..20)'
     >>> _estimates_line(r[1:2])
-    '  estimated error of the fill: 3.1 mm (B 9..20)'
+    '  estimated error of the fill: 3.1 mm (B 10..20)'
     >>> _estimates_line(r[:0]) is None
     True
     """
@@ -147,7 +161,7 @@ def _estimates_line(report: Sequence) -> str | None:
     if not est:
         return None
     worst = max(est, key=lambda r: r.estimate_mm)
-    where = f"({worst.marker} {worst.start}..{worst.stop})"
+    where = f"({_span(worst)})"
     n = sum(r.filled for r in report)
     if n == 1:
         return f"  estimated error of the fill: {worst.estimate_mm:.3g} mm {where}"
@@ -171,13 +185,13 @@ def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     >>> line[:64]
     '  2 filled gaps have an estimated error over 10 mm (the worst: A'
     >>> line[64:]
-    ' 0..50, 27.4 mm); --max-error MM leaves such gaps unfilled'
+    ' 1..50, 27.4 mm); --max-error MM leaves such gaps unfilled'
     >>> _doubtful_lines(r, 30.0)  # the bar is set: nothing more to say
     []
     >>> r = [FillRecord("A", 2, 4, 2, "interior", "cr", True, None, None, "no estimate: "
     ...                 "no valid stretch")]
     >>> _doubtful_lines(r, None)[0][:72]
-    '  1 filled gap has no error estimate (e.g. A 2..4: no estimate: no valid'
+    '  1 filled gap has no error estimate (e.g. A 3..4: no estimate: no valid'
     """
     if max_error is not None:
         return []
@@ -187,17 +201,16 @@ def _doubtful_lines(report: Sequence, max_error: float | None) -> list[str]:
     if big:
         w = max(big, key=lambda r: r.estimate_mm)
         lines.append(f"  {len(big)} filled gap{'s have' if len(big) > 1 else ' has'} an "
-                     f"estimated error over {DOUBTFUL_MM:g} mm (the worst: {w.marker} "
-                     f"{w.start}..{w.stop}, {w.estimate_mm:.3g} mm{_range_text(w)}); "
+                     f"estimated error over {DOUBTFUL_MM:g} mm (the worst: {_span(w)}, "
+                     f"{w.estimate_mm:.3g} mm{_range_text(w)}); "
                      "--max-error MM leaves such gaps unfilled")
     # an estimate was sought and could not be made (``estimate_how`` says why); with
     # --no-estimate none was sought
     unsure = [r for r in filled if r.estimate_mm is None and r.estimate_how is not None]
     if unsure:
         lines.append(f"  {len(unsure)} filled gap{'s have' if len(unsure) > 1 else ' has'} "
-                     f"no error estimate (e.g. {unsure[0].marker} {unsure[0].start}.."
-                     f"{unsure[0].stop}: {unsure[0].estimate_how}); --max-error MM leaves "
-                     "them unfilled")
+                     f"no error estimate (e.g. {_span(unsure[0])}: {unsure[0].estimate_how}); "
+                     "--max-error MM leaves them unfilled")
     return lines
 
 
@@ -215,13 +228,13 @@ def _left_lines(left: Sequence) -> list[str]:
     >>> r = [FillRecord(f"M{i}", 0, 3 + i % 2, 3 + i % 2, "interior", None, False,
     ...                 f"too long ({3 + i % 2} > 2)") for i in range(13)]
     >>> _left_lines(r[:1])
-    ['  left M0 0..3 (3 frames): too long (3 > 2)']
+    ['  left M0 1..3 (3 frames): too long (3 > 2)']
     >>> _left_lines(r)
-    ['  left 13 gaps of 13 markers: too long (... > 2); e.g. M0 0..3, M1 0..4, M2 0..3, ...']
+    ['  left 13 gaps of 13 markers: too long (... > 2); e.g. M0 1..3, M1 1..4, M2 1..3, ...']
     """
     if len(left) <= LEFT_LISTED:
-        return [f"  left {r.marker} {r.start}..{r.stop} ({r.length} frames): {r.reason}"
-                for r in left]
+        return [f"  left {_span(r)} ({r.length} frame{'s' if r.length != 1 else ''}): "
+                f"{r.reason}" for r in left]
     by_reason: dict[str, list] = {}
     for r in left:
         by_reason.setdefault(_NUMBER.sub("#", str(r.reason)), []).append(r)
@@ -231,22 +244,40 @@ def _left_lines(left: Sequence) -> list[str]:
         texts = key.split("#")
         reason = texts[0] + "".join((col[0] if len(set(col)) == 1 else "...") + text
                                     for col, text in zip(columns, texts[1:], strict=True))
-        eg = ", ".join(f"{r.marker} {r.start}..{r.stop}" for r in rs[:3])
-        lines.append(f"  left {len(rs)} gaps of {len({r.marker for r in rs})} markers: "
+        eg = ", ".join(_span(r) for r in rs[:3])
+        lines.append(f"  left {len(rs)} gaps of {_n_markers(rs)} markers: "
                      f"{reason}; e.g. {eg}{', ...' if len(rs) > 3 else ''}")
     return lines
 
 
+def _n_markers(records: Sequence) -> int:
+    """How many markers ``records`` are of (markers that share a label told apart by their
+    index)."""
+    return len({(r.marker, r.marker_index) for r in records})
+
+
 def check_side_output(path: str | os.PathLike | None, inputs: Sequence[str | os.PathLike],
-                      force: bool) -> None:
+                      force: bool, *, figure: bool = False) -> None:
     """Refuse, before any work, a report or figure file that is one of the inputs (even
-    with ``--force``) or that exists (without it)."""
-    if path is None or not os.path.exists(path):
+    with ``--force``), that exists (without it), or whose folder does not exist; and, for
+    a figure (``figure``), a name whose ending is no picture format."""
+    if path is None:
         return
-    if any(os.path.exists(f) and os.path.samefile(path, f) for f in inputs):
-        raise C3DError(path, "is an input file; refusing to overwrite it")
-    if not force:
-        raise C3DError(path, "exists (use --force to replace it)")
+    if os.path.exists(path):
+        if any(os.path.exists(f) and os.path.samefile(path, f) for f in inputs):
+            raise C3DError(path, "is an input file; refusing to overwrite it")
+        if not force:
+            raise C3DError(path, "exists (use --force to replace it)")
+    if figure:
+        try:
+            importlib.import_module(f"{__package__}.plot").check_figure_path(path)
+        except (ValueError, OSError) as exc:  # its text starts with the path
+            msg, prefix = str(exc), f"{os.fspath(path)}: "
+            raise C3DError(path, msg[len(prefix):] if msg.startswith(prefix) else msg) \
+                from None
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise C3DError(path, f"folder {folder} does not exist")
 
 
 # ------------------------------------------------------------------- commands
@@ -279,24 +310,29 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-_GAP_FIELDS = ["marker", "start", "stop", "start_frame", "stop_frame", "length", "kind"]
+_GAP_FIELDS = ["marker", "marker_index", "start", "stop", "start_frame", "stop_frame",
+               "length", "kind"]
 
 
 def cmd_gaps(args: argparse.Namespace) -> int:
-    check_side_output(args.plot, [args.file], args.force)
+    check_side_output(args.plot, [args.file], args.force, figure=True)
     t = _load(args.file)
     from ._validate import check_labels
 
-    keep = set(check_labels("--marker", args.marker, t.labels))
+    keep = set(check_labels("--marker", args.marker, t.labels))  # every marker of a label
     g = find_gaps(t.points)
     rows = []
     for gap in g.to_list(t.labels):
         if gap.marker not in keep:
             continue
-        rows.append({"marker": gap.label, "start": gap.start, "stop": gap.stop,
-                     "start_frame": gap.start + t.first_frame,
+        rows.append({"marker": gap.label, "marker_index": gap.marker, "start": gap.start,
+                     "stop": gap.stop, "start_frame": gap.start + t.first_frame,
                      "stop_frame": gap.stop + t.first_frame,
                      "length": gap.length, "kind": gap.kind})
+    if args.plot is not None:  # written before anything is printed: a closed stdout
+        # (`| head`) cannot lose it
+        importlib.import_module(f"{__package__}.plot").plot_gaps(t, args.plot,
+                                                                 markers=args.marker)
     if args.json:
         print(json.dumps(rows, indent=2))  # ints and strings only
     elif args.csv:
@@ -313,9 +349,6 @@ def cmd_gaps(args: argparse.Namespace) -> int:
                   f"{r['kind']}")
         print(f"{len(rows)} gaps (start/stop: 0-based samples, stop exclusive; frames: the "
               f"file's own numbers, inclusive)")
-    if args.plot is not None:
-        importlib.import_module(f"{__package__}.plot").plot_gaps(t, args.plot,
-                                                                 markers=args.marker)
     return 0
 
 
@@ -324,8 +357,9 @@ def cmd_fill(args: argparse.Namespace) -> int:
     named = [os.path.abspath(p) for p in (args.output, args.report, args.plot) if p is not None]
     if len(set(named)) < len(named):
         raise C3DError(args.output, "the output, --report and --plot must be different files")
-    for extra in (args.report, args.plot):  # refused before any work, as the output is
-        check_side_output(extra, [args.file], args.force)
+    # refused before any work, as the output is
+    check_side_output(args.report, [args.file], args.force)
+    check_side_output(args.plot, [args.file], args.force, figure=True)
     t = _load(args.file)
     show = _Progress(args.file) if sys.stderr.isatty() else None
     try:
@@ -337,28 +371,13 @@ def cmd_fill(args: argparse.Namespace) -> int:
         if show is not None:
             show.done()
     _save(out, args)
-    n_filled = sum(r.filled for r in report)
-    samples = int(out.filled.sum() - t.filled.sum())
-    flags = ("flagged with residual 0" if not is_trc(args.output) else
-             "TRC holds no flags: " + ("the report names them" if args.report is not None
-                                       else "use --report to keep which they are"))
-    print(f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
-          f"{flags}); method {args.method or default_method()}")
-    summary = _estimates_line(report)
-    if summary:
-        print(summary)
-    for line in _doubtful_lines(report, args.max_error):
-        print(line)
-    model = [r for r in report if r.reason == COMPUTED_REASON]
-    left = [r for r in report if not r.filled and r.reason != COMPUTED_REASON]
-    for line in _left_lines(left):
-        print(line)
-    if len(left) > LEFT_LISTED and args.report is None:
-        print("  --report R.json (or R.csv) lists every gap")
-    if model:  # one line for all of them: a model's outputs can be many
-        print(f"  left {len(model)} gaps of {len({r.marker for r in model})} computed points "
-              "(model outputs the file lists under POINT): recompute them from the filled "
-              "markers" + ("; --report lists them" if args.report is None else ""))
+    # the report's frame numbers are those of the file written (a C3D file numbers its
+    # frames from 1 to 65535: a TRC input's first frame 0 is 1 there)
+    first = read_info(args.output)["first_frame"]
+    for r in report:
+        r.first_frame = first
+    # every file is written before anything is printed: a closed stdout (`| head`)
+    # cannot lose one
     if args.report is not None:
         kind = "csv" if str(args.report).lower().endswith(".csv") else "json"
         atomic_write_bytes(report_text(report, kind).encode(), args.report,
@@ -367,7 +386,39 @@ def cmd_fill(args: argparse.Namespace) -> int:
         plot = importlib.import_module(f"{__package__}.plot")
         labels = plot.markers_to_show(report, 6) or t.labels[:1]
         plot.plot_fill(t, out, labels, args.plot, report=report)
+    print("\n".join(_fill_lines(args, t, out, report)))
     return 0
+
+
+def _fill_lines(args: argparse.Namespace, t, out, report: Sequence) -> list[str]:
+    """What ``fill`` prints once its files are written."""
+    method = args.method or default_method()
+    if not report:  # the usual line's form, saying why nothing was done
+        where = " in the markers chosen" if args.markers else ""
+        return [f"{args.output}: filled 0 of 0 gaps (no gaps to fill{where}: every sample "
+                f"written as it was); method {method}"]
+    n_filled = sum(r.filled for r in report)
+    samples = int(out.filled.sum() - t.filled.sum())
+    flags = ("flagged with residual 0" if not is_trc(args.output) else
+             "TRC holds no flags: " + ("the report names them" if args.report is not None
+                                       else "use --report to keep which they are"))
+    lines = [f"{args.output}: filled {n_filled} of {len(report)} gaps ({samples} samples, "
+             f"{flags}); method {method}"]
+    summary = _estimates_line(report)
+    if summary:
+        lines.append(summary)
+    lines += _doubtful_lines(report, args.max_error)
+    model = [r for r in report if r.reason == COMPUTED_REASON]
+    left = [r for r in report if not r.filled and r.reason != COMPUTED_REASON]
+    lines += _left_lines(left)
+    if len(left) > LEFT_LISTED and args.report is None:
+        lines.append("  --report R.json (or R.csv) lists every gap")
+    if model:  # one line for all of them: a model's outputs can be many
+        lines.append(f"  left {len(model)} gaps of {_n_markers(model)} computed points "
+                     "(model outputs the file lists under POINT): recompute them from the "
+                     "filled markers" + ("; --report lists them" if args.report is None
+                                         else ""))
+    return lines
 
 
 def cmd_resample(args: argparse.Namespace) -> int:
@@ -543,18 +594,30 @@ def _where(args: argparse.Namespace) -> str:
     return str(f) if f is not None else "mocapinterp"
 
 
+def _silence_stdout() -> None:
+    """Point stdout at the null device, so that what is still buffered for a closed pipe
+    goes nowhere, without a word at exit (Python's "Exception ignored ... BrokenPipeError")."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        # no file descriptor (a test's capture): replace the object instead
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silences the exit flush
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
     try:
-        return int(args.func(args) or 0)
-    except BrokenPipeError:  # the reader of our output went away (e.g. `| head`)
-        try:
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silences the exit flush
-        except OSError:
-            pass
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe is found here, not in the flush at exit
+        return status
+    except BrokenPipeError:  # the reader of our output went away (e.g. `| head`): every
+        # file was written before anything was printed
+        _silence_stdout()
         return 0
     except C3DError as exc:
         sys.stderr.write(f"error: {exc}\n")
