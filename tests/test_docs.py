@@ -51,3 +51,24 @@ def test_the_guides_commands_run_as_written(scratch, capsys):
 def test_the_python_examples_run(scratch, doc):
     for block in _python_blocks((ROOT / doc).read_text()):
         exec(compile(block, doc, "exec"), {})  # noqa: S102 - our own documentation
+
+
+def test_the_guides_python_runs_when_no_fill_has_an_estimate(tmp_path, monkeypatch):
+    """docs/guide.md §2's example on a trial whose one gap cannot be estimated (so
+    ``max_error`` leaves it, and nothing is filled): it runs, and finds no worst fill."""
+    import numpy as np
+
+    import mocapinterp
+
+    # B, alone, is seen on frames 0-1 and 4-5 only: no stretch to validate a fill on
+    pts = np.arange(6.0)[:, None, None] * [1.0, 2.0, 0.0] + 10.0
+    pts[2:4, 0] = np.nan
+    mocapinterp.write(mocapinterp.Trial(pts, np.where(np.isnan(pts[..., 0]), -1.0, 1.0),
+                                        ["B"], rate=100.0), tmp_path / "trial.c3d")
+    monkeypatch.chdir(tmp_path)
+    (block,) = [b for b in _python_blocks((ROOT / "docs" / "guide.md").read_text())
+                if "worst" in b]
+    names: dict = {}
+    exec(compile(block, "docs/guide.md", "exec"), names)  # noqa: S102 - our own documentation
+    assert names["worst"] is None and [r.filled for r in names["report"]] == [False]
+    assert (tmp_path / "report.csv").read_text().count("\n") == 2
