@@ -274,6 +274,8 @@ def read_trc(path: str | os.PathLike) -> Trial:
     >>> t.labels, t.rate, t.first_frame, t.units, t.missing[:, 0].tolist()
     (['HEEL'], 100.0, 5, 'm', [False, True, False])
     """
+    if Path(path).exists() and not Path(path).is_dir() and not Path(path).is_file():
+        raise C3DError(path, "is not a regular file (a pipe, device or socket)")
     try:
         raw = Path(path).read_bytes()
     except IsADirectoryError:

@@ -113,6 +113,10 @@ def encode_floats(values: np.ndarray, processor: str) -> bytes:
         raise FloatRangeError("a value is not representable as a DEC (VAX) float "
                               "(NaN, infinite, or beyond about 1.7e38)")
     bits = y.view(np.uint32)
+    # a zero exponent is zero for a VAX only with the sign bit clear: -0.0 (and what
+    # is still subnormal after the scaling) would be the reserved operand, which VAX
+    # hardware traps on and readers decode as NaN or 1.7e38, so it is stored as +0.0
+    bits = np.where(bits & np.uint32(0x7F800000), bits, np.uint32(0))
     words = np.empty(x.shape + (2,), dtype="<u2")
     words[..., 0] = bits >> 16
     words[..., 1] = bits & 0xFFFF

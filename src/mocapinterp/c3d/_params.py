@@ -41,6 +41,45 @@ def _s8(b: int) -> int:
     return b - 256 if b > 127 else b
 
 
+def text_bytes(s: str, limit: int | None = None) -> bytes:
+    """A string's bytes in a parameter section: Latin-1 where it can be (what older
+    files hold, byte for byte), else UTF-8 (what ezc3d reads); never a ``?`` in
+    place of a character. ``limit`` cuts it to that many bytes, on a character.
+
+    Examples
+    --------
+    >>> text_bytes("LASI"), text_bytes("Größe"), text_bytes("标记")
+    (b'LASI', b'Gr\\xf6\\xdfe', b'\\xe6\\xa0\\x87\\xe8\\xae\\xb0')
+    >>> text_bytes("标记", limit=4)
+    b'\\xe6\\xa0\\x87'
+    """
+    try:
+        b = s.encode("latin-1")
+    except UnicodeEncodeError:
+        b = s.encode("utf-8")
+        if limit is not None and len(b) > limit:
+            return b[:limit].decode("utf-8", "ignore").encode("utf-8")
+    return b if limit is None else b[:limit]
+
+
+def bytes_text(b: bytes) -> str:
+    """The string of a parameter's bytes: UTF-8 when they are valid UTF-8 with some
+    non-ASCII byte (as :func:`text_bytes` and ezc3d write them), else Latin-1, which
+    decodes any byte.
+
+    Examples
+    --------
+    >>> bytes_text(b"LASI"), bytes_text(b"Gr\\xf6\\xdfe"), bytes_text("标记".encode())
+    ('LASI', 'Größe', '标记')
+    """
+    if b.isascii():
+        return b.decode("ascii")
+    try:
+        return b.decode("utf-8")
+    except UnicodeDecodeError:
+        return b.decode("latin-1")
+
+
 @dataclass
 class Parameter:
     """One parameter.
@@ -115,7 +154,7 @@ class Parameter:
     def from_strings(cls, name: str, strings: list[str], description: str = "") -> Parameter:
         """A character parameter holding ``strings`` (padded to the longest)."""
         strings = [str(s) for s in strings]
-        width = max([len(s.encode("latin-1", "replace")) for s in strings] + [1])
+        width = max([len(text_bytes(s)) for s in strings] + [1])
         if len(strings) == 1:
             dims: tuple[int, ...] = (width,)
         else:
@@ -457,19 +496,19 @@ def _description(buf: bytes, at: int, bound: int, what: str, warn: list[str]) ->
     if end > bound:
         warn.append(f"{what}: description runs into the next record; cut it short")
         end = bound
-    return bytes(buf[at + 1:end]).decode("latin-1").rstrip(" \x00")
+    return bytes_text(bytes(buf[at + 1:end])).rstrip(" \x00")
 
 
 def _decode_value(data: bytes, ptype: int, dims: tuple[int, ...], processor: str) -> object:
     if ptype == -1:
         if not dims:
-            return [bytes(data).decode("latin-1").rstrip(" \x00")]
+            return [bytes_text(bytes(data)).rstrip(" \x00")]
         width = dims[0]
         n = math.prod(dims[1:])
         raw = bytes(data)
         if width == 0:
             return [""] * n
-        return [raw[k * width:(k + 1) * width].decode("latin-1").rstrip(" \x00")
+        return [bytes_text(raw[k * width:(k + 1) * width]).rstrip(" \x00")
                 for k in range(n)]
     if ptype == 1:
         return np.frombuffer(data, np.int8).copy()
@@ -484,7 +523,7 @@ def _encode_value(p: Parameter, processor: str) -> tuple[tuple[int, ...], bytes]
         strings = list(p.value)
         dims = tuple(p.dims)
         width = dims[0] if dims else max([len(s) for s in strings] + [0])
-        enc = [s.encode("latin-1", "replace") for s in strings]
+        enc = [text_bytes(s) for s in strings]
         if any(len(e) > width for e in enc):
             width = max(len(e) for e in enc)
         n = len(strings)
@@ -523,14 +562,14 @@ def serialize_parameters(tree: ParameterTree, processor: str, processor_code: in
     records: list[bytes] = []
     for g in tree:
         name = g.name.encode("ascii", "replace")[:127]
-        desc = g.description.encode("latin-1", "replace")[:255]
+        desc = text_bytes(g.description, 255)
         nl = -len(name) if g.locked else len(name)
         body = bytes([len(desc)]) + desc
         records.append(np.int8(nl).tobytes() + np.int8(-g.id).tobytes() + name
                        + np.array([2 + len(body)], i16).tobytes() + body)
         for p in g.params.values():
             pname = p.name.encode("ascii", "replace")[:127]
-            pdesc = p.description.encode("latin-1", "replace")[:255]
+            pdesc = text_bytes(p.description, 255)
             dims, data = _encode_value(p, processor)
             body = (np.int8(p.type).tobytes() + bytes([len(dims)]) + bytes(dims) + data
                     + bytes([len(pdesc)]) + pdesc)

@@ -28,6 +28,8 @@ def _open_bytes(path: str | os.PathLike) -> bytes | mmap.mmap:
         raise C3DError(path, "no such file")
     if p.is_dir():
         raise C3DError(path, "is a directory, not a C3D file")
+    if not p.is_file():  # a pipe would block the read, a device could never end
+        raise C3DError(path, "is not a regular file (a pipe, device or socket)")
     try:
         with open(p, "rb") as fh:  # read-only, always
             size = os.fstat(fh.fileno()).st_size
@@ -201,6 +203,7 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
     n_param = _int_param(tree, "POINT", "FRAMES", unsigned=True)
     n_long = None
     how = "header"
+    first_frame = h.first_frame
     s_lo = tree.get("TRIAL", "ACTUAL_START_FIELD")
     e_lo = tree.get("TRIAL", "ACTUAL_END_FIELD")
     if s_lo is not None and e_lo is not None and s_lo.type == 2 and e_lo.type == 2 and \
@@ -211,6 +214,8 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
         last = int(ev[0] + (ev[1] << 16))
         if last >= first >= 0 and last - first + 1 > _U16_MAX:
             n_long, how = last - first + 1, "TRIAL:ACTUAL_START_FIELD/ACTUAL_END_FIELD"
+        if h.first_frame == _U16_MAX and first > _U16_MAX:
+            first_frame = first  # the header's 16-bit field saturates; this one does not
     lf = _float_param(tree, "POINT", "LONG_FRAMES")
     if n_long is None and lf is not None and lf > _U16_MAX:
         n_long, how = int(lf), "POINT:LONG_FRAMES"
@@ -285,7 +290,7 @@ def _layout(buf: bytes, path: object, h: Header, tree: ParameterTree, processor:
     return _Layout(storage=storage, scale=float(scale), word=word, n_points=int(n_points),
                    n_analog=int(n_analog), ratio=int(ratio), per_frame=int(per_frame),
                    data_start=data_start, n_frames=int(n_frames), frames_from=how, rate=rate,
-                   bpf=bpf)
+                   bpf=bpf, first_frame=int(first_frame))
 
 
 def _decode_data(buf: bytes, L: _Layout, processor: str) -> tuple[np.ndarray, np.ndarray]:
@@ -477,11 +482,11 @@ def read(path: str | os.PathLike, *, _buf: bytes | None = None) -> Trial:
     units = (units_p[0].strip() if units_p else "") or "mm"
     fmt = C3DFormat(processor=processor, storage=L.storage,
                     scale=abs(L.scale) if L.scale != 0 else 1.0)
-    if L.frames_from not in ("header", "POINT:FRAMES"):
-        warn.append(f"frame count ({F}) taken from {L.frames_from}")
+    if L.frames_from == "the size of the data section":  # the long-frame fields are the
+        warn.append(f"frame count ({F}) taken from {L.frames_from}")  # standard's way: no warning
     return Trial(
         points=points, residuals=residuals, labels=labels, rate=float(L.rate),
-        first_frame=int(h.first_frame) if F else 1, analog=analog, analog_labels=a_labels,
+        first_frame=L.first_frame if F else 1, analog=analog, analog_labels=a_labels,
         analog_rate=float(analog_rate), units=units, parameters=tree, format=fmt,
         camera_masks=cams, source=str(path), warnings=warn, _raw_fourth=raw4,
         _raw_analog=raw_analog, _header=h,

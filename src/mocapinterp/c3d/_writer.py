@@ -18,7 +18,7 @@ from ._blocks import for_each_block, frame_blocks
 from ._errors import C3DError
 from ._header import Header, build_header
 from ._numbers import PROCESSOR_NAMES, encode_floats, int_dtype
-from ._params import Parameter, ParameterTree, serialize_parameters
+from ._params import Parameter, ParameterTree, serialize_parameters, text_bytes
 from ._reader import _analog_scaling as _reader_scaling
 from ._reader import _is_unsigned
 
@@ -61,8 +61,15 @@ def atomic_write_bytes(data_chunks: _BytesLike | Iterable[_BytesLike | Iterator[
     (b'hello world', ['out.txt'])
     """
     target = Path(path)
-    if target.exists() and not overwrite:
-        raise FileExistsError(f"{target}: exists (use --force / overwrite=True to replace it)")
+    if target.is_symlink():  # the file the link names is replaced; the link stays
+        target = Path(os.path.realpath(target))
+    if target.exists():
+        if not overwrite:
+            raise FileExistsError(f"{path}: exists (use --force / overwrite=True to replace "
+                                  "it)")
+        if not target.is_file():  # a rename would put a file in place of a device or pipe
+            raise OSError(f"{path}: is not a regular file ({_kind(target)}); refusing to "
+                          "replace it")
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(f"{target}: folder {folder} does not exist")
@@ -111,6 +118,19 @@ def atomic_write_bytes(data_chunks: _BytesLike | Iterable[_BytesLike | Iterator[
         raise
 
 
+def _kind(path: Path) -> str:
+    """What a path that is not a regular file is, in a word or two."""
+    if path.is_dir():
+        return "a folder"
+    if path.is_fifo():
+        return "a named pipe"
+    if path.is_block_device() or path.is_char_device():
+        return "a device"
+    if path.is_socket():
+        return "a socket"
+    return "not a plain file"
+
+
 class _EarlyFlush:
     """Flush what is already written of a file to the disk while more is written.
 
@@ -147,22 +167,126 @@ class _EarlyFlush:
             self._thread.join()
 
 
-def _labels_param(tree: ParameterTree, group: str, name: str, labels: list[str]) -> None:
-    """Keep the stored labels when the trial's labels are their first entries; else replace."""
-    stored = tree.strings(group, name) or []
-    if stored[:len(labels)] == labels and (labels or not stored):
-        return
+def _set_entries(tree: ParameterTree, group: str, name: str, values: list | np.ndarray,
+                 ptype: int = -1) -> None:
+    """Set a parameter with one entry per point or channel: ``NAME``, then ``NAME2``,
+    ``NAME3`` ... as needed (the C3D way to hold more than 255 entries, or strings
+    longer than one record holds), stale continuations removed."""
     k = 2
     while tree.get(group, f"{name}{k}") is not None:
         tree[group].remove(f"{name}{k}")
         k += 1
-    chunks = [labels[i:i + 255] for i in range(0, max(len(labels), 1), 255)] or [[]]
-    for j, chunk in enumerate(chunks):
+    n = len(values)
+    if ptype == -1:
+        width = max([len(text_bytes(str(v))) for v in values] + [1])
+        per = max(1, min(255, 32000 // width))  # a record holds 32,767 bytes
+    else:
+        per = 255
+    for j, i in enumerate(range(0, max(n, 1), per)):
+        chunk = values[i:i + per]
         pname = name if j == 0 else f"{name}{j + 1}"
-        p = Parameter.from_strings(pname, chunk or [""])
-        if not chunk:
+        if ptype != -1:
+            p = Parameter.from_numbers(pname, np.asarray(chunk), ptype)
+        elif len(chunk):
+            p = Parameter.from_strings(pname, list(chunk))
+        else:
             p = Parameter(pname, -1, (0, 0), [])
         tree.set(group, p)
+
+
+def _entries(tree: ParameterTree, group: str, name: str) -> list | np.ndarray | None:
+    """A per-entry parameter's values with its continuations (None when absent)."""
+    p = tree.get(group, name)
+    if p is None:
+        return None
+    if p.type == -1:
+        return tree.strings(group, name)
+    vals = [np.asarray(p.value).ravel()]
+    k = 2
+    while (q := tree.get(group, f"{name}{k}")) is not None and q.type != -1:
+        vals.append(np.asarray(q.value).ravel())
+        k += 1
+    return np.concatenate(vals)
+
+
+def _labels_param(tree: ParameterTree, group: str, name: str, labels: list[str],
+                  same_entries: bool = False) -> np.ndarray | None:
+    """Keep the stored labels when the trial's labels are their first entries; else
+    replace them.
+
+    Returns None when kept, else for each new label the index of the stored entry it
+    names (-1 for a new one), for the other per-entry parameters to follow: by label
+    when every label is found or their number changed (entries dropped, reordered or
+    added), by position otherwise (entries renamed), and by position whenever
+    ``same_entries`` says the entries are those read.
+    """
+    stored = tree.strings(group, name) or []
+    if stored[:len(labels)] == labels and (labels or not stored) and \
+            tree.get(group, name) is not None:
+        return None
+    _set_entries(tree, group, name, labels)
+    used = tree.get(group, "USED")
+    n_old = min(len(stored), int(used.scalar() or 0)) if used is not None and \
+        used.type != -1 else len(stored)
+    if same_entries or len(labels) == n_old and not set(labels) <= set(stored):
+        return np.arange(len(labels))
+    where: dict[str, list[int]] = {}
+    for i, lab in enumerate(stored[:max(n_old, len(stored))]):
+        where.setdefault(lab.strip(), []).append(i)
+    return np.array([where[lab.strip()].pop(0) if where.get(lab.strip()) else -1
+                     for lab in labels], dtype=np.int64)
+
+
+def _remap_entries(tree: ParameterTree, group: str, names: Iterable[str], idx: np.ndarray,
+                   fills: dict[str, object]) -> None:
+    """Make the per-entry parameters ``names`` follow relabelled entries: entry ``i``
+    takes the stored entry ``idx[i]`` (``fills[name]`` where that is -1 or absent)."""
+    for name in names:
+        vals = _entries(tree, group, name)
+        if vals is None:
+            continue
+        fill = fills.get(name, "")
+        p = tree.get(group, name)
+        if p.type == -1:
+            new = [vals[i] if 0 <= i < len(vals) else fill for i in idx]
+        else:
+            new = np.array([vals[i] if 0 <= i < len(vals) else fill for i in idx],
+                           dtype=np.asarray(vals).dtype)
+        _set_entries(tree, group, name, new, p.type)
+
+
+def _remap_force_plates(tree: ParameterTree, idx: np.ndarray) -> None:
+    """Renumber ``FORCE_PLATFORM:CHANNEL`` (1-based analog channels) after the channels
+    were dropped or reordered; a channel no longer there becomes 0."""
+    p = tree.get("FORCE_PLATFORM", "CHANNEL")
+    if p is None or p.type == -1:
+        return
+    old = np.asarray(p.value).astype(np.int64)
+    new_of = np.zeros(max(int(old.max(initial=0)), int(idx.max(initial=-1)) + 1) + 1,
+                      dtype=np.int64)
+    found = idx >= 0
+    new_of[idx[found] + 1] = np.flatnonzero(found) + 1
+    renum = np.where((old >= 1) & (old < new_of.size), new_of[np.clip(old, 0, None)], 0)
+    tree.set("FORCE_PLATFORM", Parameter(p.name, p.type, p.dims, renum.astype(np.int16),
+                                         p.description, p.locked))
+
+
+def _analog_rate32(rate32: np.float32, ratio: int) -> np.float32:
+    """The float32 ``ANALOG:RATE`` for ``ratio`` analog samples per point frame at the
+    float32 point rate: its quotient by the point rate is never below ``ratio``, since
+    readers (ezc3d) take the samples per frame as that quotient rounded down, and one
+    sample short shifts every frame after the first.
+
+    Examples
+    --------
+    >>> r = np.float32(30.010006)
+    >>> float(np.float32(float(r) * 6)) / float(r) < 6, float(_analog_rate32(r, 6)) / float(r) >= 6
+    (True, True)
+    """
+    a32 = np.float32(float(rate32) * ratio)
+    while float(a32) / float(rate32) < ratio:
+        a32 = np.nextafter(a32, np.float32(np.inf))
+    return a32
 
 
 def _set_int(tree: ParameterTree, group: str, name: str, value: int) -> None:
@@ -232,6 +356,20 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     tree = trial.parameters.copy() if isinstance(trial.parameters, ParameterTree) \
         else ParameterTree()
 
+    # --- labels (before USED changes: it says how many entries were the file's), and
+    # the per-entry parameters that must follow them
+    p_idx = _labels_param(tree, "POINT", "LABELS", trial.labels)
+    if p_idx is not None:
+        _remap_entries(tree, "POINT", ("DESCRIPTIONS",), p_idx, {})
+    a_idx = None
+    if n_a:
+        same_rows = isinstance(trial._raw_analog, tuple) and trial._raw_analog[1] is trial.analog
+        a_idx = _labels_param(tree, "ANALOG", "LABELS", trial.analog_labels, same_rows)
+        if a_idx is not None and not same_rows:
+            _remap_entries(tree, "ANALOG", ("DESCRIPTIONS", "UNITS", "SCALE", "OFFSET"), a_idx,
+                           {"SCALE": 1.0, "OFFSET": 0})
+            _remap_force_plates(tree, a_idx)
+
     # --- scale: keep the file's, choose one for a new integer file
     scale = float(trial.format.scale) if trial.format.scale else 1.0
     peak = float(np.nanmax(np.abs(trial.points), initial=0.0)) if storage == "int" else 0.0
@@ -256,29 +394,26 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     _set_int(tree, "POINT", "USED", M)
     _set_float(tree, "POINT", "SCALE", stored_scale)
     _set_float(tree, "POINT", "RATE", trial.rate)
-    if F <= 65535:
-        _set_int(tree, "POINT", "FRAMES", F)
-        if tree.get("POINT", "LONG_FRAMES") is not None:
-            _set_float(tree, "POINT", "LONG_FRAMES", F)
-    else:
-        _set_int(tree, "POINT", "FRAMES", 65535)
+    _set_int(tree, "POINT", "FRAMES", min(F, 65535))
+    if F > 65535 or tree.get("POINT", "LONG_FRAMES") is not None:
         _set_float(tree, "POINT", "LONG_FRAMES", F)
-        first = trial.first_frame
-        last = first + F - 1
-        tree.set("TRIAL", Parameter.from_numbers(
-            "ACTUAL_START_FIELD", np.array([first & 0xFFFF, first >> 16]).astype(np.uint16)
-            .view(np.int16), 2))
-        tree.set("TRIAL", Parameter.from_numbers(
-            "ACTUAL_END_FIELD", np.array([last & 0xFFFF, last >> 16]).astype(np.uint16)
-            .view(np.int16), 2))
-    _labels_param(tree, "POINT", "LABELS", trial.labels)
+    first = max(trial.first_frame, 1)
+    last = first + max(F, 1) - 1
+    if F > 65535 or last > 65535 or tree.get("TRIAL", "ACTUAL_START_FIELD") is not None or \
+            tree.get("TRIAL", "ACTUAL_END_FIELD") is not None:
+        # the 32-bit frame range (two 16-bit words each): kept in step with the data,
+        # since a stale range (a cut or resampled long trial) makes readers count the
+        # data section's padding as frames
+        for name, value in (("ACTUAL_START_FIELD", first), ("ACTUAL_END_FIELD", last)):
+            tree.set("TRIAL", Parameter.from_numbers(
+                name, np.array([value & 0xFFFF, value >> 16]).astype(np.uint16)
+                .view(np.int16), 2))
     if tree.get("POINT", "UNITS") is None or (tree.strings("POINT", "UNITS") or [""])[0].strip() \
             != trial.units:
         tree.set("POINT", Parameter.from_strings("UNITS", [trial.units]))
     if n_a:
         _set_int(tree, "ANALOG", "USED", n_a)
-        _set_float(tree, "ANALOG", "RATE", trial.analog_rate)
-        _labels_param(tree, "ANALOG", "LABELS", trial.analog_labels)
+        _set_float(tree, "ANALOG", "RATE", _analog_rate32(rate32, ratio))
     elif tree.get("ANALOG", "USED") is not None and (tree.get("ANALOG", "USED").scalar() or 0):
         _set_int(tree, "ANALOG", "USED", 0)
 
@@ -290,23 +425,19 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
         frame_major = None
         if isinstance(raw, tuple) and raw[1] is trial.analog and \
                 raw[0].shape == (F, n_a * ratio) and (
-                storage == trial.format.storage or storage == "float" or _integral(raw[0])):
+                storage == trial.format.storage or storage == "float" or
+                _integral(raw[0], unsigned)):
             # Unchanged since it was read (the array is read-only): the stored words
             # carry over within a storage type, and from int to float (16-bit
-            # integers are exact in float32); float to int needs new scales.
+            # integers are exact in float32); float to int needs new scales, unless
+            # the float words are whole numbers the integer format holds.
             frame_major = raw[0]
             analog_words = None
+        elif storage == "int":
+            analog_words = _int_analog_words(tree, trial, unsigned, a_idx)
         else:
-            if "SCALE" not in tree.group("ANALOG") or storage != trial.format.storage or \
-                    raw is None and storage == "float":
-                _init_analog_scaling(tree, trial.analog, storage)
-            scale_a, offset_a, gen = _reader_scaling(tree, n_a, [])
-            denom = scale_a[:, None] * gen
-            denom = np.where(denom == 0, 1.0, denom)
-            analog_words = trial.analog / denom + offset_a[:, None]
-            if storage == "int":
-                lo, hi = (0, 65535) if unsigned else (-32768, 32767)
-                analog_words = np.clip(np.rint(analog_words), lo, hi)
+            _float_analog_scaling(tree, n_a)
+            analog_words = trial.analog  # SCALE 1, OFFSET 0, GEN_SCALE 1: the values
     else:
         analog_words = np.zeros((0, 0))
         frame_major = None
@@ -345,27 +476,76 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     return [header, params, body, b"\x00" * (-size % 512)]
 
 
-def _integral(words: np.ndarray) -> bool:
-    """True when stored analog words are whole numbers that 16 bits hold."""
+def _integral(words: np.ndarray, unsigned: bool) -> bool:
+    """True when stored analog words are whole numbers that 16-bit words of the
+    format (signed, or unsigned) hold."""
     w = np.asarray(words, dtype=np.float64)
+    lo, hi = (0, 65535) if unsigned else (-32768, 32767)
     return bool(np.isfinite(w).all() and (np.rint(w) == w).all()
-                and w.min(initial=0) >= -32768 and w.max(initial=0) <= 65535)
+                and w.min(initial=0) >= lo and w.max(initial=0) <= hi)
 
 
-def _init_analog_scaling(tree: ParameterTree, analog: np.ndarray, storage: str) -> None:
-    n = analog.shape[0]
-    if storage == "float":
-        scale = np.ones(n)
-    else:
-        peak = np.nanmax(np.abs(analog), axis=1) if analog.size else np.ones(n)
-        scale = np.where(peak > 0, peak / 32000.0, 1.0)
-    tree.set("ANALOG", Parameter.from_numbers("SCALE", scale.astype(np.float32), 4))
-    tree.set("ANALOG", Parameter.from_numbers("OFFSET", np.zeros(n, np.int16), 2))
+def _float_analog_scaling(tree: ParameterTree, n: int) -> None:
+    """Float analog words that are the values themselves: SCALE 1, OFFSET 0, GEN_SCALE 1."""
+    _set_entries(tree, "ANALOG", "SCALE", np.ones(n, np.float32), 4)
+    _set_entries(tree, "ANALOG", "OFFSET", np.zeros(n, np.int16), 2)
     tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(1.0), 4))
     if tree.get("ANALOG", "UNITS") is None:
-        tree.set("ANALOG", Parameter.from_strings("UNITS", ["V"] * n))
+        _set_entries(tree, "ANALOG", "UNITS", ["V"] * n)
+
+
+def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
+                      new: np.ndarray | None) -> np.ndarray:
+    """Integer analog words (channels x samples, whole numbers as floats), each
+    channel with its ``SCALE`` and ``OFFSET``, set in ``tree``.
+
+    A channel keeps the stored scale and offset where they hold its values within
+    the 16-bit range of the format (and, from a float or in-memory source, exactly:
+    whole words); otherwise it gets its own step, its peak / 32,000 (offset 0, or
+    32,768 for an unsigned format), so no value is clipped and a channel added in
+    volts is not rounded to a whole volt. ``new`` (stored entry per channel, -1 for
+    a new channel) says which channels have no stored scale at all.
+    """
+    analog = trial.analog
+    n = analog.shape[0]
+    scale, offset, gen = _reader_scaling(tree, n, [])
+    if not gen or not np.isfinite(gen):
+        gen = 1.0
+        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(1.0), 4))
+    lo, hi = (0, 65535) if unsigned else (-32768, 32767)
+    with np.errstate(all="ignore"):
+        words = analog / (scale * gen)[:, None] + offset[:, None]
+        rounded = np.rint(words)
+        ok = np.isfinite(words).all(axis=1) & (scale != 0)
+        ok &= (rounded.min(axis=1, initial=0) >= lo) & (rounded.max(axis=1, initial=0) <= hi)
+        if trial.format.storage != "int" or "SCALE" not in tree.group("ANALOG"):
+            ok &= (np.abs(words - rounded) <= 1e-6 * np.maximum(1.0, np.abs(rounded))).all(
+                axis=1)
+    if new is not None:
+        ok &= new >= 0
+    if ok.all():
+        return rounded
+    bad = ~ok
+    peak = np.nanmax(np.abs(analog[bad]), axis=1, initial=0.0)
+    scale = scale.astype(np.float64)
+    scale[bad] = np.float32(np.where(peak > 0, peak / 32000.0, 1.0) / gen)
+    offset = offset.astype(np.float64)
+    offset[bad] = 32768.0 if unsigned else 0.0
+    with np.errstate(all="ignore"):
+        rounded[bad] = np.rint(analog[bad] / (np.float32(scale[bad]) * gen)[:, None]
+                               + offset[bad][:, None])
+    for name, vals, ptype in (("SCALE", scale.astype(np.float32), 4),
+                              ("OFFSET", np.where(offset > 32767, offset - 65536, offset)
+                               .astype(np.int16), 2)):
+        stored = _entries(tree, "ANALOG", name)
+        if stored is not None and len(stored) > n:  # entries past ANALOG:USED stay
+            vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
+        _set_entries(tree, "ANALOG", name, vals, ptype)
+    if tree.get("ANALOG", "UNITS") is None:
+        _set_entries(tree, "ANALOG", "UNITS", ["V"] * n)
     if tree.get("ANALOG", "FORMAT") is None:
         tree.set("ANALOG", Parameter.from_strings("FORMAT", ["SIGNED"]))
+    return rounded
 
 
 def _frame_major(analog_words: np.ndarray, F: int, ratio: int) -> np.ndarray:
@@ -408,6 +588,11 @@ def _fourth_words(trial: Trial, raw4: np.ndarray | None, b: slice, missing: np.n
         dest[...] = r  # a float32 or 16-bit word to the same type: exact
         with np.errstate(invalid="ignore"):
             redo = ~(r >= 0)  # negative or NaN: no word to keep
+            # a kept word must still say what the trial says: not if its residuals or
+            # camera masks were edited, or its markers reordered, since it was read
+            w = r.astype(np.int32)  # (as the reader takes the bytes: floats truncated)
+        redo |= (w & 0xFF) * scale != trial.residuals[b]
+        redo |= ((w >> 8) & 0xFF) != trial.camera_masks[b]
         redo &= ~missing
     else:
         dest[...] = 0
@@ -483,6 +668,7 @@ def _encode_frames(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarra
         if storage == "int":
             coords = np.rint(p / scale)
             coords[frame, marker] = 0.0
+            _off_origin(coords, p, missing)
             if coords.size and np.abs(coords).max() > 32767:
                 raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
                                  "write as float")
@@ -497,6 +683,21 @@ def _encode_frames(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarra
                 dest[:, 4 * M:] = w
             else:
                 dest[:, 4 * M:] = frame_major[b]
+
+
+def _off_origin(coords: np.ndarray, p: np.ndarray, missing: np.ndarray) -> None:
+    """Move valid samples that round to (0, 0, 0) one step off it, in place.
+
+    Readers take x = y = z = 0 as a missing sample, so a valid sample within half a
+    step of the origin (a small model output: a power, an angle near zero) would be
+    lost. Its largest coordinate becomes one step, with its sign: an error of at
+    most one step instead of half, and the sample stays valid.
+    """
+    at0 = ~missing & (coords[..., 0] == 0) & (coords[..., 1] == 0) & (coords[..., 2] == 0)
+    if at0.any():
+        f, m = np.nonzero(at0)
+        k = np.argmax(np.abs(p[f, m]), axis=1)
+        coords[f, m, k] = np.copysign(1.0, p[f, m, k])
 
 
 def _encode_data(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarray,
@@ -629,6 +830,9 @@ def write_trial_file(trial: Trial, path: str | os.PathLike,
                                      "(use --force / overwrite=True)")
         except OSError:
             pass
+    real = Path(os.path.realpath(target))
+    if overwrite and real.exists() and not real.is_file():
+        raise C3DError(path, f"is not a regular file ({_kind(real)}); refusing to replace it")
     try:
         atomic_write_bytes(chunks, target, overwrite=overwrite, durable=durable)
     except FileExistsError:
