@@ -156,7 +156,7 @@ def test_a_marker_that_is_never_visible(tmp_path, capsys, enc):
         assert_same_valid(back, out)
     code, text, err = run(capsys, "fill", path, "-o", tmp_path / "f.c3d", "--method", "linear")
     assert code == 0 and "filled 1 of 2 gaps (3 samples" in text
-    assert "left M1 0..30 (30 frames): marker is never visible" in text
+    assert "left M1 1..30 (30 frames): marker is never visible" in text
     f = mocapinterp.read(tmp_path / "f.c3d")
     assert np.array_equal(f.points[10:13, 2], line(30, 3)[10:13, 2])
     assert np.isnan(f.points[:, 1]).all()
