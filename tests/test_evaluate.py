@@ -625,3 +625,20 @@ def test_the_plot_gets_the_mode_of_any_other_output_and_no_rows_no_warning(tmp_p
         E.plot({"pooled": [], "per_file": []}, tmp_path / "empty.png")
     with pytest.raises(ValueError, match="exists; use --force"):
         E.plot(r, tmp_path / "p.png")
+
+
+@pytest.mark.parametrize("name", ["nofolder/p.png", "p.xyz"])
+def test_a_bad_plot_path_is_refused_before_the_evaluation(tmp_path, capsys, monkeypatch, name):
+    """A missing folder or an ending that is no picture format: one line, before any work
+    (the evaluation is never started)."""
+    from mocapinterp.cli import main
+
+    def no_work(*a, **k):
+        raise AssertionError("the evaluation ran")
+
+    monkeypatch.setattr(E, "evaluate", no_work)
+    path = tmp_path / name
+    assert main(["evaluate", str(SAMPLE), "--lengths", "0.1", "--plot", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: {path}: ")
+    assert not path.exists()

@@ -934,7 +934,9 @@ def _handler(args: argparse.Namespace) -> int:
             args.file = f
             raise ValueError("is a directory, not a C3D file" if Path(f).is_dir()
                              else "no such file")
-    check_side_output(args.plot, args.files, args.force)  # before the evaluation's work
+    # before the evaluation's work: an input, an existing file, a missing folder or an
+    # ending that is no picture format
+    check_side_output(args.plot, args.files, args.force, figure=True)
     show = _Progress("evaluate") if sys.stderr.isatty() else None
     try:
         res = evaluate(args.files, lengths=args.lengths, frames=args.frames,
