@@ -502,3 +502,56 @@ def test_fill_says_one_frame_not_one_frames(capsys, tmp_path):
     assert code == 0 and out.splitlines()[1] == (
         "  left A 1..1 (1 frame): leading gap: not extrapolated (method 'cr' cannot; auto, "
         "lpca, pattern, pca, rigid can, with extrapolate=True or --extrapolate)")
+
+
+def test_resample_to_trc_leaves_the_analog_channels_out(tmp_path, capsys, sample_path):
+    """A TRC file holds no analog data: the sample's 200 Hz analog rate does not refuse
+    30 Hz (it does for a C3D output, unless --analog drop)."""
+    import mocapinterp
+
+    out = tmp_path / "r.trc"
+    code, text, err = run(capsys, "resample", str(sample_path), "-o", str(out), "--rate", "30")
+    assert code == 0 and err == "", err
+    t = mocapinterp.read(out)
+    assert t.rate == 30.0 and t.n_frames == 270
+    code, _, err = run(capsys, "resample", str(sample_path), "-o", str(tmp_path / "r.c3d"),
+                       "--rate", "30")
+    assert code == 2 and "does not divide the analog rate" in err
+    code, _, err = run(capsys, "resample", str(sample_path), "-o", str(tmp_path / "r.c3d"),
+                       "--rate", "30", "--analog", "drop")
+    assert code == 0 and err == ""
+    assert mocapinterp.read(tmp_path / "r.c3d").n_analog == 0
+    code, _, err = run(capsys, "resample", "-h")
+    assert "drop: leave the analog channels out" in " ".join(_.split())
+
+
+def test_resample_prints_its_own_warnings_after_the_input_s(tmp_path, capsys, sample_path,
+                                                            monkeypatch):
+    """What resample did to the data (analog samples dropped, analog channels resampled)
+    is said on stderr as 'warning: OUTPUT: ...', once the output is written; the input's
+    own warnings are not repeated under the output's name."""
+    import mocapinterp
+
+    out = tmp_path / "r.c3d"
+    code, text, err = run(capsys, "resample", str(sample_path), "-o", str(out), "--rate", "100")
+    assert code == 0 and text.startswith(f"{out}: 450 frames")
+    assert err == f"warning: {out}: resample: dropped the last 2 analog samples (after the " \
+                  "last point frame)\n"
+    out2 = tmp_path / "f.c3d"
+    code, _, err = run(capsys, "resample", str(sample_path), "-o", str(out2), "--frames", "451")
+    assert code == 0
+    lines = err.splitlines()
+    assert lines and all(ln.startswith(f"warning: {out2}: resample: ") for ln in lines)
+    assert any("analog channels resampled linearly" in ln for ln in lines)
+    # an input with a warning of its own: said once, under the input's name
+    import mocapinterp.cli as cli
+
+    t = mocapinterp.read(sample_path)
+    t.warnings.append("a warning of the input")
+    monkeypatch.setattr(cli, "read", lambda path: t)
+    out3 = tmp_path / "w.c3d"
+    code, _, err = run(capsys, "resample", str(sample_path), "-o", str(out3), "--rate", "100")
+    assert code == 0
+    assert err.splitlines() == [f"warning: {sample_path}: a warning of the input",
+                                f"warning: {out3}: resample: dropped the last 2 analog "
+                                "samples (after the last point frame)"]

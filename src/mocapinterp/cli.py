@@ -425,9 +425,16 @@ def cmd_resample(args: argparse.Namespace) -> int:
     _check_output(args)
     t = _load(args.file)
     resample = importlib.import_module(f"{__package__}.resample")
+    # a TRC file holds no analog data: the analog rate must not refuse the new rate
+    analog = "drop" if is_trc(args.output) else args.analog
     out = resample.resample(t, frames=args.frames, rate=args.rate, method=args.method,
-                            analog=args.analog, boundary=args.boundary)
+                            analog=analog, boundary=args.boundary)
     _save(out, args)
+    # what resample did to the data (analog samples dropped or resampled, frames
+    # dropped, a rate taken as a valid one), said as the input's warnings are
+    for w in out.warnings:
+        if w not in t.warnings:
+            sys.stderr.write(f"warning: {args.output}: {w}\n")
     print(f"{args.output}: {t.n_frames} frames at {t.rate:g} Hz -> {out.n_frames} frames at "
           f"{out.rate:g} Hz ({args.method}); analog {out.n_analog} channels at "
           f"{out.analog_rate:g} Hz")
@@ -551,9 +558,11 @@ def build_parser() -> argparse.ArgumentParser:
     how.add_argument("--frames", type=_positive_int, metavar="N")
     how.add_argument("--rate", type=float, metavar="HZ")
     s.add_argument("--method", default="cr", help="cr, bp, cmp or cmp-published (default cr)")
-    s.add_argument("--analog", default="auto", metavar="{auto,keep,resample}",
+    s.add_argument("--analog", default="auto", choices=("auto", "keep", "resample", "drop"),
+                   metavar="{auto,keep,resample,drop}",
                    help="keep analog samples as they are (the new rate must divide the analog "
-                        "rate), resample them linearly, or auto: keep when possible (default)")
+                        "rate), resample them linearly, or auto: keep when possible (default); "
+                        "drop: leave the analog channels out (a TRC output always does)")
     s.add_argument("--boundary", default="linear", metavar="{linear,clamp}",
                    help="outer neighbour of a run's end segments: on the line through the last "
                         "two samples (default), or the end sample repeated (the paper's)")
