@@ -310,3 +310,51 @@ def test_batch_fill_reports_each_marker_of_a_shared_label(tmp_path, capsys):
     assert (row["gaps"], row["filled_gaps"], row["filled_samples"]) == ("2", "2", "7")
     assert _row_from_report(str(out / "dup.c3d"), "fill") == {
         "gaps": 2, "filled_gaps": 2, "filled_samples": 7, "worst_estimate_mm": ""}
+
+
+def test_batch_resample_takes_analog_and_boundary_and_says_what_it_did(tmp_path, sample_path,
+                                                                        capsys):
+    """The sample's analog data are at 200 Hz: 30 Hz does not divide it. The error row's
+    advice (--analog resample) works; --trc leaves the analog channels out (a TRC file
+    holds none); the resample's own warnings go into the trial's row; --analog and
+    --boundary are recorded, so --resume with others is refused."""
+    src = _copies(tmp_path, sample_path, ["a.c3d"])
+    out = tmp_path / "out"
+    argv = ["batch", "resample", str(src), "--out-dir", str(out), "--rate", "30", "--jobs", "1"]
+    assert main(argv) == 2
+    (row,) = csv.DictReader((out / "summary.csv").open())
+    assert row["status"] == "error" and "--analog resample" in row["message"]
+    capsys.readouterr()
+    assert main(argv + ["--analog", "resample", "--boundary", "clamp", "--force"]) == 0
+    (row,) = csv.DictReader((out / "summary.csv").open())
+    # the last frame's analog samples would lie after the recording's end: dropped
+    assert row["status"] == "ok" and row["frames"] == "269"
+    said = row["message"].split("; ")
+    assert len(said) == 2 and said[0].startswith("resample: dropped the last 1 point frame(s)")
+    assert said[1] == "resample: analog channels resampled linearly from 200 to 210 Hz"
+    t = mocapinterp.read(out / "a.c3d")
+    assert t.rate == 30.0 and t.analog_rate == 210.0
+    assert json.loads((out / "batch.json").read_text())["options"]["analog"] == "resample"
+    for other in (["--analog", "auto", "--boundary", "clamp"],
+                  ["--analog", "resample", "--boundary", "linear"]):
+        assert main(argv + other + ["--resume"]) == 2
+        assert "ran with other options" in capsys.readouterr().err
+    # --trc: no analog data, so the rate is free
+    trc = tmp_path / "trc"
+    assert main(argv[:4] + [str(trc)] + argv[5:] + ["--trc"]) == 0
+    (row,) = csv.DictReader((trc / "summary.csv").open())
+    assert row["status"] == "ok" and row["message"] == ""
+    assert mocapinterp.read(trc / "a.trc").n_frames == 270
+    # 100 Hz keeps the analog data, and says it dropped its last 2 samples
+    assert main(argv[:4] + [str(tmp_path / "k")] + ["--rate", "100", "--jobs", "1"]) == 0
+    (row,) = csv.DictReader((tmp_path / "k" / "summary.csv").open())
+    assert row["message"] == "resample: dropped the last 2 analog samples (after the last " \
+                             "point frame)"
+    # bad values: one line, before any work
+    for bad in (["--analog", "sideways"], ["--boundary", "wrap"]):
+        with pytest.raises(SystemExit):
+            main(argv + bad + ["--force"])
+        assert capsys.readouterr().err.count("\n") == 1
+    assert main(["batch", "fill", str(src), "--out-dir", str(tmp_path / "f"), "--analog",
+                 "drop"]) == 2
+    assert "resample" in capsys.readouterr().err

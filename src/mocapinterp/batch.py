@@ -113,6 +113,11 @@ def _one(task: tuple) -> dict:
 
             out = resample(t, **options)
             row.update(frames=out.n_frames)
+            # what resample did to the data (analog samples dropped or resampled, frames
+            # dropped, a rate taken as a valid one), after the input's own warnings
+            said = [w for w in out.warnings if w not in t.warnings]
+            if said:
+                row["message"] = "; ".join([m for m in [row["message"]] if m] + said)
         write(out, dst, overwrite=force, storage=storage)
         row["output"] = dst
     except (C3DError, ValueError, KeyError, OSError) as exc:
@@ -182,6 +187,8 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         raise ValueError("trc: not with storage (a TRC file is text), and not for info")
     if resume and (force or op == "info"):
         raise ValueError("resume: not with force, and not for info (it writes no outputs)")
+    if trc and op == "resample":  # a TRC file holds no analog data: the rate is free
+        options = {**options, "analog": "drop"}
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: list[dict | None] = []
     tasks, todo = [], []
@@ -320,6 +327,8 @@ def _options(args: argparse.Namespace) -> dict:
     from .fill import available_methods, check_estimate_options, default_method
 
     check_int("--jobs", args.jobs, minimum=0)
+    if args.op != "resample" and (args.analog is not None or args.boundary is not None):
+        raise ValueError(f"batch {args.op}: --analog and --boundary are for resample")
     if args.op == "fill":
         method = args.method or default_method()
         check_choice("method", method, available_methods())
@@ -331,7 +340,7 @@ def _options(args: argparse.Namespace) -> dict:
                 "max_error_on": args.max_error_on, "extrapolate": extrapolate,
                 "estimate": estimate}
     if args.op == "resample":
-        from .resample import PAPER_METHODS
+        from .resample import ANALOG_MODES, BOUNDARIES, PAPER_METHODS
 
         if (args.frames is None) == (args.rate is None):
             raise ValueError("batch resample needs exactly one of --frames and --rate")
@@ -339,7 +348,11 @@ def _options(args: argparse.Namespace) -> dict:
         check_positive_float("rate", args.rate, allow_none=True)
         method = args.method or "cr"
         check_choice("method", method, PAPER_METHODS)
-        return {"frames": args.frames, "rate": args.rate, "method": method}
+        analog, boundary = args.analog or "auto", args.boundary or "linear"
+        check_choice("analog", analog, ANALOG_MODES)
+        check_choice("boundary", boundary, BOUNDARIES)
+        return {"frames": args.frames, "rate": args.rate, "method": method,
+                "analog": analog, "boundary": boundary}
     return {}
 
 
@@ -413,6 +426,13 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
                    help="fill: no error estimates for a method other than auto (faster)")
     p.add_argument("--frames", type=int, metavar="N", help="resample: frame count")
     p.add_argument("--rate", type=float, metavar="HZ", help="resample: new rate")
+    p.add_argument("--analog", choices=("auto", "keep", "resample", "drop"), default=None,
+                   help="resample: keep analog samples as they are (the new rate must divide "
+                        "the analog rate), resample them linearly, or auto: keep when possible "
+                        "(default); drop: leave the analog channels out (--trc always does)")
+    p.add_argument("--boundary", choices=("linear", "clamp"), default=None,
+                   help="resample: outer neighbour of a run's end segments: on the line "
+                        "through the last two samples (default), or the end sample repeated")
     p.add_argument("--storage", choices=_STORAGES, default=None,
                    help="fill, resample: how outputs store coordinates (default: as each input)")
     p.add_argument("--trc", action="store_true",
