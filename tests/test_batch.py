@@ -358,3 +358,33 @@ def test_batch_resample_takes_analog_and_boundary_and_says_what_it_did(tmp_path,
     assert main(["batch", "fill", str(src), "--out-dir", str(tmp_path / "f"), "--analog",
                  "drop"]) == 2
     assert "resample" in capsys.readouterr().err
+
+
+def test_batch_reports_the_frames_of_the_file_written(tmp_path, sample_path, capsys):
+    """A trial numbered from frame 0 (a C3D header that says 0), written as C3D (numbered
+    from 1): its report's frame numbers are those of the file written, as fill's are.
+    The report is written once the output is there, so --resume redoes an output whose
+    report is missing."""
+    import struct
+
+    src = tmp_path / "in"
+    src.mkdir()
+    mocapinterp.write(mocapinterp.read(sample_path), src / "t.c3d")
+    raw = bytearray((src / "t.c3d").read_bytes())
+    raw[6:10] = struct.pack("<HH", 0, 449)  # header words 4 and 5: first and last frame
+    (src / "t.c3d").write_bytes(bytes(raw))
+    assert mocapinterp.read(src / "t.c3d").first_frame == 0
+    out = tmp_path / "out"
+    argv = ["batch", "fill", str(src), "--out-dir", str(out), "--method", "cr",
+            "--no-estimate", "--jobs", "1"]
+    assert main(argv) == 0
+    assert mocapinterp.read(out / "t.c3d").first_frame == 1
+    records = json.loads((out / "t.report.json").read_text())
+    pv2 = [r for r in records if r["marker"] == "PV2" and r["kind"] == "interior"]
+    assert [(r["start"], r["start_frame"], r["stop_frame"]) for r in pv2] == [(343, 344, 356)]
+    # as if stopped between the output and its report: done again
+    (out / "t.report.json").unlink()
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    (row,) = csv.DictReader((out / "summary.csv").open())
+    assert row["status"] == "ok" and (out / "t.report.json").exists()

@@ -11,8 +11,9 @@ others go on. The exit status is 2 when any input failed.
 TRC inputs named on the command line are read as such (folders give their ``*.c3d``).
 
 ``--resume`` takes up a batch that was stopped (or had failures): an input whose
-output is already in ``DIR`` is not done again (outputs appear whole or not at all,
-so one there is complete) unless it failed then or changed since, its row is carried
+output (and, for ``fill``, the report written after it) is already in ``DIR`` is not
+done again (outputs appear whole or not at all, so one there is complete) unless it
+failed then or changed since, its row is carried
 over from the previous ``summary.csv``, and the summary is written again for every
 input. The batch's operation and options are recorded in ``DIR/batch.json`` when it
 starts; ``--resume`` with other ones is refused.
@@ -84,7 +85,7 @@ def _output_name(src: Path, inputs: list[Path]) -> str:
 def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
     op, src, dst, options, force, force_report, storage = task  # force: of the output
-    from ._files import read, write  # C3D, or TRC for a name ending in .trc
+    from ._files import read, read_info, write  # C3D, or TRC for a name ending in .trc
     from .fill import fill, report_text
 
     row = {"input": src, "output": "", "status": "ok", "message": ""}
@@ -105,19 +106,26 @@ def _one(task: tuple) -> dict:
             row.update(gaps=len(report), filled_gaps=sum(r.filled for r in report),
                        filled_samples=int(out.filled.sum() - t.filled.sum()),
                        worst_estimate_mm=f"{max(est):.3g}" if est else "")
-            rep = report_text(report)
-            atomic_write_bytes(rep.encode(), Path(dst).with_suffix(".report.json"),
-                               overwrite=force_report)
-        else:
-            from .resample import resample
+            write(out, dst, overwrite=force, storage=storage)
+            # the report's frame numbers are those of the file written (a C3D file numbers
+            # its frames from 1 to 65535), as fill's are; it is written once the output
+            # is there, so a --resume redoes an output without its report
+            first = read_info(dst)["first_frame"]
+            for r in report:
+                r.first_frame = first
+            atomic_write_bytes(report_text(report).encode(),
+                               Path(dst).with_suffix(".report.json"), overwrite=force_report)
+            row["output"] = dst
+            return row
+        from .resample import resample
 
-            out = resample(t, **options)
-            row.update(frames=out.n_frames)
-            # what resample did to the data (analog samples dropped or resampled, frames
-            # dropped, a rate taken as a valid one), after the input's own warnings
-            said = [w for w in out.warnings if w not in t.warnings]
-            if said:
-                row["message"] = "; ".join([m for m in [row["message"]] if m] + said)
+        out = resample(t, **options)
+        row.update(frames=out.n_frames)
+        # what resample did to the data (analog samples dropped or resampled, frames
+        # dropped, a rate taken as a valid one), after the input's own warnings
+        said = [w for w in out.warnings if w not in t.warnings]
+        if said:
+            row["message"] = "; ".join([m for m in [row["message"]] if m] + said)
         write(out, dst, overwrite=force, storage=storage)
         row["output"] = dst
     except (C3DError, ValueError, KeyError, OSError) as exc:
@@ -214,9 +222,11 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         old = (previous or {}).get(str(src))
         redo = False
         if resume and os.path.exists(dst):
-            # done before, unless it failed then or its input changed since
+            # done before, unless it failed then, its input changed since, or (fill) it
+            # was stopped before it wrote the report, which follows the output
             redo = (old is not None and old.get("status") == "error") or \
-                os.path.getmtime(src) > os.path.getmtime(dst)
+                os.path.getmtime(src) > os.path.getmtime(dst) or \
+                (op == "fill" and not Path(dst).with_suffix(".report.json").exists())
             if not redo:
                 rows.append({**(old or _row_from_report(dst, op)), "input": str(src),
                              "output": dst, "status": "kept",
