@@ -252,9 +252,10 @@ def test_batch_resume_redoes_what_failed_or_changed_and_checks_the_options(
     assert main(argv + ["--resume"]) == 2
     rows = list(csv.DictReader((out / "summary.csv").open()))
     assert [r["status"] for r in rows] == ["error", "kept"]
-    # an input changed since its output was written is done again
+    # an input changed since its output was written is done again (b: the same bytes
+    # put back with an older time, as cp -p does)
     shutil.copy(sample_path, src / "a.c3d")
-    os.utime(out / "b.c3d", (1, 1))
+    os.utime(src / "b.c3d", (1, 1))
     capsys.readouterr()
     assert main(argv + ["--resume"]) == 0
     rows = list(csv.DictReader((out / "summary.csv").open()))
@@ -388,3 +389,42 @@ def test_batch_reports_the_frames_of_the_file_written(tmp_path, sample_path, cap
     assert main(argv + ["--resume"]) == 0
     (row,) = csv.DictReader((out / "summary.csv").open())
     assert row["status"] == "ok" and (out / "t.report.json").exists()
+
+
+def test_batch_resume_redoes_an_input_whose_size_or_time_changed(tmp_path, sample_path,
+                                                                 capsys):
+    """--resume compares each input's size and modification time (ns) with those recorded
+    in batch.json when its output was made: another trial put in its place with an older
+    time (cp -p, rsync -a), or one of another size with the very same time, is done
+    again; an untouched input is kept, whatever its output's time."""
+    src = _copies(tmp_path, sample_path, ["a.c3d", "b.c3d", "c.c3d"])
+    out = tmp_path / "out"
+    argv = ["batch", "fill", str(src), "--out-dir", str(out), "--method", "cr",
+            "--no-estimate", "--jobs", "1"]
+    assert main(argv) == 0
+    inputs = json.loads((out / "batch.json").read_text())["inputs"]
+    st = (src / "a.c3d").stat()
+    assert inputs[str(src / "a.c3d")] == {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    # a: another trial (fewer frames), older than its output
+    short = mocapinterp.read(sample_path)
+    short = short.replace(points=short.points[:300], residuals=short.residuals[:300],
+                          filled=short.filled[:300], camera_masks=short.camera_masks[:300],
+                          analog=short.analog[:, :1200])
+    mocapinterp.write(short, src / "a.c3d", overwrite=True)
+    os.utime(src / "a.c3d", (1, 1))
+    # b: other bytes of another size, with the recorded time to the nanosecond
+    b = src / "b.c3d"
+    ns = b.stat().st_mtime_ns
+    b.write_bytes(b.read_bytes() + b"\0" * 512)
+    os.utime(b, ns=(ns, ns))
+    os.utime(out / "c.c3d", (1, 1))  # c: only its output's time changed
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["ok", "ok", "kept"]
+    assert mocapinterp.read(out / "a.c3d").n_frames == 300
+    # recorded again: a third run keeps all three
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["kept", "kept", "kept"]

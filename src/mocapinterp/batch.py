@@ -13,7 +13,8 @@ TRC inputs named on the command line are read as such (folders give their ``*.c3
 ``--resume`` takes up a batch that was stopped (or had failures): an input whose
 output (and, for ``fill``, the report written after it) is already in ``DIR`` is not
 done again (outputs appear whole or not at all, so one there is complete) unless it
-failed then or changed since, its row is carried
+failed then or changed since (its size or modification time differs from those
+recorded in ``DIR/batch.json`` when its output was made), its row is carried
 over from the previous ``summary.csv``, and the summary is written again for every
 input. The batch's operation and options are recorded in ``DIR/batch.json`` when it
 starts; ``--resume`` with other ones is refused.
@@ -215,28 +216,52 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     for src, dst in zip(inputs, dsts, strict=True):
         if dst and os.path.exists(dst) and os.path.samefile(src, dst):
             raise C3DError(dst, "is an input file; refusing to overwrite it")
-    if op != "info":
-        _check_or_record(out_dir, {"op": op, "options": options, "storage": storage,
-                                   "trc": trc}, resume, force)
+    record = {"op": op, "options": options, "storage": storage, "trc": trc}
+    # each input's size and modification time (ns) when its output now in out_dir was
+    # made from it: --resume redoes a trial when either differs
+    made = _check_or_record(out_dir, record, resume, force) if op != "info" else {}
+    stats = []  # taken before the input is read: a change after that is seen next time
     for src, dst in zip(inputs, dsts, strict=True):
         old = (previous or {}).get(str(src))
+        try:
+            st: os.stat_result | None = os.stat(src)
+        except OSError:  # gone since it was found: its row will say so
+            st = None
         redo = False
         if resume and os.path.exists(dst):
             # done before, unless it failed then, its input changed since, or (fill) it
             # was stopped before it wrote the report, which follows the output
             redo = (old is not None and old.get("status") == "error") or \
-                os.path.getmtime(src) > os.path.getmtime(dst) or \
+                _changed(st, made.get(str(src)), dst) or \
                 (op == "fill" and not Path(dst).with_suffix(".report.json").exists())
-            if not redo:
+            if not redo and st is not None:
+                made[str(src)] = _stat_entry(st)
                 rows.append({**(old or _row_from_report(dst, op)), "input": str(src),
                              "output": dst, "status": "kept",
                              "message": "output exists from an earlier run; not done again"})
                 continue
         todo.append(len(rows))
         rows.append(None)
+        stats.append(st)
         # with resume, a report without its output is a stopped run's: replaced
         tasks.append((op, str(src), dst, options, force or redo, force or resume, storage))
-    done = []
+    done: list[dict] = []
+    try:
+        _run(tasks, jobs, done, progress)
+    finally:  # even when stopped: what was done is known to the next --resume
+        if op != "info":
+            for st, row in zip(stats, done, strict=False):
+                if row["status"] == "ok" and st is not None:
+                    made[row["input"]] = _stat_entry(st)
+            _write_record(out_dir, {**record, "inputs": made})
+    for i, row in zip(todo, done, strict=True):
+        rows[i] = row
+    return rows  # type: ignore[return-value]
+
+
+def _run(tasks: list[tuple], jobs: int, done: list[dict],
+         progress: Callable[[int, int], None] | None) -> None:
+    """Run ``tasks`` with :func:`_one`, appending each row to ``done`` in order."""
     n_workers = workers(jobs)
     if n_workers == 1 or len(tasks) <= 1:
         with one_blas_thread():  # as in a worker: the same numbers whatever --jobs
@@ -252,20 +277,43 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
                 done.append(row)
                 if progress is not None:
                     progress(len(done), len(tasks))
-    for i, row in zip(todo, done, strict=True):
-        rows[i] = row
-    return rows  # type: ignore[return-value]
+
+
+def _stat_entry(st: os.stat_result) -> dict:
+    return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
+def _changed(st: os.stat_result | None, entry: dict | None, dst: str) -> bool:
+    """Whether an input changed since its output was made: its size or modification time
+    differs from those recorded then (a file put back with an older time, by ``cp -p``,
+    ``rsync -a`` or an archive, is seen too); without a record (a batch stopped before it
+    made one), whether the input is newer than its output."""
+    if isinstance(entry, dict) and {"size", "mtime_ns"} <= entry.keys():
+        return (st.st_size, st.st_mtime_ns) != (entry["size"], entry["mtime_ns"])
+    return st.st_mtime_ns > os.stat(dst).st_mtime_ns
 
 
 #: the batch's operation and options, in its output folder, for --resume to check
 RECORD_NAME = "batch.json"
 
 
-def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> None:
+def _write_record(out_dir: Path, record: dict) -> None:
+    import json
+
+    from ._json import json_ready
+
+    text = json.dumps(json_ready(record), sort_keys=True, indent=1)
+    atomic_write_bytes((text + "\n").encode(), out_dir / RECORD_NAME, overwrite=True)
+
+
+def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> dict:
     """Write the batch's operation and options into ``out_dir`` (a new batch), or check
     that those of the batch being resumed are the same. A new batch into a folder that
     holds another's record needs ``force``: else a later ``--resume`` could keep the
-    other batch's outputs as its own."""
+    other batch's outputs as its own.
+
+    Returns the record's ``inputs`` (each input's size and modification time when its
+    output was made) of the batch being resumed; {} for a new batch."""
     import json
 
     from ._json import json_ready
@@ -276,6 +324,7 @@ def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> 
         before = json.loads(path.read_text())
     except (OSError, ValueError):
         before = None
+    made = before.pop("inputs", None) if isinstance(before, dict) else None
     same = before is not None and json.dumps(before, sort_keys=True) == text
     if resume:
         if before is None:
@@ -285,11 +334,12 @@ def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> 
             raise C3DError(path, f"the batch being resumed ran with other options: "
                                  f"{before}; now {json.loads(text)} (run it again with "
                                  "--force)")
-        return
+        return dict(made) if isinstance(made, dict) else {}
     if before is not None and not same and not force:
         raise C3DError(path, f"the folder holds the outputs of another batch ({before}); "
                              "use --force to replace them, or another --out-dir")
-    atomic_write_bytes((text + "\n").encode(), path, overwrite=True)
+    _write_record(out_dir, {**record, "inputs": {}})
+    return {}
 
 
 def _row_from_report(dst: str, op: str) -> dict:
