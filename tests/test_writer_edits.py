@@ -183,16 +183,22 @@ def test_changed_analog_in_an_integer_file_is_never_clipped(tmp_path, sample_pat
     assert (err <= 0.5 * step * (1 + 1e-5)).all(), what
 
 
-@pytest.mark.parametrize("fmt", ["SIGNED", "UNSIGNED"])
-def test_float_analog_to_integers_keeps_its_sign_and_range(tmp_path, fmt):
+@pytest.mark.parametrize(("fmt", "gen"), [("SIGNED", 1.0), ("UNSIGNED", 1.0),
+                                          ("SIGNED", -1.0)])  # Dance.c3d's GEN_SCALE
+def test_float_analog_to_integers_keeps_its_sign_and_range(tmp_path, fmt, gen):
     a = np.array([[0.0, 1.0, 32767.0, 32768.0, 40000.0, 65535.0, -3.0, -32768.0]])
     t = _trial(8, 1, analog=a, analog_rate=100.0)
     tree = ParameterTree()
     tree.set("ANALOG", Parameter.from_strings("FORMAT", [fmt]))
+    tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(gen), 4))
     t = _round(t.replace(parameters=tree), tmp_path / "f.c3d", storage="float")
-    back = _round(t, tmp_path / "i.c3d", storage="int")
+    out = tmp_path / "i.c3d"
+    back = _round(t, out, storage="int")
     step = 65535.0 / 32000.0  # new scales: the words do not fit 16 bits either way
     np.testing.assert_allclose(back.analog, a, atol=0.5 * step * (1 + 1e-5))
+    ezc3d = pytest.importorskip("ezc3d")  # another reader takes the words the same way
+    np.testing.assert_allclose(ezc3d.c3d(str(out))["data"]["analogs"][0], back.analog,
+                               rtol=1e-6)
     whole = np.array([[0.0, 1.0, 2.0, -3.0, 300.0]])  # whole words that fit: kept exactly
     t2 = _round(_trial(5, 1, analog=whole, analog_rate=100.0), tmp_path / "w.c3d",
                 storage="float")

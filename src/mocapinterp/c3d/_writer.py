@@ -388,6 +388,7 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
                              f"scale {scale:g}; write as float (storage='float'; on the "
                              "command line --storage float)")
         scale = peak / 32000.0
+    scale = float(np.float32(scale))  # the step readers decode with: POINT:SCALE is float32
     stored_scale = -scale if storage == "float" else scale
 
     # --- parameters the data requires
@@ -500,43 +501,65 @@ def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
     channel with its ``SCALE`` and ``OFFSET``, set in ``tree``.
 
     A channel keeps the stored scale and offset where they hold its values within
-    the 16-bit range of the format (and, from a float or in-memory source, exactly:
-    whole words); otherwise it gets its own step, its peak / 32,000 (offset 0, or
-    32,768 for an unsigned format), so no value is clipped and a channel added in
-    volts is not rounded to a whole volt. ``new`` (stored entry per channel, -1 for
-    a new channel) says which channels have no stored scale at all.
+    the 16-bit range (and, from a float or in-memory source, exactly: whole words);
+    otherwise it gets its own step, its peak / 32,000 with offset 0, so no value is
+    clipped and a channel added in volts is not rounded to a whole volt. ``new``
+    (the stored entry of each channel, -1 for a new one) says which channels have no
+    stored scale at all. Since every word is made anew, an ``UNSIGNED`` file becomes
+    ``SIGNED`` (each offset less 32,768: the same word - offset), which every reader
+    takes the same way, and ``GEN_SCALE`` is stored as the magnitude it is read as
+    (ezc3d flips the signs of a negative one, as in Dance.c3d).
     """
     analog = trial.analog
     n = analog.shape[0]
     scale, offset, gen = _reader_scaling(tree, n, [])
-    if not gen or not np.isfinite(gen):
-        gen = 1.0
-        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(1.0), 4))
-    lo, hi = (0, 65535) if unsigned else (-32768, 32767)
+    gen = gen if gen and np.isfinite(gen) else 1.0
+    stored_gen = tree.get("ANALOG", "GEN_SCALE")
+    if stored_gen is None or stored_gen.scalar() != gen:
+        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(gen), 4))
+    scale = scale.astype(np.float64)
+    offset = offset.astype(np.float64) - (32768.0 if unsigned else 0.0)
     with np.errstate(all="ignore"):
         words = analog / (scale * gen)[:, None] + offset[:, None]
         rounded = np.rint(words)
         ok = np.isfinite(words).all(axis=1) & (scale != 0)
-        ok &= (rounded.min(axis=1, initial=0) >= lo) & (rounded.max(axis=1, initial=0) <= hi)
+        ok &= (rounded.min(axis=1, initial=0) >= -32768) & \
+            (rounded.max(axis=1, initial=0) <= 32767)
         if trial.format.storage != "int" or "SCALE" not in tree.group("ANALOG"):
             ok &= (np.abs(words - rounded) <= 1e-6 * np.maximum(1.0, np.abs(rounded))).all(
                 axis=1)
     if new is not None:
         ok &= new >= 0
-    if ok.all():
-        return rounded
+    bad = ~ok
+    if bad.any():
+        peak = np.nanmax(np.abs(analog[bad]), axis=1, initial=0.0)
+        scale[bad] = np.float32(np.where(peak > 0, peak / 32000.0, 1.0) / gen)
+        offset[bad] = 0.0
+        with np.errstate(all="ignore"):
+            rounded[bad] = np.rint(analog[bad] / (scale[bad] * gen)[:, None])
+    if bad.any() or unsigned:
+        for name, vals, ptype in (("SCALE", scale.astype(np.float32), 4),
+                                  ("OFFSET", offset.astype(np.int16), 2)):
+            stored = _entries(tree, "ANALOG", name)
+            if stored is not None and len(stored) > n:  # entries past ANALOG:USED stay
+                vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
+            _set_entries(tree, "ANALOG", name, vals, ptype)
+    if unsigned or tree.get("ANALOG", "FORMAT") is None:
+        tree.set("ANALOG", Parameter.from_strings("FORMAT", ["SIGNED"]))
+    if tree.get("ANALOG", "UNITS") is None:
+        _set_entries(tree, "ANALOG", "UNITS", ["V"] * n)
+    return rounded
     bad = ~ok
     peak = np.nanmax(np.abs(analog[bad]), axis=1, initial=0.0)
     scale = scale.astype(np.float64)
     scale[bad] = np.float32(np.where(peak > 0, peak / 32000.0, 1.0) / gen)
     offset = offset.astype(np.float64)
-    offset[bad] = 32768.0 if unsigned else 0.0
+    offset[bad] = 0.0
     with np.errstate(all="ignore"):
         rounded[bad] = np.rint(analog[bad] / (np.float32(scale[bad]) * gen)[:, None]
                                + offset[bad][:, None])
     for name, vals, ptype in (("SCALE", scale.astype(np.float32), 4),
-                              ("OFFSET", np.where(offset > 32767, offset - 65536, offset)
-                               .astype(np.int16), 2)):
+                              ("OFFSET", offset.astype(np.int16), 2)):
         stored = _entries(tree, "ANALOG", name)
         if stored is not None and len(stored) > n:  # entries past ANALOG:USED stay
             vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
