@@ -404,7 +404,8 @@ def test_batch_resume_redoes_an_input_whose_size_or_time_changed(tmp_path, sampl
     assert main(argv) == 0
     inputs = json.loads((out / "batch.json").read_text())["inputs"]
     st = (src / "a.c3d").stat()
-    assert inputs[str(src / "a.c3d")] == {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    assert inputs[str(src / "a.c3d")] == {"output": "a.c3d", "size": st.st_size,
+                                          "mtime_ns": st.st_mtime_ns}
     # a: another trial (fewer frames), older than its output
     short = mocapinterp.read(sample_path)
     short = short.replace(points=short.points[:300], residuals=short.residuals[:300],
@@ -428,3 +429,77 @@ def test_batch_resume_redoes_an_input_whose_size_or_time_changed(tmp_path, sampl
     assert main(argv + ["--resume"]) == 0
     rows = list(csv.DictReader((out / "summary.csv").open()))
     assert [r["status"] for r in rows] == ["kept", "kept", "kept"]
+
+
+def _tree(root, sample_path, names):
+    for name in names:
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(sample_path, root / name)
+
+
+def test_batch_mirrors_the_folders_of_inputs_that_share_a_name(tmp_path, sample_path,
+                                                               capsys):
+    """A subject/session/trial tree: trials of one name mirror their folders under
+    --out-dir (from the folder searched); a name no other trial has stays flat."""
+    lab = tmp_path / "lab"
+    _tree(lab, sample_path, ["S01/Session1/walk.c3d", "S02/Session1/walk.c3d",
+                             "S02/Session1/run.c3d"])
+    out = tmp_path / "out"
+    argv = ["batch", "fill", str(lab), "--recursive", "--out-dir", str(out), "--method", "cr",
+            "--no-estimate", "--jobs", "1"]
+    assert main(argv) == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert sorted(os.path.relpath(r["output"], out) for r in rows) == [
+        "S01/Session1/walk.c3d", "S02/Session1/walk.c3d", "run.c3d"]
+    for name in ("S01/Session1/walk.report.json", "S02/Session1/walk.report.json",
+                 "run.report.json"):
+        assert (out / name).is_file()
+    # --resume keeps them all where they are
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    assert "0 of 3 trials done, 3 kept from before" in capsys.readouterr().out
+    # TRC outputs and named files: the same rule, from the named files' common folder
+    trc = tmp_path / "trc"
+    assert main(["batch", "resample", str(lab / "S01/Session1/walk.c3d"),
+                 str(lab / "S02/Session1/walk.c3d"), "--out-dir", str(trc), "--rate", "30",
+                 "--trc", "--jobs", "1"]) == 0
+    assert (trc / "S01/Session1/walk.trc").is_file() and (trc / "S02/Session1/walk.trc").is_file()
+    # one folder's files, named one by one: flat, as always
+    flat = tmp_path / "flat"
+    assert main(["batch", "resample", str(lab / "S02/Session1/walk.c3d"),
+                 str(lab / "S02/Session1/run.c3d"), "--out-dir", str(flat), "--rate", "100",
+                 "--jobs", "1"]) == 0
+    assert (flat / "walk.c3d").is_file() and (flat / "run.c3d").is_file()
+
+
+def test_batch_never_takes_its_outputs_as_inputs_nor_renames_them(tmp_path, sample_path,
+                                                                  capsys):
+    """--out-dir inside the folder searched: its files are never inputs, so --resume
+    keeps everything. A trial added later whose name an earlier one has: the earlier
+    output keeps its name (batch.json records it), the new one is mirrored."""
+    nest = tmp_path / "nest"
+    _tree(nest, sample_path, ["a.c3d", "sub/b.c3d"])
+    argv = ["batch", "fill", str(nest), "--recursive", "--out-dir", str(nest / "out"),
+            "--method", "cr", "--no-estimate", "--jobs", "1"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    assert "0 of 2 trials done, 2 kept from before, 0 failed" in capsys.readouterr().out
+    assert sorted(p.name for p in (nest / "out").iterdir()) == [
+        "a.c3d", "a.report.json", "b.c3d", "b.report.json", "batch.json", "summary.csv"]
+    grow = tmp_path / "grow"
+    _tree(grow, sample_path, ["S01/walk.c3d", "S02/walk.c3d"])
+    out = tmp_path / "out"
+    base = ["batch", "fill", "--out-dir", str(out), "--method", "cr", "--no-estimate",
+            "--jobs", "1"]
+    assert main(base + [str(grow / "S01")]) == 0
+    first = (out / "walk.c3d").stat().st_mtime_ns
+    capsys.readouterr()
+    assert main(base + [str(grow / "S01"), str(grow / "S02"), "--resume"]) == 0
+    assert "1 of 2 trials done, 1 kept from before" in capsys.readouterr().out
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [(r["status"], os.path.relpath(r["output"], out)) for r in rows] == [
+        ("kept", "walk.c3d"), ("ok", os.path.join("S02", "walk.c3d"))]
+    assert (out / "walk.c3d").stat().st_mtime_ns == first
+    assert sorted(p.name for p in out.iterdir()) == [
+        "S02", "batch.json", "summary.csv", "walk.c3d", "walk.report.json"]

@@ -7,6 +7,14 @@ its per-gap report) into ``DIR``, and a ``summary.csv`` with one row per input.
 A bad input gets its ``error: FILE: ...`` line and a row with the error; the
 others go on. The exit status is 2 when any input failed.
 
+Each output keeps its input's file name, flat in ``DIR``, unless another input has that
+name (letter case and ending aside): those mirror their folders under ``DIR``, from the
+folder searched (or the common folder of all the inputs named, files and folders), so
+``lab/S01/Session1/walk.c3d`` and ``lab/S02/Session1/walk.c3d`` go to
+``DIR/S01/Session1/walk.c3d`` and ``DIR/S02/Session1/walk.c3d``. A folder search never
+takes a file under ``DIR``. ``DIR/batch.json`` records each output's name, and
+``--resume`` keeps it: a trial added later never renames an earlier output.
+
 ``--trc`` writes the outputs as TRC files (OpenSim's marker format) instead of C3D;
 TRC inputs named on the command line are read as such (folders give their ``*.c3d``).
 
@@ -35,14 +43,18 @@ from ._validate import check_bool, check_choice, check_int
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
 
-__all__ = ["add_commands", "collect_inputs", "read_summary", "run_batch"]
+__all__ = ["add_commands", "collect_inputs", "output_names", "read_summary", "run_batch"]
 
 _SUMMARY_FIELDS = ["input", "output", "status", "frames", "markers", "gaps", "filled_gaps",
                    "filled_samples", "worst_estimate_mm", "message"]
 
 
-def collect_inputs(paths: list[str], *, recursive: bool = False) -> list[Path]:
+def collect_inputs(paths: list[str], *, recursive: bool = False,
+                   exclude: str | os.PathLike | None = None) -> list[Path]:
     """The C3D files named by ``paths`` (files as given; folders searched for ``*.c3d``).
+
+    ``exclude`` (a batch's output folder): a folder search never takes a file under it,
+    when it lies inside the folder searched.
 
     Raises
     ------
@@ -57,17 +69,32 @@ def collect_inputs(paths: list[str], *, recursive: bool = False) -> list[Path]:
     ...     (Path(d) / "sub").mkdir()
     ...     for name in ("b.c3d", "a.C3D", "notes.txt", "sub/c.c3d"):
     ...         (Path(d) / name).touch()
-    ...     [p.name for p in collect_inputs([d])], len(collect_inputs([d], recursive=True))
-    (['a.C3D', 'b.c3d'], 3)
+    ...     found = [p.name for p in collect_inputs([d])]
+    ...     n_all = len(collect_inputs([d], recursive=True))
+    ...     n_out = len(collect_inputs([d], recursive=True, exclude=Path(d) / "sub"))
+    >>> found, n_all, n_out  # sub as the output folder: its files are not taken
+    (['a.C3D', 'b.c3d'], 3, 2)
     """
-    out: list[Path] = []
+    return [src for src, _ in _collect(paths, recursive, exclude)]
+
+
+def _collect(paths: list[str], recursive: bool, exclude: str | os.PathLike | None
+             ) -> list[tuple[Path, Path]]:
+    """:func:`collect_inputs`'s files, each with the folder its output name is made from:
+    the folder searched, or the folder of a file named."""
+    out: list[tuple[Path, Path]] = []
+    skip = Path(exclude).resolve() if exclude is not None else None
     for p in map(Path, paths):
         if p.is_dir():
             pattern = "**/*" if recursive else "*"
-            out.extend(sorted(q for q in p.glob(pattern)
-                              if q.is_file() and q.suffix.lower() == ".c3d"))
+            found = (q for q in p.glob(pattern) if q.is_file() and q.suffix.lower() == ".c3d")
+            here = p.resolve()
+            if skip is not None and skip != here and skip.is_relative_to(here):
+                # the batch's own outputs are never its inputs
+                found = (q for q in found if not q.resolve().is_relative_to(skip))
+            out.extend((q, p) for q in sorted(found))
         elif p.exists():
-            out.append(p)
+            out.append((p, p.parent))
         else:
             raise FileNotFoundError(f"{p}: no such file or folder")
     if not out:
@@ -75,12 +102,44 @@ def collect_inputs(paths: list[str], *, recursive: bool = False) -> list[Path]:
     return out
 
 
-def _output_name(src: Path, inputs: list[Path]) -> str:
-    """A unique output name: the file name, or with its parent folder when names clash."""
-    names = [p.name.lower() for p in inputs]
-    if names.count(src.name.lower()) == 1:
-        return src.name
-    return f"{src.parent.name}__{src.name}"
+def output_names(inputs: list[Path], roots: list[Path] | None = None,
+                 taken: dict[str, str] | None = None) -> list[str]:
+    """Each input's output path, relative to the output folder (``/`` between folders).
+
+    An input whose file name no other input has (letter case and ending aside) keeps it:
+    the output folder is flat. Inputs that share a name mirror their folders instead, relative to
+    the common parent of ``roots`` (each input's folder searched, or a named file's
+    folder; by default each input's folder): ``lab/S01/Session1/walk.c3d`` and
+    ``lab/S02/Session1/walk.c3d`` from ``lab`` are ``S01/Session1/walk.c3d`` and
+    ``S02/Session1/walk.c3d``. ``taken`` (a resumed batch's names, by input) keeps an
+    earlier output's name whatever the inputs now are, and a new input whose name one of
+    them has is mirrored: a trial added later never renames an earlier output.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> ins = [Path("lab/S01/Session1/walk.c3d"), Path("lab/S02/Session1/walk.c3d"),
+    ...        Path("lab/S02/Session1/run.c3d")]
+    >>> output_names(ins, [Path("lab")] * 3)
+    ['S01/Session1/walk.c3d', 'S02/Session1/walk.c3d', 'run.c3d']
+    >>> output_names(ins[1:], [Path("lab")] * 2, {"lab/S01/Session1/walk.c3d": "walk.c3d"})
+    ['S02/Session1/walk.c3d', 'run.c3d']
+    """
+    roots = [p.parent for p in inputs] if roots is None else roots
+    taken = taken or {}
+    base = os.path.commonpath([os.path.abspath(r) for r in roots]) if roots else ""
+    # by stem: a.c3d and a.trc would share a report (and, with --trc, an output)
+    names = [p.stem.lower() for p in inputs]
+    used = {Path(v).stem.lower() for v in taken.values()}
+    out = []
+    for src, name in zip(inputs, names, strict=True):
+        if str(src) in taken:
+            out.append(taken[str(src)])
+        elif names.count(name) == 1 and name not in used:
+            out.append(src.name)
+        else:
+            out.append(Path(os.path.relpath(os.path.abspath(src), base)).as_posix())
+    return out
 
 
 def _one(task: tuple) -> dict:
@@ -144,6 +203,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
               force: bool = False, storage: str | None = None, trc: bool = False,
               resume: bool = False,
               previous: dict[str, dict] | None = None,
+              roots: list[Path] | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[dict]:
     """Run ``op`` ("fill", "resample" or "info") on every input; one summary row each.
 
@@ -169,6 +229,10 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         ``status`` ``"kept"``. Not with ``force``.
     previous : dict, optional
         The earlier summary's rows by their ``input`` (:func:`read_summary`).
+    roots : list of Path, optional
+        The folder each input was found in (or a named file's own folder): inputs
+        that share a file name mirror their folders from these folders' common parent
+        (see :func:`output_names`; a resumed batch keeps its earlier outputs' names).
     progress : callable, optional
         Called as ``progress(done, total)`` (trials) as the work goes on.
 
@@ -201,9 +265,17 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: list[dict | None] = []
     tasks, todo = [], []
-    dsts = [str(out_dir / _output_name(src, inputs)) if op != "info" else "" for src in inputs]
-    if trc:
-        dsts = [str(Path(d).with_suffix(".trc")) for d in dsts]
+    record = {"op": op, "options": options, "storage": storage, "trc": trc}
+    # by input: its output's name, and its size and modification time (ns) when that
+    # output was made from it (--resume redoes a trial when either differs)
+    made = _check_record(out_dir, record, resume, force) if op != "info" else {}
+    taken = {k: v["output"] for k, v in made.items() if isinstance(v, dict)
+             and isinstance(v.get("output"), str)}
+    names = output_names(inputs, roots, taken)
+    if trc:  # (a name taken before has its ending already)
+        names = [n if str(src) in taken else Path(n).with_suffix(".trc").as_posix()
+                 for src, n in zip(inputs, names, strict=True)]
+    dsts = [str(out_dir / n) if op != "info" else "" for n in names]
     seen: dict[str, Path] = {}
     for src, dst in zip(inputs, dsts, strict=True):
         # an output, and for fill its report beside it (a.c3d and a.trc share one)
@@ -213,13 +285,16 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
             if path in seen:
                 raise ValueError(f"{seen[path]} and {src} would both write {path}")
             seen[path] = src
-    for src, dst in zip(inputs, dsts, strict=True):
-        if dst and os.path.exists(dst) and os.path.samefile(src, dst):
+    ids = {(st.st_dev, st.st_ino) for st in map(_stat, inputs) if st is not None}
+    for dst in dsts:  # a batch never writes onto an input, even with force
+        st = _stat(dst) if dst else None
+        if st is not None and (st.st_dev, st.st_ino) in ids:
             raise C3DError(dst, "is an input file; refusing to overwrite it")
-    record = {"op": op, "options": options, "storage": storage, "trc": trc}
-    # each input's size and modification time (ns) when its output now in out_dir was
-    # made from it: --resume redoes a trial when either differs
-    made = _check_or_record(out_dir, record, resume, force) if op != "info" else {}
+    if op != "info":
+        for src, n in zip(inputs, names, strict=True):
+            entry = made.get(str(src))
+            made[str(src)] = {**(entry if isinstance(entry, dict) else {}), "output": n}
+        _write_record(out_dir, {**record, "inputs": made})
     stats = []  # taken before the input is read: a change after that is seen next time
     for src, dst in zip(inputs, dsts, strict=True):
         old = (previous or {}).get(str(src))
@@ -235,7 +310,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
                 _changed(st, made.get(str(src)), dst) or \
                 (op == "fill" and not Path(dst).with_suffix(".report.json").exists())
             if not redo and st is not None:
-                made[str(src)] = _stat_entry(st)
+                made[str(src)].update(_stat_entry(st))
                 rows.append({**(old or _row_from_report(dst, op)), "input": str(src),
                              "output": dst, "status": "kept",
                              "message": "output exists from an earlier run; not done again"})
@@ -243,6 +318,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         todo.append(len(rows))
         rows.append(None)
         stats.append(st)
+        Path(dst).parent.mkdir(parents=True, exist_ok=True)  # a mirrored folder
         # with resume, a report without its output is a stopped run's: replaced
         tasks.append((op, str(src), dst, options, force or redo, force or resume, storage))
     done: list[dict] = []
@@ -252,7 +328,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         if op != "info":
             for st, row in zip(stats, done, strict=False):
                 if row["status"] == "ok" and st is not None:
-                    made[row["input"]] = _stat_entry(st)
+                    made[row["input"]].update(_stat_entry(st))
             _write_record(out_dir, {**record, "inputs": made})
     for i, row in zip(todo, done, strict=True):
         rows[i] = row
@@ -277,6 +353,13 @@ def _run(tasks: list[tuple], jobs: int, done: list[dict],
                 done.append(row)
                 if progress is not None:
                     progress(len(done), len(tasks))
+
+
+def _stat(path: str | os.PathLike) -> os.stat_result | None:
+    try:
+        return os.stat(path)
+    except OSError:
+        return None
 
 
 def _stat_entry(st: os.stat_result) -> dict:
@@ -306,14 +389,15 @@ def _write_record(out_dir: Path, record: dict) -> None:
     atomic_write_bytes((text + "\n").encode(), out_dir / RECORD_NAME, overwrite=True)
 
 
-def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> dict:
-    """Write the batch's operation and options into ``out_dir`` (a new batch), or check
-    that those of the batch being resumed are the same. A new batch into a folder that
-    holds another's record needs ``force``: else a later ``--resume`` could keep the
-    other batch's outputs as its own.
+def _check_record(out_dir: Path, record: dict, resume: bool, force: bool) -> dict:
+    """Check that the operation and options of the batch being resumed, recorded in
+    ``out_dir``, are ``record``'s. A new batch into a folder that holds another's record
+    needs ``force``: else a later ``--resume`` could keep the other batch's outputs as
+    its own. (The caller writes the record.)
 
-    Returns the record's ``inputs`` (each input's size and modification time when its
-    output was made) of the batch being resumed; {} for a new batch."""
+    Returns the record's ``inputs`` (each input's output name, and its size and
+    modification time when that output was made) of the batch being resumed; {} for a
+    new batch."""
     import json
 
     from ._json import json_ready
@@ -338,7 +422,6 @@ def _check_or_record(out_dir: Path, record: dict, resume: bool, force: bool) -> 
     if before is not None and not same and not force:
         raise C3DError(path, f"the folder holds the outputs of another batch ({before}); "
                              "use --force to replace them, or another --out-dir")
-    _write_record(out_dir, {**record, "inputs": {}})
     return {}
 
 
@@ -418,7 +501,8 @@ def _options(args: argparse.Namespace) -> dict:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     options = _options(args)
-    inputs = collect_inputs(args.files, recursive=args.recursive)
+    found = _collect(args.files, args.recursive, args.out_dir)
+    inputs, roots = [f for f, _ in found], [r for _, r in found]
     out_dir = Path(args.out_dir)
     summary = out_dir / "summary.csv"
     if args.resume and (args.force or args.op == "info"):
@@ -434,7 +518,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     try:
         rows = run_batch(args.op, inputs, out_dir, options, jobs=args.jobs, force=args.force,
                          storage=args.storage, trc=args.trc, resume=args.resume,
-                         previous=previous,
+                         previous=previous, roots=roots,
                          progress=show)
     finally:
         if show is not None:
