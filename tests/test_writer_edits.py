@@ -259,3 +259,9 @@ def test_the_stored_analog_rate_is_a_whole_multiple_for_other_readers(tmp_path, 
     ezc3d = pytest.importorskip("ezc3d")
     e = ezc3d.c3d(str(out))
     np.testing.assert_allclose(e["data"]["analogs"][0, 0], t.analog[0], rtol=1e-6)
+
+
+def test_an_analog_rate_beyond_float32_is_refused(tmp_path):
+    t = _trial(2, 1, analog=np.ones((1, 4)), rate=3e38, analog_rate=6e38)
+    with pytest.raises(C3DError, match="analog rate 6e.38 Hz: not a rate"):
+        mocapinterp.write(t, tmp_path / "x.c3d")

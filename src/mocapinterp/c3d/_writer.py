@@ -283,7 +283,11 @@ def _analog_rate32(rate32: np.float32, ratio: int) -> np.float32:
     >>> float(np.float32(float(r) * 6)) / float(r) < 6, float(_analog_rate32(r, 6)) / float(r) >= 6
     (True, True)
     """
-    a32 = np.float32(float(rate32) * ratio)
+    with np.errstate(over="ignore"):
+        a32 = np.float32(float(rate32) * ratio)
+    if not np.isfinite(a32):
+        raise ValueError(f"analog rate {float(rate32) * ratio:g} Hz: not a rate a C3D file "
+                         "(float32) can hold")
     while float(a32) / float(rate32) < ratio:
         a32 = np.nextafter(a32, np.float32(np.inf))
     return a32
