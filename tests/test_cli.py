@@ -512,6 +512,8 @@ def test_resample_to_trc_leaves_the_analog_channels_out(tmp_path, capsys, sample
     out = tmp_path / "r.trc"
     code, text, err = run(capsys, "resample", str(sample_path), "-o", str(out), "--rate", "30")
     assert code == 0 and err == "", err
+    assert text == f"{out}: 450 frames at 50 Hz -> 270 frames at 30 Hz (cr); no analog " \
+                   "channels (a TRC file holds none)\n"
     t = mocapinterp.read(out)
     assert t.rate == 30.0 and t.n_frames == 270
     code, _, err = run(capsys, "resample", str(sample_path), "-o", str(tmp_path / "r.c3d"),
@@ -519,7 +521,7 @@ def test_resample_to_trc_leaves_the_analog_channels_out(tmp_path, capsys, sample
     assert code == 2 and "does not divide the analog rate" in err
     code, _, err = run(capsys, "resample", str(sample_path), "-o", str(tmp_path / "r.c3d"),
                        "--rate", "30", "--analog", "drop")
-    assert code == 0 and err == ""
+    assert code == 0 and err == "" and _.endswith("; no analog channels (left out)\n")
     assert mocapinterp.read(tmp_path / "r.c3d").n_analog == 0
     code, _, err = run(capsys, "resample", "-h")
     assert "drop: leave the analog channels out" in " ".join(_.split())

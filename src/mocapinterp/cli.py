@@ -435,9 +435,11 @@ def cmd_resample(args: argparse.Namespace) -> int:
     for w in out.warnings:
         if w not in t.warnings:
             sys.stderr.write(f"warning: {args.output}: {w}\n")
+    ana = (f"analog {out.n_analog} channels at {out.analog_rate:g} Hz" if out.n_analog else
+           "no analog channels" + (" (a TRC file holds none)" if is_trc(args.output) and
+                                   t.n_analog else " (left out)" if t.n_analog else ""))
     print(f"{args.output}: {t.n_frames} frames at {t.rate:g} Hz -> {out.n_frames} frames at "
-          f"{out.rate:g} Hz ({args.method}); analog {out.n_analog} channels at "
-          f"{out.analog_rate:g} Hz")
+          f"{out.rate:g} Hz ({args.method}); {ana}")
     return 0
 
 
