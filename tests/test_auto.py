@@ -1139,3 +1139,30 @@ def test_column_fills_leave_a_case_that_ends_its_window_to_the_per_case_path():
         one = fillers()["cr"](col[:, None], GapSet(np.array([0]), np.array([g0]),
                                                   np.array([g0 + 3]), 40), rate=100.0)
         assert np.array_equal(got[j], one.values)
+
+
+def test_auto_says_when_no_other_marker_is_visible_during_the_gap():
+    """Every marker missing on the first frames (extrapolate): auto's reason says what
+    happened, as lpca's does, not only that no candidate could fill the validation gaps;
+    where one other marker is seen on part of the gap, it says 'throughout'."""
+    import mocapinterp
+
+    rng = np.random.default_rng(0)
+    t = np.arange(300.0)[:, None]
+    pts = np.stack([np.hstack([t + 10 * j, 50 * np.sin(t / 20 + j), 0 * t + j * 30])
+                    for j in range(5)], 1) + rng.normal(scale=0.2, size=(300, 5, 3))
+    pts[:4] = np.nan
+
+    def trial(p):
+        return mocapinterp.Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), list("ABCDE"),
+                                 rate=100.0)
+
+    out, report = mocapinterp.fill(trial(pts), method="auto", extrapolate=True)
+    assert [r.filled for r in report] == [False] * 5
+    assert {r.reason for r in report} == {
+        "auto: no other marker is visible during the gap, and the methods that use other "
+        "markers need one (no candidate could fill the validation gaps)"}
+    pts[2:4, 1] = [[11.0, 22.0, 33.0]] * 2  # B seen on 2 of A's 4 frames
+    out, (rec,) = mocapinterp.fill(trial(pts), method="auto", extrapolate=True, markers=["A"])
+    assert not rec.filled and rec.reason.startswith(
+        "auto: no other marker is visible throughout the gap")

@@ -185,6 +185,20 @@ def _run_gaps(points: np.ndarray, gaps: GapSet, kw: dict, jobs: int | None,
         estimate_range=np.concatenate([p.estimate_range for p in parts]))
 
 
+def _no_candidate_reason(gap: _Gap, cs) -> str:
+    """Why no candidate could fill a gap's validation gaps: where no other marker is
+    visible throughout the gap (the methods that use other markers need one), that."""
+    seen = ~np.asarray(cs.miss_real, dtype=bool)
+    if seen.ndim == 2 and seen.shape[1] > gap.marker:
+        seen[:, gap.marker] = False
+        if not seen.all(axis=0).any():
+            where = "during" if not seen.any() else "throughout"
+            return (f"auto: no other marker is visible {where} the gap, and the methods "
+                    "that use other markers need one (no candidate could fill the "
+                    "validation gaps)")
+    return "auto: no candidate could fill the validation gaps"
+
+
 def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     """``auto`` on one gap: the package's steps 1-7 (its docstring)."""
     if gap.kind == "never":
@@ -233,7 +247,7 @@ def _fill_one(st: _Setting, gap: _Gap) -> _Outcome:
     else:
         best, prior = _choose(st, gap, cs, score, per_gap)
     if not np.isfinite(score[best]):
-        return _unfilled("auto: no candidate could fill the validation gaps")
+        return _unfilled(_no_candidate_reason(gap, cs))
     # the real gap can have poorer surroundings than its validation gaps (one valid
     # sample between two gaps): if the choice cannot fill it, take the next validated
     # candidate by validation score
