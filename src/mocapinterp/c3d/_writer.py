@@ -617,7 +617,8 @@ def _fourth_words(trial: Trial, raw4: np.ndarray | None, b: slice, missing: np.n
             redo = ~(r >= 0)  # negative or NaN: no word to keep
             # a kept word must still say what the trial says: not if its residuals or
             # camera masks were edited, or its markers reordered, since it was read
-            w = r.astype(np.int32)  # (as the reader takes the bytes: floats truncated)
+            # (as the reader takes the bytes: floats truncated; 16-bit words as they are)
+            w = r if r.dtype.kind == "i" else r.astype(np.int32)
         redo |= (w & 0xFF) * scale != trial.residuals[b]
         redo |= ((w >> 8) & 0xFF) != trial.camera_masks[b]
         redo &= ~missing
@@ -690,12 +691,13 @@ def _encode_frames(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarra
     with np.errstate(invalid="ignore", over="ignore"):
         if storage == "float":
             _store_coordinates(pts, p)  # first: the pass that reads p from memory
-        missing = ~np.isfinite(p @ _ONES3)  # x + y + z: NaN or inf when any is
+        total = p @ _ONES3  # x + y + z: NaN or inf when any is
+        missing = ~np.isfinite(total)
         frame, marker = np.divmod(np.flatnonzero(missing), max(M, 1))  # few, usually
         if storage == "int":
             coords = np.rint(p / scale)
             coords[frame, marker] = 0.0
-            _off_origin(coords, p, missing)
+            _off_origin(coords, p, total, 1.5 * scale)
             if coords.size and np.abs(coords).max() > 32767:
                 raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
                                  "write as float")
@@ -712,17 +714,20 @@ def _encode_frames(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarra
                 dest[:, 4 * M:] = frame_major[b]
 
 
-def _off_origin(coords: np.ndarray, p: np.ndarray, missing: np.ndarray) -> None:
+def _off_origin(coords: np.ndarray, p: np.ndarray, total: np.ndarray, near: float) -> None:
     """Move valid samples that round to (0, 0, 0) one step off it, in place.
 
     Readers take x = y = z = 0 as a missing sample, so a valid sample within half a
     step of the origin (a small model output: a power, an angle near zero) would be
     lost. Its largest coordinate becomes one step, with its sign: an error of at
-    most one step instead of half, and the sample stays valid.
+    most one step instead of half, and the sample stays valid. ``total`` is x + y + z
+    per sample: only where it is within ``near`` (1.5 steps) can all three round to 0.
     """
-    at0 = ~missing & (coords[..., 0] == 0) & (coords[..., 1] == 0) & (coords[..., 2] == 0)
-    if at0.any():
-        f, m = np.nonzero(at0)
+    close = np.abs(total) < near  # NaN (missing) is never near
+    if close.any():  # rarely: only then the (slower) search for them
+        f, m = np.nonzero(close)
+        at0 = (coords[f, m] == 0).all(axis=1)
+        f, m = f[at0], m[at0]
         k = np.argmax(np.abs(p[f, m]), axis=1)
         coords[f, m, k] = np.copysign(1.0, p[f, m, k])
 
