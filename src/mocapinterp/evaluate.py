@@ -785,9 +785,9 @@ def format_table(result: dict) -> str:
             + f"{r['method']:<10} {r['n']:>5} {r['n_unfilled']:>8} "
             f"{_fmt(r['median']):>8} {_fmt_ci(r.get('median_ci')):>11} {_fmt(r['mean']):>8} "
             f"{_fmt(r['p90']):>8} {_fmt(r['median_max']):>8} "
-            f"{('-' if est is None else f'{100 * est:.0f}%'):>8} "
+            f"{('-' if est is None else f'{100 * est:.1f}%'):>8} "
             f"{_fmt_ci(r.get('estimate_within_2x_ci'), 100, 0):>8} "
-            f"{('-' if inr is None else f'{100 * inr:.0f}%'):>7} "
+            f"{('-' if inr is None else f'{100 * inr:.1f}%'):>7} "
             f"{_fmt_ci(r.get('estimate_in_range_ci'), 100, 0):>8}")
         if against:
             better = r.get("better", float("nan"))
