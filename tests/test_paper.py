@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+import mocapinterp
 from conftest import corpus_file
 from mocapinterp.paper import (
     PUBLISHED,
@@ -225,3 +226,58 @@ def test_compare_command_text(capsys):
     assert out[1].split() == ["frames", "bp", "cmp"]
     assert out[2].split() == ["100", "22363.064", "22363.880"]
     assert out[3].startswith("CMP zero denominators") and ": 55 knots" in out[3]
+
+
+# ----------------------------------------------------------- edges (review, 28th session)
+def test_compare_refuses_a_frame_count_it_could_not_hold(trial):
+    with pytest.raises(ValueError, match="at most 10,000,000 per count"):
+        compare(trial, "PV2", [100, 10**8])
+
+
+def test_an_empty_comparison_is_no_error_rather_than_a_perfect_one(trial):
+    from mocapinterp.metrics import nearest_point_error
+
+    o = trial.points[:, trial.marker_index("PV2")]
+    nan = np.full((5, 3), np.nan)
+    assert math.isnan(nearest_point_error(o, nan))
+    assert math.isnan(nearest_point_error(nan, o, direction="resampled-to-original"))
+    p = trial.points.copy()
+    p[:, trial.marker_index("PV2")] = np.nan
+    rec = compare(trial.replace(points=p), "PV2", [17], ["bp"], missing="nan")
+    assert math.isnan(rec[0]["error"])
+
+
+@pytest.mark.parametrize("scale", [1e155, 1e-160])
+@pytest.mark.parametrize("method", ["cmp", "cmp-published"])
+def test_cmp_does_not_depend_on_the_scale(trial, method, scale):
+    from mocapinterp.resample import resample_points
+
+    pv2 = marker_series(trial, "PV2", "nan")[:120]
+    ref = resample_points(pv2, 77, method=method)
+    got = resample_points(pv2 * scale, 77, method=method) / scale
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize(("what", "frames"), [("a sample missing next to the cut", 99),
+                                             ("a sample missing after it", 201)])
+def test_the_lft1_experiment_takes_the_gap_that_holds_the_cut(trial, tmp_path, what, frames):
+    from mocapinterp.paper import _gap_experiments
+
+    p = trial.points.copy()
+    p[frames, trial.marker_index("LFT1")] = np.nan
+    res, summary = _gap_experiments(trial.replace(points=p), tmp_path)
+    assert set(res["LFT1"]) == {"cr", "bp", "cmp", "cmp-published"}, what
+    assert all(np.isfinite(v) and v > 0 for v in res["LFT1"].values())
+    assert "RMSE vs removed samples: cr " in summary[-1]
+
+
+def test_paper_on_a_trial_too_short_for_the_cut_writes_nothing(trial, tmp_path):
+    short = tmp_path / "short.c3d"
+    mocapinterp.write(trial.replace(points=trial.points[:150], residuals=trial.residuals[:150],
+                                    filled=trial.filled[:150],
+                                    camera_masks=trial.camera_masks[:150],
+                                    analog=trial.analog[:, :150 * 4].copy()), short)
+    with pytest.raises(ValueError, match="inside a trial of 150 frames .it needs 202."):
+        run_paper(short, tmp_path / "out")
+    assert not (tmp_path / "out").exists()

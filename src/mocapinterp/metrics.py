@@ -71,7 +71,8 @@ def nearest_point_error(original: np.ndarray, resampled: np.ndarray, *,
     Returns
     -------
     float
-        Sum of squared distances (units², e.g. mm²).
+        Sum of squared distances (units², e.g. mm²); NaN when no sample has a nearest
+        sample to be measured against (one of the two sets has no defined sample).
 
     Examples
     --------
@@ -79,12 +80,16 @@ def nearest_point_error(original: np.ndarray, resampled: np.ndarray, *,
     >>> r = np.array([[0.0, 0, 0], [2, 0, 0]])
     >>> nearest_point_error(o, r), nearest_point_error(o, r, direction="resampled-to-original")
     (1.0, 0.0)
+    >>> nearest_point_error(o, np.full((2, 3), np.nan))  # no sample to compare with
+    nan
     """
     check_choice("direction", direction, DIRECTIONS)
     if direction == "original-to-resampled":
         d = nearest_sq_distances(original, resampled)
     else:
         d = nearest_sq_distances(resampled, original)
+    if not np.isfinite(d).any():  # nothing to compare: no error, not a perfect one
+        return float("nan")
     return float(np.nansum(d))
 
 

@@ -64,6 +64,12 @@ MISSING_READINGS = ("zeros", "skip", "nan")
 
 #: The published tables as printed (decimal comma kept, so that the printed digits
 #: are known): marker -> {samples: (BP/CM1/2 error, CMP error, CMP - BP)}.
+#: The most frames `compare` resamples a marker to (about 80 bytes each: 800 MB).
+_MAX_COMPARE_FRAMES = 10_000_000
+
+#: The samples the paper removes from LFT1 (0-based, stop exclusive: 100..200).
+_LFT1_CUT = (100, 201)
+
 PUBLISHED: dict[str, dict[int, tuple[str, str, str]]] = {
     "PV2": {
         100: ("22363,1", "22363,3", "0,2"),
@@ -243,6 +249,9 @@ def compare(trial: Trial | str | os.PathLike | None, marker: str, frames: Sequen
     if series.shape[0] < 2:
         raise ValueError(f"marker {marker!r} has fewer than 2 samples to resample")
     frames = [check_int("frames", n, minimum=2) for n in frames]
+    if any(n > _MAX_COMPARE_FRAMES for n in frames):  # ~80 bytes a frame: refused, not tried
+        raise ValueError(f"frames: at most {_MAX_COMPARE_FRAMES:,} per count "
+                         f"(got {max(frames):,})")
     if not frames:
         raise ValueError("give at least one frame count")
     methods = [check_choice("method", m, PAPER_METHODS) for m in methods]
@@ -394,9 +403,10 @@ def _gap_experiments(trial: Trial, out: Path) -> tuple[dict, list[str]]:
         m = trial.marker_index(marker)
         pts = trial.points[:, m:m + 1].copy()
         truth = None
+        a, b = _LFT1_CUT
         if marker == "LFT1":  # the paper removes samples 100..200 (0-based, inclusive)
-            truth = pts[100:201, 0].copy()
-            pts[100:201] = np.nan
+            truth = pts[a:b, 0].copy()
+            pts[a:b] = np.nan
         gaps = find_gaps(pts)
         kinds = gaps.kind
         filled = {}
@@ -408,7 +418,9 @@ def _gap_experiments(trial: Trial, out: Path) -> tuple[dict, list[str]]:
             filled[meth] = p[:, 0]
             for gi in range(len(gaps)):
                 s, e = int(gaps.start[gi]), int(gaps.stop[gi])
-                err = (rmse(p[s:e, 0], truth) if truth is not None and (s, e) == (100, 201)
+                # the removed samples, in whichever gap holds them (a sample missing next
+                # to them in another trial makes that gap longer)
+                err = (rmse(p[a:b, 0], truth) if truth is not None and s <= a and e >= b
                        else float("nan"))
                 rows.append([marker, s, e, e - s, kinds[gi], meth,
                              "yes" if r.reasons[gi] is None else "no",
@@ -421,13 +433,17 @@ def _gap_experiments(trial: Trial, out: Path) -> tuple[dict, list[str]]:
                 vals = np.stack([filled[k][343:355] for k in methods])
                 spread = np.sqrt(((vals[:, None] - vals[None]) ** 2).sum(-1)).max()
                 res["PV2"] = {"interior_gap_max_spread_between_methods": float(spread)}
+                trailing = [f"{int(gaps.start[i])}..{int(gaps.stop[i]) - 1}"
+                            for i in range(len(gaps)) if kinds[i] == "trailing"]
                 summary.append(f"PV2 real gap 343..354: filled by all methods (they differ by "
-                               f"at most {spread:.2f} {trial.units}); trailing gap 403..449 "
-                               f"left missing as in the paper")
+                               f"at most {spread:.2f} {trial.units})"
+                               + (f"; trailing gap {', '.join(trailing)} left missing as in "
+                                  "the paper" if trailing else ""))
         if marker == "LFT1":
-            summary.append("LFT1 with samples 100..200 removed, RMSE vs removed samples: "
-                           + ", ".join(f"{k} {v:.1f} {trial.units}"
-                                       for k, v in res[marker].items()))
+            got = res.get(marker, {})
+            summary.append(f"LFT1 with samples {a}..{b - 1} removed, RMSE vs removed samples: "
+                           + (", ".join(f"{k} {v:.1f} {trial.units}" for k, v in got.items())
+                              or "none (no method could fill the gap holding them)"))
         f7, f9 = _FIG_NO[marker][3:5]
         curves = [trial.points[:, m]] + [filled[k] for k in ("bp", "cmp", "cmp-published")]
         names = ["original", "BP = CM1/2", "CMP as printed", "CMP published reading"]
@@ -505,6 +521,10 @@ def run_paper(path: str | os.PathLike | None = None, out_dir: str | os.PathLike 
     trial = load_trial(path)
     for marker in PUBLISHED:
         trial.marker_index(marker)  # KeyError naming the markers when absent
+    if trial.n_frames < _LFT1_CUT[1] + 1:  # refused before anything is written
+        raise ValueError(f"LFT1: the paper's samples {_LFT1_CUT[0]}..{_LFT1_CUT[1] - 1} "
+                         f"cannot be removed inside a trial of {trial.n_frames} frames "
+                         f"(it needs {_LFT1_CUT[1] + 1})")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tables, summary = _tables(trial, out)

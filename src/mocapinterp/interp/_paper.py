@@ -22,7 +22,9 @@ by the one evaluator of :mod:`._evaluator`:
     3-D Euclidean. Each segment's two tangents are thus scaled by that
     segment's own chord length. When ``|P[i+1] - P[i-1]| = 0`` the vector
     ``P[i+1] - P[i-1]`` is 0 as well; we define both tangents of ``P[i]`` as the
-    zero vector there (which is also what ``cr`` uses at such a point).
+    zero vector there (which is also what ``cr`` gives at such a point). That is a
+    convention, not a limit: the CMP tangent keeps its chord's length as the
+    denominator goes to 0, so near such a knot ``cmp`` is discontinuous in the data.
 ``cmp-published``
     The reading that reproduces the paper's published CMP numbers (see
     ``docs/paper.md``): the same formulas with the two scale factors exchanged,
@@ -133,8 +135,9 @@ BP_M.setflags(write=False)
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    """Euclidean length over the last axis, kept as a length-1 axis for broadcasting."""
-    return np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
+    """Euclidean length over the last axis (3), kept as a length-1 axis for broadcasting;
+    ``hypot`` neither overflows above 1e154 nor underflows below 1e-154 as squares do."""
+    return np.hypot(np.hypot(v[..., 0], v[..., 1]), v[..., 2])[..., None]
 
 
 def cmp_tangents(pm1: np.ndarray, p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, *,
