@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import mocapinterp
 from conftest import noisy_sines_with_gap, validation_reach
 from mocapinterp import Trial, fill
 from mocapinterp.fill import measured_samples
+from mocapinterp.resample import resample
 
 
 def line_trial(n=40, gaps=((10, 14),), markers=1):
@@ -444,3 +446,37 @@ def test_method_names_what_was_tried_on_a_gap_it_left():
                                                                 ("B", False, None)]
     assert report[0].reason.startswith("estimated error ")
     assert report[1].reason == "longer than max_gap (50 > 10 frames)"
+
+
+# ------------------------------------------------- odd inputs (review, 28th session)
+@pytest.mark.parametrize("value", [np.inf, -np.inf, 1e39, 1e155])
+@pytest.mark.parametrize("op", ["fill", "resample"])
+def test_a_coordinate_no_file_could_hold_is_refused(value, op):
+    p = np.cumsum(np.ones((30, 2, 3)), axis=0)
+    p[10:13, 0] = np.nan
+    p[20, 1, 2] = value
+    t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["A", "B"], rate=100.0)
+    with pytest.raises(ValueError, match=r"trial.points: 1 sample has a coordinate that is "
+                                         r"infinite or beyond 3.4e\+38 \(first: B at frame 20\)"):
+        if op == "fill":
+            mocapinterp.fill(t, "linpred")
+        else:
+            resample(t, rate=50.0)
+
+
+def test_an_exact_validation_case_does_not_widen_the_range_to_decades():
+    from mocapinterp.auto import estimate_range
+
+    lo, hi = estimate_range(0.25, np.array([0.25, 0.16, 0.25, 0.38, 0.0]))
+    assert 0.0025 < lo < 0.25 < hi < 25  # was 2e-6 .. 3e4 with an absolute floor of 1e-12
+
+
+def test_auto_on_two_frames_says_why_without_numpy_warnings():
+    p = np.array([[[np.nan, np.nan, np.nan], [0.0, 0, 0], [10.0, 0, 0]],
+                  [[1.0, 2, 3], [1.0, 0, 0], [np.nan, np.nan, np.nan]]])
+    t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["A", "B", "C"], rate=100.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out, report = mocapinterp.fill(t, "auto", extrapolate=True, jobs=1)
+    assert [r.filled for r in report] == [False, False]
+    assert all(r.reason for r in report)

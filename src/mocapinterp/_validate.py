@@ -15,6 +15,11 @@ import math
 import numbers
 from collections.abc import Iterable, Sequence
 
+import numpy as np
+
+#: The largest float32: what a C3D or TRC file can hold of a coordinate.
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
 __all__ = [
     "MAX_DURATION_S",
     "check_bool",
@@ -50,6 +55,29 @@ def check_trial(name: str, value: object) -> None:
                 if isinstance(value, str | int | float) else type(value).__name__)
         raise TypeError(f"{name} must be a mocapinterp.Trial (mocapinterp.read(path) gives "
                         f"one), got {what}")
+
+
+def check_coordinates(name: str, points: np.ndarray, labels: list[str]) -> None:
+    """``points`` (frames x markers x 3) must hold positions or NaN: an infinite
+    coordinate, or one beyond what a C3D or TRC file holds (float32, about 3.4e38),
+    is no position a fill could start from (ValueError naming the first).
+
+    >>> p = np.zeros((3, 1, 3)); p[1, 0, 2] = np.inf
+    >>> check_coordinates("trial.points", p, ["HEEL"])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: trial.points: 1 sample has a coordinate that is infinite or ... (first: HEEL ...
+    """
+    with np.errstate(invalid="ignore"):
+        bad = np.abs(points) > _FLOAT32_MAX  # NaN compares False: missing is fine
+    if bad.any():
+        where = bad.any(axis=2)
+        f, m = (int(v[0]) for v in np.nonzero(where))
+        n = int(where.sum())
+        raise ValueError(f"{name}: {n} sample{'s' if n != 1 else ''} "
+                         f"{'have' if n != 1 else 'has'} a coordinate that is infinite or "
+                         f"beyond {_FLOAT32_MAX:.2g} (first: {labels[m]} at frame {f}); a "
+                         "missing sample is NaN")
 
 
 def check_callable(name: str, value: object, *, allow_none: bool = False) -> None:

@@ -25,6 +25,7 @@ from ._validate import (
     check_bool,
     check_callable,
     check_choice,
+    check_coordinates,
     check_int,
     check_labels,
     check_max_gap,
@@ -384,6 +385,7 @@ def fill(
     (False, True)
     """
     check_trial("trial", trial)
+    check_coordinates("trial.points", trial.points, trial.labels)
     _load_methods()
     if method is None:
         method = default_method()

@@ -40,7 +40,13 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import check_choice, check_int, check_positive_float
+from ._validate import (
+    check_choice,
+    check_coordinates,
+    check_int,
+    check_positive_float,
+    check_trial,
+)
 from .interp._evaluator import basis_weights
 from .interp._paper import BP_M, CR_M, PAPER_METHODS, paper_segments, zero_denominators
 from .trial import Trial
@@ -499,6 +505,8 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
     >>> out.n_frames, out.rate, out.points[:3, 0, 0].tolist()
     (7, 100.0, [0.0, 0.5, 1.0])
     """
+    check_trial("trial", trial)
+    check_coordinates("trial.points", trial.points, trial.labels)
     check_choice("method", method, PAPER_METHODS)
     check_choice("analog", analog, ANALOG_MODES)
     check_choice("boundary", boundary, BOUNDARIES)

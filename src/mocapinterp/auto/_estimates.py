@@ -51,7 +51,10 @@ def estimate_range(estimate: float, errors: np.ndarray, *, level: float | None =
     if estimate == 0:
         return 0.0, float(errors.max())
     n = errors.size
-    le = np.log(np.maximum(errors, 1e-12))
+    # an exact validation fill (error 0) says the method can be exact, not that the
+    # errors spread over ten decades: a floor of a hundredth of the estimate keeps one
+    # such case from widening the range to 1e-8 .. 1e5 mm
+    le = np.log(np.maximum(errors, 0.01 * estimate))
     ss = float(np.sum((le - le.mean()) ** 2))  # (n - 1) x the sample variance
     s = np.sqrt((ss + P.RANGE_PRIOR_N * P.RANGE_PRIOR_SD**2) / (n - 1 + P.RANGE_PRIOR_N))
     z = NormalDist().inv_cdf(0.5 + (P.RANGE_LEVEL if level is None else level) / 2)

@@ -200,7 +200,8 @@ def _scores(val: _Validation, cs: _Cases, length: int):
     leading multi-marker methods), scored on the same validation fills."""
     multi = set(MULTI_METHODS)
     cset, errs = val.cset, val.errs
-    score = np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
+    score = (np.where(np.isfinite(errs).all(axis=0), errs.mean(axis=0), np.inf)
+             if errs.shape[0] else np.full(errs.shape[1], np.inf))  # (no case: no score)
     names = list(cset)
     per_gap = [errs[:, c] for c in range(len(cset))]
     top = [int(c) for c in np.argsort(score)[:3] if np.isfinite(score[c])]
