@@ -8,6 +8,7 @@ import json
 
 import pytest
 
+import mocapinterp
 from mocapinterp.cli import main
 
 
@@ -557,3 +558,16 @@ def test_resample_prints_its_own_warnings_after_the_input_s(tmp_path, capsys, sa
     assert err.splitlines() == [f"warning: {sample_path}: a warning of the input",
                                 f"warning: {out3}: resample: dropped the last 2 analog "
                                 "samples (after the last point frame)"]
+
+
+@pytest.mark.parametrize(("markers", "said", "written"), [
+    (["RFT1", "RFT1"], "1 marker)", ["RFT1"]),        # a label named twice: written once
+    (["RFT1", "PV2"], "2 markers)", ["RFT1", "PV2"]),
+])
+def test_convert_counts_the_markers_it_writes(capsys, sample_path, tmp_path, markers, said,
+                                              written):
+    out = tmp_path / "m.trc"
+    code, text, err = run(capsys, "convert", str(sample_path), "-o", str(out), "--markers",
+                          *markers)
+    assert code == 0 and said in text
+    assert mocapinterp.read(out).labels == written

@@ -480,3 +480,31 @@ def test_auto_on_two_frames_says_why_without_numpy_warnings():
         out, report = mocapinterp.fill(t, "auto", extrapolate=True, jobs=1)
     assert [r.filled for r in report] == [False, False]
     assert all(r.reason for r in report)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"name": "cr"}, ValueError, "method 'cr' is already registered .replace=True"),
+    ({"name": None}, TypeError, "name must be a method name"),
+    ({"name": " "}, TypeError, "name must be a method name"),
+    ({"func": 5}, TypeError, "func must be"),
+    ({"multi_marker": "no"}, ValueError, "multi_marker must be True or False"),
+    ({"extrapolates": 1}, ValueError, "extrapolates must be True or False"),
+    ({"description": None}, TypeError, "description must be a string"),
+])
+def test_register_filler_checks_what_it_is_given(kwargs, error, match):
+    from mocapinterp.fill import available_methods, register_filler
+
+    before = available_methods()
+    args = {"name": "mine", "func": lambda *a, **k: None, "multi_marker": False,
+            "description": "mine"} | kwargs
+    with pytest.raises(error, match=match):
+        register_filler(args.pop("name"), args.pop("func"), **args)
+    assert available_methods() == before  # nothing half-registered, the list still sorts
+
+
+def test_numpy_booleans_are_booleans():
+    p = np.cumsum(np.ones((30, 2, 3)), axis=0)
+    p[10:13, 0] = np.nan
+    t = Trial(p, np.where(np.isnan(p[..., 0]), -1.0, 1.0), ["A", "B"], rate=100.0)
+    out, report = fill(t, "linear", extrapolate=np.False_, estimate=np.True_)
+    assert report[0].filled and np.isfinite(report[0].estimated_rmse)

@@ -265,3 +265,25 @@ def test_an_analog_rate_beyond_float32_is_refused(tmp_path):
     t = _trial(2, 1, analog=np.ones((1, 4)), rate=3e38, analog_rate=6e38)
     with pytest.raises(C3DError, match="analog rate 6e.38 Hz: not a rate"):
         mocapinterp.write(t, tmp_path / "x.c3d")
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"overwrite": "no"}, ValueError, "overwrite must be True or False, got 'no'"),
+    ({"overwrite": 1}, ValueError, "overwrite must be True or False"),
+    ({"durable": None}, ValueError, "durable must be True or False"),
+    ({"processor": ""}, ValueError, "unknown processor ''"),
+    ({"storage": "double"}, ValueError, "unknown storage 'double'"),
+])
+@pytest.mark.parametrize("suffix", [".c3d", ".trc"])
+def test_write_checks_its_arguments_first(tmp_path, kwargs, error, match, suffix):
+    t = _trial(3, 1)
+    out = tmp_path / f"x{suffix}"
+    out.write_bytes(b"kept")
+    if suffix == ".trc" and ("processor" in kwargs or "storage" in kwargs):
+        match = "processor and storage are for C3D files"
+    with pytest.raises(error, match=match):
+        mocapinterp.write(t, out, **kwargs)
+    assert out.read_bytes() == b"kept"
+    with pytest.raises(TypeError, match="trial must be a mocapinterp.Trial"):
+        mocapinterp.write(None, tmp_path / f"y{suffix}")
+    mocapinterp.write(t, out, overwrite=np.True_)  # numpy's booleans are booleans

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 
 from . import c3d, trc
+from ._validate import check_trial
 from .trial import Trial
 
 __all__ = ["read", "read_info", "write"]
@@ -78,6 +79,7 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
     ...      mocapinterp.read(os.path.join(d, "t.trc")).n_markers)
     ('dec', 26)
     """
+    check_trial("trial", trial)  # the same first check for both formats
     if is_trc(path):
         if processor is not None or storage is not None:
             raise ValueError(f"{os.fspath(path)}: processor and storage are for C3D files; "

@@ -37,7 +37,7 @@ MAX_DURATION_S = 1e9
 
 
 def _is_bool(value: object) -> bool:
-    return isinstance(value, bool) or type(value).__name__ == "bool_"
+    return isinstance(value, bool | np.bool_)  # (numpy 2 names np.True_'s type "bool")
 
 
 def check_trial(name: str, value: object) -> None:
@@ -102,7 +102,7 @@ def check_bool(name: str, value: object) -> bool:
     >>> check_bool("extrapolate", False)
     False
     """
-    if not isinstance(value, bool) and type(value).__name__ != "bool_":
+    if not _is_bool(value):
         raise ValueError(f"{name} must be True or False, got {value!r}")
     return bool(value)
 
@@ -164,6 +164,8 @@ def check_labels(name: str, wanted: Sequence[str] | None, labels: Sequence[str])
     [1]
     >>> check_labels("markers", ["B", "A"], ["A", "B", "A"])
     [1, 0, 2]
+    >>> check_labels("markers", ["B", "B"], ["A", "B"])  # a label named twice: once
+    [1]
 
     An empty selection is almost surely a mistake (None means every marker):
 
@@ -183,7 +185,8 @@ def check_labels(name: str, wanted: Sequence[str] | None, labels: Sequence[str])
         raise ValueError(f"{name} is empty: name at least one marker (or None for every "
                          "marker)")
     labels = list(labels)
-    out = []
+    out: list[int] = []
+    seen: set[int] = set()
     for w in wanted:
         if not isinstance(w, str):
             raise TypeError(f"{name} must be marker labels (str), got {w!r} among them")
@@ -192,7 +195,8 @@ def check_labels(name: str, wanted: Sequence[str] | None, labels: Sequence[str])
             raise KeyError(
                 f"no marker {w!r} ({name}); markers are: {', '.join(labels) or '(none)'}"
             )
-        out.extend(found)
+        out.extend(i for i in found if i not in seen)
+        seen.update(found)
     return out
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from . import __version__
 from ._files import is_trc, read, read_info, write
 from ._json import json_ready
+from ._validate import check_labels
 from .c3d import C3DError, atomic_write_bytes
 from .c3d._writer import _STORAGES
 from .fill import COMPUTED_REASON, available_methods, default_method, fill, report_text
@@ -317,7 +318,6 @@ _GAP_FIELDS = ["marker", "marker_index", "start", "stop", "start_frame", "stop_f
 def cmd_gaps(args: argparse.Namespace) -> int:
     check_side_output(args.plot, [args.file], args.force, figure=True)
     t = _load(args.file)
-    from ._validate import check_labels
 
     keep = set(check_labels("--marker", args.marker, t.labels))  # every marker of a label
     g = find_gaps(t.points)
@@ -454,7 +454,9 @@ def cmd_convert(args: argparse.Namespace) -> int:
     t = _load(args.file)
     if trc_out:
         write_trc(t, args.output, markers=args.markers, overwrite=args.force)
-        what = f"TRC, {len(args.markers) if args.markers else int((~t.computed).sum())} markers"
+        n = (len(check_labels("markers", args.markers, t.labels)) if args.markers
+             else int((~t.computed).sum()))
+        what = f"TRC, {n} marker{'s' if n != 1 else ''}"
     else:
         write(t, args.output, overwrite=args.force, storage=args.storage,
               processor=args.processor)

@@ -109,7 +109,7 @@ COMPUTED_REASON = ("computed point (a model output the file lists under POINT): 
 
 
 def register_filler(name: str, func: Filler, *, multi_marker: bool, description: str,
-                    extrapolates: bool | None = None) -> None:
+                    extrapolates: bool | None = None, replace: bool = False) -> None:
     """Make ``func`` available as ``fill(..., method=name)`` and ``fill --method name``.
 
     Parameters
@@ -126,6 +126,14 @@ def register_filler(name: str, func: Filler, *, multi_marker: bool, description:
     extrapolates : bool, optional
         Whether it fills leading/trailing gaps (``extrapolate=True``); default: as
         ``multi_marker``. False for a multi-marker method that fills interior gaps only.
+    replace : bool
+        A name already registered (``"cr"``, or one of yours) is refused unless True.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A name that is empty, not a string or taken (without ``replace``), a ``func``
+        that cannot be called, flags that are not True or False.
 
     Examples
     --------
@@ -141,6 +149,18 @@ def register_filler(name: str, func: Filler, *, multi_marker: bool, description:
     ([0.0, 0.0, 0.0, 9.0], 'hold')
     >>> del _REGISTRY["hold"]  # (this example's method is not kept)
     """
+    if not isinstance(name, str) or not name.strip():
+        raise TypeError(f"name must be a method name (a non-empty string), got {name!r}")
+    check_callable("func", func)
+    multi_marker = check_bool("multi_marker", multi_marker)
+    if extrapolates is not None:
+        extrapolates = check_bool("extrapolates", extrapolates)
+    replace = check_bool("replace", replace)
+    if not isinstance(description, str):
+        raise TypeError(f"description must be a string, got {type(description).__name__}")
+    if name in _REGISTRY and not replace:
+        raise ValueError(f"method {name!r} is already registered (replace=True to replace "
+                         "it)")
     _REGISTRY[name] = _Method(func, multi_marker, description,
                               multi_marker if extrapolates is None else extrapolates)
 

@@ -111,7 +111,7 @@ def _register() -> None:
         return
     register_filler("auto", fill_auto, multi_marker=True,
                     description="per gap, the method that did best on same-length gaps "
-                                "hidden nearby; with an error estimate")
+                                "hidden nearby; with an error estimate", replace=True)
 
 
 _register()

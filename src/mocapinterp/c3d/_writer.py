@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import check_choice
+from .._validate import check_bool, check_choice, check_trial
 from ..trial import Trial
 from ._blocks import for_each_block, frame_blocks
 from ._errors import C3DError
@@ -833,6 +833,13 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
     ...     mocapinterp.read(os.path.join(d, "copy.c3d")).points.shape
     (450, 26, 3)
     """
+    check_trial("trial", trial)
+    overwrite = check_bool("overwrite", overwrite)
+    durable = check_bool("durable", durable)
+    for name, value, choices in (("processor", processor, _PROCESSORS),
+                                 ("storage", storage, _STORAGES)):
+        if value is not None:  # ("" is no choice: None means the source file's)
+            check_choice(name, value, choices)
     try:
         chunks = encode(trial, processor=processor, storage=storage, _stream=True)
     except ValueError as exc:

@@ -69,7 +69,7 @@ def _register() -> None:
         return
     for name, (func, desc) in MULTI_METHODS.items():
         register_filler(name, func, multi_marker=True, description=desc,
-                        extrapolates=name not in INTERIOR_ONLY)
+                        extrapolates=name not in INTERIOR_ONLY, replace=True)
 
 
 _register()
