@@ -119,7 +119,8 @@ def test_trc_files_as_others_write_them(tmp_path, name, text, expected):
     ("PathFileType\t4\nDataRate\tNumMarkers\n1e40\t1\nFrame#\tTime\tA\n\t\tX1\n",
      "DataRate is 1e40: not a positive rate a file can hold"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t3\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
-     "1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n", "its first frame has 11 numbers, but 2 markers make 8"),
+     "1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n",
+     "frame line 1 has 7 in column 9, past the 8 columns of its 2 named markers"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t2\nFrame#\tTime\tA\t\t\tB\n\t\tX1\n\n"
      "1\t0\t1\t2\n", "its frames are not 8 numbers each"),
     ("PathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n\t\tX1\n\n"
@@ -136,6 +137,54 @@ def test_a_bad_trc_file_gets_one_clear_line(tmp_path, capsys, text, message):
     err = capsys.readouterr().err
     assert err.startswith(f"error: {p}: ") and err.count("\n") == 1 and message in err
     assert not (tmp_path / "out.trc").exists()
+
+
+_TWO = ("PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+        "100\t100\t3\t2\tmm\nFrame#\tTime\tA\t\t\tB\t\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\t\n\n")
+
+
+@pytest.mark.parametrize(("rows", "message"), [
+    # a third marker's numbers in every frame, or only from the second on (it was not
+    # seen in the first): refused alike, naming the first frame that has them
+    ("1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n2\t0.01\t1\t2\t3\t4\t5\t6\t7\t8\t9\n",
+     "frame line 1 has 7 in column 9, past the 8 columns of its 2 named markers"),
+    ("1\t0\t1\t2\t3\t4\t5\t6\t\t\t\n2\t0.01\t1\t2\t3\t4\t5\t6\t7\t8\t9\n"
+     "3\t0.02\t1\t2\t3\t4\t5\t6\t7\t8\t9\tjunk\n",
+     "frame line 2 has 7 in column 9, past the 8 columns"),
+    ("1\t0\t1\t2\t3\t4\t5\t6\t\n2\t0.01\t1\t2\t3\t4\t5\t6\t\t\t9.5\t\n",
+     "frame line 2 has 9.5 in column 11"),
+    # rows of different widths (a missing last marker's cells left out), a blank line
+    ("1\t0\t1\t2\t3\n\n2\t0.01\t1\t2\t3\t4\t5\t6\t7\n", "frame line 2 has 7 in column 9"),
+    ("1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\tjunk\n",
+     "frame line 2 has 'junk' in column 9"),
+    # separated by spaces
+    ("1 0 1 2 3 4 5 6\n2 0.01 1 2 3 4 5 6 7\n", "frame line 2 has 7 in column 9"),
+])
+def test_numbers_past_the_named_markers_are_refused_in_any_frame(tmp_path, rows, message):
+    p = tmp_path / "wide.trc"
+    p.write_bytes((_TWO + rows).encode())
+    with pytest.raises(C3DError, match=message):
+        read_trc(p)
+
+
+@pytest.mark.parametrize("rows", [
+    "1\t0\t1\t2\t3\t4\t5\t6\tnan\tnan\t\t\n2\t0.01\t1\t2\t3\t4\t5\t6\t\t\t\n",
+    "1\t0\t1\t2\t3\n2\t0.01\t1\t2\t3\t4\t5\t6\t \tNaN\t\n",  # rows of different widths
+])
+def test_empty_or_nan_cells_past_the_named_markers_are_not_data(tmp_path, rows):
+    p = tmp_path / "wide.trc"
+    p.write_bytes((_TWO + rows).encode())
+    t = read_trc(p)
+    assert t.labels == ["A", "B"] and t.points[1, 1].tolist() == [4.0, 5.0, 6.0]
+
+
+def test_without_names_the_widest_frame_says_how_many_markers(tmp_path):
+    p = tmp_path / "anon.trc"
+    p.write_text("PathFileType\t4\nDataRate\tNumMarkers\n100\t2\nFrame#\tTime\n\t\tX1\n\n"
+                 "1\t0\t1\t2\t3\n2\t0.01\t1\t2\t3\t4\t5\t6\n")
+    t = read_trc(p)
+    assert t.labels == ["M1", "M2"] and t.warnings == ["no marker names; named them M1 to M2"]
+    assert t.missing.tolist() == [[False, True], [False, False]]
 
 
 def test_the_command_line_fills_into_and_from_trc(tmp_path, sample_path, capsys):

@@ -190,8 +190,9 @@ def _first_line(body: str) -> str:
     return body[start:end if end >= 0 else len(body)].rstrip()
 
 
-def _frames(body: str, sep: str | None, width: int) -> np.ndarray:
-    """The frame lines as numbers (frames x ``width``), read by numpy in C."""
+def _frames(body: str, sep: str | None, width: int | None = None) -> np.ndarray:
+    """The frame lines as numbers (frames x ``width``, or as many columns as they
+    have), read by numpy in C."""
     if sep == "\t":
         # empty cells (missing samples) become "nan" (two passes: the first leaves every
         # other cell of a run of empty ones)
@@ -200,13 +201,90 @@ def _frames(body: str, sep: str | None, width: int) -> np.ndarray:
             body = body.replace("\t\t", "\tnan\t")
         body = body.replace("\t\n", "\tnan\n").replace("\n\t", "\nnan\t")
     # (loadtxt skips the blank lines)
-    return np.loadtxt(body.split("\n"), delimiter=sep, ndmin=2, usecols=range(width))
+    return np.loadtxt(body.split("\n"), delimiter=sep, ndmin=2,
+                      usecols=None if width is None else range(width))
+
+
+def _cells(body: str, sep: str | None) -> np.ndarray:
+    r"""How many cells each line of ``body`` has up to its last one that is not blank
+    (0 for a blank line), counted for all lines at once with numpy.
+
+    Examples
+    --------
+    >>> _cells("1\t2\t\t\n\t\n\n1\t\t3\t \t", "\t").tolist()
+    [2, 0, 0, 3]
+    >>> _cells(" 1  2 3 \n\n4", None).tolist()
+    [3, 0, 1]
+    """
+    raw = np.frombuffer(body.encode(), dtype=np.uint8)
+    ends = np.flatnonzero(raw == 10)
+    if ends.size == 0 or ends[-1] != raw.size - 1:
+        ends = np.append(ends, raw.size)  # the last line, without its line break
+    starts = np.concatenate([[0], ends[:-1] + 1]).astype(ends.dtype)
+    tab = raw == 9
+    blanks = np.flatnonzero(tab | (raw == 32))
+    new_run = np.concatenate([[True], np.diff(blanks) != 1])
+    # each line's text ends where the run of blanks that ends the line starts
+    last = np.maximum(np.searchsorted(blanks, ends) - 1, 0)
+    end = ends
+    if blanks.size:
+        run_start = blanks[np.maximum.accumulate(np.where(new_run, np.arange(blanks.size), 0))]
+        end = np.maximum(np.where(blanks[last] == ends - 1, run_start[last], ends), starts)
+    if sep == "\t":
+        tabs = np.flatnonzero(tab)
+        cells = np.searchsorted(tabs, end) - np.searchsorted(tabs, starts) + 1
+    else:  # cells are split by runs of blanks: those inside the text
+        runs = blanks[new_run]
+        cells = np.searchsorted(runs, end) - np.searchsorted(runs, starts, side="right") + 1
+    return np.where(end > starts, cells, 0)
+
+
+def _past_width(path: str | os.PathLike, where: str, column: int, text: str, m: int,
+                width: int) -> C3DError:
+    return C3DError(path, f"frame line {where} has {text} in column {column}, past the "
+                          f"{width} columns of its {m} named marker"
+                          f"{'s' if m != 1 else ''}: data the header does not name")
+
+
+def _check_width(path: str | os.PathLike, body: str, sep: str | None, width: int) -> None:
+    """Refuse frames with a cell past ``width`` that holds more than blanks or NaN
+    (numpy finds the lines; only those are looked at one by one)."""
+    cells = _cells(body, sep)
+    wide = np.flatnonzero(cells > width)
+    if not wide.size:
+        return
+    lines = body.split("\n")
+    for i in wide:
+        extra = lines[i].split(sep)[width:]
+        for j, cell in enumerate(extra):
+            text = cell.strip()
+            try:
+                if not text or np.isnan(float(text)):
+                    continue
+            except ValueError:
+                text = repr(text)
+            frame = int(np.count_nonzero(cells[:i])) + 1
+            raise _past_width(path, str(frame), width + j + 1, text, (width - 2) // 3, width)
 
 
 def _read_frames(path: str | os.PathLike, body: str, sep: str | None,
                  width: int) -> np.ndarray:
     """:func:`_frames`, and once more with short rows padded (:func:`_pad_rows`) for
-    tab-separated frames; one :class:`C3DError` when neither reads."""
+    tab-separated frames; one :class:`C3DError` when neither reads, or when a frame
+    holds numbers past ``width`` (in any frame, not only the first)."""
+    m = (width - 2) // 3
+    try:
+        pts = _frames(body, sep)  # every column: all rows as wide as each other
+    except ValueError:
+        pts = None
+    if pts is not None and pts.shape[1] >= width:
+        extra = ~np.isnan(pts[:, width:])
+        if extra.any():
+            row, col = (int(i[0]) for i in np.nonzero(extra))
+            raise _past_width(path, str(row + 1), width + col + 1,
+                              f"{pts[row, width + col]:.10g}", m, width)
+        return pts[:, :width]
+    _check_width(path, body, sep, width)  # rows of different widths: look at the text
     try:
         return _frames(body, sep, width)
     except ValueError as exc:
@@ -257,7 +335,9 @@ def read_trc(path: str | os.PathLike) -> Trial:
     Raises
     ------
     C3DError
-        (a ``ValueError``) for a file that is not a TRC file, saying what is wrong.
+        (a ``ValueError``) for a file that is not a TRC file, saying what is wrong; also
+        for a frame (any one, not only the first) with numbers past the columns of the
+        markers the header names: data it does not describe.
 
     Examples
     --------
@@ -318,8 +398,8 @@ def read_trc(path: str | os.PathLike) -> Trial:
     first_line = _first_line(body)
     dsep = "\t" if "\t" in first_line or (sep == "\t" and not first_line) else None
     warnings = []
-    if not labels and n_markers:  # no names: as many as the first frame holds
-        cells = len(first_line.split(dsep)) if first_line else 2 + 3 * n_markers
+    if not labels and n_markers:  # no names: as many as the widest frame holds
+        cells = int(_cells(body, dsep).max()) if first_line else 2 + 3 * n_markers
         m = max(0, (cells - 2) // 3)
         labels = [f"M{i + 1}" for i in range(m)]
         warnings.append(f"no marker names; named them M1 to M{m}"
@@ -336,10 +416,6 @@ def read_trc(path: str | os.PathLike) -> Trial:
     if not first_line:  # no frames, only blank lines
         pts = np.zeros((0, width))
     else:
-        cells = first_line.split(dsep)
-        if len(cells) > width and any(c.strip() for c in cells[width:]):
-            raise C3DError(path, f"its first frame has {len(cells)} numbers, but {m} markers "
-                                 f"make {width}")
         pts = _read_frames(path, body, dsep, width)
     n = pts.shape[0]
     if np.isinf(pts[:, 2:]).any():
