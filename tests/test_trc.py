@@ -187,6 +187,27 @@ def test_without_names_the_widest_frame_says_how_many_markers(tmp_path):
     assert t.missing.tolist() == [[False, True], [False, False]]
 
 
+@pytest.mark.parametrize(("name", "text"), [
+    ("tabs", "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers"
+     "\tUnits\n100\t100\t3\t1\tmm\nFrame#\tTime\tA\t\t\n"
+     "1\t0.00\t1.0\t2.0\t3.0\n2\t0.01\t1.1\t2.1\t3.1\n3\t0.02\t1.2\t2.2\t3.2\n"),
+    # no NumFrames to say a frame went missing; a blank line before the others
+    ("spaces", "PathFileType 4 (X/Y/Z) x.trc\nDataRate NumMarkers\n100 1\nFrame# Time A\n"
+     "1 0.00 1.0 2.0 3.0\n\n2 0.01 1.1 2.1 3.1\n3 0.02 1.2 2.2 3.2\n"),
+    ("first_missing", "PathFileType\t4\nDataRate\tNumMarkers\n100\t1\nFrame#\tTime\tA\n"
+     "1\t0.00\t\t\t\n2\t0.01\t1.1\t2.1\t3.1\n3\t0.02\t1.2\t2.2\t3.2\n"),
+])
+def test_a_file_without_the_xyz_line_keeps_its_first_frame(tmp_path, name, text):
+    p = tmp_path / f"{name}.trc"
+    p.write_bytes(text.encode())
+    t = read_trc(p)
+    assert t.n_frames == 3 and t.first_frame == 1 and t.labels == ["A"]
+    x = t.points[:, 0, 0].tolist()
+    assert x[1:] == [1.1, 1.2] and (np.isnan(x[0]) if name == "first_missing" else x[0] == 1.0)
+    assert t.warnings == ["no X1 Y1 Z1 line under the marker names: its line 5 is a frame, "
+                          "read as the first"]
+
+
 def test_the_command_line_fills_into_and_from_trc(tmp_path, sample_path, capsys):
     src = tmp_path / "in.trc"
     write_trc(mocapinterp.read(sample_path), src)

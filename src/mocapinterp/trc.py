@@ -173,6 +173,22 @@ def _number(text: str, what: str, path: str | os.PathLike) -> float:
         raise C3DError(path, f"not a TRC file: {what} is {text!r}, not a number") from None
 
 
+def _is_frame(line: str) -> bool:
+    """Whether ``line`` is a frame (numbers only, from its frame number on), not the
+    ``X1 Y1 Z1`` line.
+
+    Examples
+    --------
+    >>> _is_frame("1\t0.00\t1\t\t\t"), _is_frame("\t\tX1\tY1\tZ1"), _is_frame("")
+    (True, False, False)
+    """
+    cells = line.split()
+    try:
+        return bool(cells) and all(isinstance(float(c), float) for c in cells)
+    except ValueError:
+        return False
+
+
 def _without_blank_tail(body: str) -> str:
     """``body`` without its trailing lines of nothing but blanks (the last frame keeps
     its own trailing tabs: they may be a missing last marker's cells)."""
@@ -394,10 +410,15 @@ def read_trc(path: str | os.PathLike) -> Trial:
     n_markers = int(n_markers)
     names = [s.strip() for s in lines[3].split("\t" if "\t" in lines[3] else None)[2:]]
     labels = [s for s in names if s]
-    body = _without_blank_tail(lines[5] if len(lines) > 5 else "")
+    warnings = []
+    body = lines[5] if len(lines) > 5 else ""
+    if _is_frame(lines[4]):  # no "X1 Y1 Z1" line: the frames start on line 5
+        body = lines[4] + "\n" + body
+        warnings.append("no X1 Y1 Z1 line under the marker names: its line 5 is a frame, "
+                        "read as the first")
+    body = _without_blank_tail(body)
     first_line = _first_line(body)
     dsep = "\t" if "\t" in first_line or (sep == "\t" and not first_line) else None
-    warnings = []
     if not labels and n_markers:  # no names: as many as the widest frame holds
         cells = int(_cells(body, dsep).max()) if first_line else 2 + 3 * n_markers
         m = max(0, (cells - 2) // 3)
