@@ -208,6 +208,34 @@ def test_a_file_without_the_xyz_line_keeps_its_first_frame(tmp_path, name, text)
                           "read as the first"]
 
 
+@pytest.mark.parametrize(("rate", "times", "warning"), [
+    # times 0.01 s apart under DataRate 60: said once, from the first frame beyond the
+    # rounding of their two decimals
+    (60, ["0.00", "0.01", "0.02", "0.03"], "from frame line 3 on, its times are up to 0.02 s "
+     "from those of DataRate (its median step is 0.01 s, DataRate's 0.0166667 s)"),
+    (100, ["0", "0.01", "0.02", "0.03", "0.04", "0", "0.01"], "from frame line 6 on, its "
+     "times are up to 0.05 s"),  # the clock reset
+    (59.94, [f"{i / 60:.6f}" for i in range(5)], "from frame line 2 on"),
+    # rounded as written: two decimals, %g's six significant digits, from 1.5 s, %.6f
+    (60, ["0.00", "0.02", "0.03", "0.05", "0.07", "0.08"], None),
+    (60, [f"{i / 60:g}" for i in range(3000)], None),
+    (29.97, [f"{1.5 + i / 29.97:.6f}" for i in range(300)], None),
+    (100, ["0", "", "0.02", "nan"], None),  # missing times say nothing
+])
+def test_a_time_column_that_contradicts_the_rate_is_said_once(tmp_path, rate, times, warning):
+    p = tmp_path / "t.trc"
+    p.write_text(f"PathFileType\t4\nDataRate\tNumMarkers\n{rate}\t1\nFrame#\tTime\tA\n"
+                 "\t\tX1\tY1\tZ1\n\n"
+                 + "".join(f"{i + 1}\t{s}\t1\t2\t3\n" for i, s in enumerate(times)))
+    t = read_trc(p)
+    assert t.rate == rate and t.n_frames == len(times)  # read by DataRate, as documented
+    if warning is None:
+        assert t.warnings == []
+    else:
+        assert len(t.warnings) == 1 and warning in t.warnings[0]
+        assert t.warnings[0].startswith(f"its Time column does not follow DataRate {rate:g} Hz")
+
+
 def test_the_command_line_fills_into_and_from_trc(tmp_path, sample_path, capsys):
     src = tmp_path / "in.trc"
     write_trc(mocapinterp.read(sample_path), src)

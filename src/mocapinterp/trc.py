@@ -173,6 +173,71 @@ def _number(text: str, what: str, path: str | os.PathLike) -> float:
         raise C3DError(path, f"not a TRC file: {what} is {text!r}, not a number") from None
 
 
+def _decimals(values: np.ndarray) -> np.ndarray:
+    """The fewest decimals (0-12) that write each of ``values`` (12 when none does),
+    found a number of decimals at a time for all values, not one value at a time.
+
+    Examples
+    --------
+    >>> _decimals(np.array([0.0, 0.02, 16.6667, 0.0166667, 1 / 3])).tolist()
+    [0, 2, 4, 7, 12]
+    """
+    out = np.full(values.shape, 12)
+    left = np.arange(values.size)
+    for d in range(12):
+        scaled = values[left] * 10.0**d
+        fits = np.abs(scaled - np.rint(scaled)) <= 1e-9 + 8 * np.finfo(float).eps * np.abs(scaled)
+        out[left[fits]] = d
+        left = left[~fits]
+        if not left.size:
+            break
+    return out
+
+
+def _time_warning(times: np.ndarray, rate: float) -> str | None:
+    """What to say when the Time column contradicts ``rate`` by more than the rounding
+    of its written digits (``None`` when it does not); all frames at once.
+
+    The digits are each time's fewest decimals, taken as a fixed number of decimals or
+    of significant digits, whichever is coarser at that time (``%.6f`` and ``%g``
+    writers both; a round time such as 1.0 says nothing of the others).
+
+    Examples
+    --------
+    >>> _time_warning(np.array([0.0, 0.02, 0.03, 0.05]), 60.0) is None  # 1/60 s, rounded
+    True
+    >>> _time_warning(np.array([0.0, 0.01, 0.02, 0.03]), 60.0)[:65]
+    'its Time column does not follow DataRate 60 Hz: from frame line 3'
+    """
+    ok = np.flatnonzero(np.isfinite(times))  # (a missing time says nothing)
+    if ok.size < 2:
+        return None
+    i0 = int(ok[0])
+    expect = times[i0] + (np.arange(times.size) - i0) / rate
+    off = np.abs(times - expect)
+    slack = 1e-9 + 8 * np.finfo(float).eps * np.abs(expect)
+    if not (off > slack).any():  # (NaN compares False)
+        return None
+    written = times[ok]
+    d = _decimals(written)
+    nonzero = written != 0
+    e = np.floor(np.log10(np.abs(written), where=nonzero, out=np.zeros(written.size)))
+    fixed = d.max()
+    significant = (d + e + 1)[nonzero].max() if nonzero.any() else fixed
+    unit = np.full(times.size, np.nan)
+    unit[ok] = np.where(nonzero, np.maximum(10.0**-fixed, 10.0 ** (e + 1 - significant)),
+                        10.0**-fixed)
+    bad = np.flatnonzero(off > 0.5 * unit + 0.5 * unit[i0] + slack)
+    if not bad.size:
+        return None
+    k = int(bad[0])
+    step = np.nanmedian(np.diff(times))
+    return (f"its Time column does not follow DataRate {rate:g} Hz: from frame line {k + 1} "
+            f"on, its times are up to {np.nanmax(off[bad]):.3g} s from those of DataRate "
+            f"(its median step is {step:.6g} s, DataRate's {1 / rate:.6g} s); read at "
+            f"DataRate (the Time column is not used)")
+
+
 def _is_frame(line: str) -> bool:
     """Whether ``line`` is a frame (numbers only, from its frame number on), not the
     ``X1 Y1 Z1`` line.
@@ -452,6 +517,9 @@ def read_trc(path: str | os.PathLike) -> Trial:
     if n > 1 and not (ok and (np.diff(frames) == 1).all()):
         warnings.append("its frame numbers do not count up by one; read as consecutive "
                         f"frames at {rate:g} Hz")
+    said_time = _time_warning(pts[:, 1], rate) if n > 1 else None
+    if said_time:
+        warnings.append(said_time)
     units = header.get("Units", "mm").strip() or "mm"
     said = header.get("NumFrames", "").strip()
     if said and said != str(n):
