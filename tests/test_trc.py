@@ -236,6 +236,33 @@ def test_a_time_column_that_contradicts_the_rate_is_said_once(tmp_path, rate, ti
         assert t.warnings[0].startswith(f"its Time column does not follow DataRate {rate:g} Hz")
 
 
+@pytest.mark.parametrize(("labels", "written", "renamed"), [
+    (["L ASI", "L  ASI", "L\tASI", "", "M4"], ["L ASI", "L ASI_2", "L ASI_3", "M4_2", "M4"],
+     "renamed 3 labels that would be written as another's (a run of blanks is written as "
+     "one space, an empty label as M<position>): 'L  ASI' as 'L ASI_2', 'L\\tASI' as "
+     "'L ASI_3', '' as 'M4_2'"),
+    (["L  ASI", "L ASI_2", "L ASI"], ["L ASI_3", "L ASI_2", "L ASI"],
+     "renamed 1 label that would be written as another's"),
+    ([f"P {i}" for i in range(12)] + [f"P  {i}" for i in range(12)],
+     [f"P {i}" for i in range(12)] + [f"P {i}_2" for i in range(12)],
+     "'P  9' as 'P 9_2' and 2 more"),
+    # no name taken from another label: nothing renamed, nothing said
+    (["RTHI", "RTHI", "RTHI"], ["RTHI", "RTHI", "RTHI"], None),  # the trial's own, kept
+    (["X  Y", "X  Y", "", ""], ["X Y", "X Y", "M3", "M4"], None),
+])
+def test_labels_the_writing_would_merge_stay_distinct(tmp_path, recwarn, labels, written,
+                                                      renamed):
+    t = _trial(np.zeros((2, len(labels), 3)), labels, rate=100.0)
+    back = read_trc(write_trc(t, tmp_path / "l.trc"))
+    assert back.labels == written
+    said = [str(w.message) for w in recwarn.list if issubclass(w.category, UserWarning)]
+    if renamed is None:
+        assert said == []
+    else:
+        assert len(said) == 1 and renamed in said[0] and said[0].startswith(f"{tmp_path}")
+        assert len(set(back.labels)) == len(set(labels))
+
+
 def test_the_command_line_fills_into_and_from_trc(tmp_path, sample_path, capsys):
     src = tmp_path / "in.trc"
     write_trc(mocapinterp.read(sample_path), src)

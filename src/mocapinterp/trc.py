@@ -29,6 +29,7 @@ import os
 import re
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from warnings import warn
 
 import numpy as np
 
@@ -57,6 +58,40 @@ def _clean_label(label: str, i: int) -> str:
     return text or f"M{i + 1}"
 
 
+def _trc_labels(labels: Sequence[str]) -> tuple[list[str], list[tuple[str, str]]]:
+    """The names written for ``labels`` (runs of blanks made one space, an empty one
+    ``M<position>``), and the ``(label, name)`` of those renamed to stay distinct.
+
+    A label written as it is keeps its name (twice if the trial has it twice); one the
+    writing changes takes, when that name is another label's, the first free
+    ``NAME_2``, ``NAME_3`` ...
+
+    Examples
+    --------
+    >>> names, renamed = _trc_labels(["L ASI", "L  ASI", "L\\tASI", "", "M4", "A", "A"])
+    >>> names
+    ['L ASI', 'L ASI_2', 'L ASI_3', 'M4_2', 'M4', 'A', 'A']
+    >>> renamed
+    [('L  ASI', 'L ASI_2'), ('L\\tASI', 'L ASI_3'), ('', 'M4_2')]
+    """
+    clean = [_clean_label(s, i) for i, s in enumerate(labels)]
+    used = {c for c, s in zip(clean, labels, strict=True) if c == str(s)}
+    given: dict[tuple[str, str], str] = {}
+    names, renamed = [], []
+    for c, s in zip(clean, map(str, labels), strict=True):
+        if c != s and (s, c) not in given:
+            name, k = c, 1
+            while name in used:
+                k += 1
+                name = f"{c}_{k}"
+            used.add(name)
+            given[(s, c)] = name
+            if name != c:
+                renamed.append((s, name))
+        names.append(given.get((s, c), c))
+    return names, renamed
+
+
 def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
                 decimals: int = 6) -> Iterator[bytes]:
     """The TRC file of ``trial``'s markers ``columns``, as pieces of bytes.
@@ -78,7 +113,7 @@ def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
     2|0.020000|6.0|7.0|8.0||||
     """
     n, m = trial.n_frames, len(columns)
-    labels = [_clean_label(trial.labels[c], i) for i, c in enumerate(columns)]
+    labels = _trc_labels([trial.labels[c] for c in columns])[0]
     rate = np.format_float_positional(float(trial.rate), trim="-")  # exact, shortest
     values = [rate, rate, str(n), str(m), " ".join(str(trial.units).split()) or "mm", rate,
               str(trial.first_frame), str(n)]
@@ -137,6 +172,12 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     the fill's report with it. Frame numbers are the trial's own (``first_frame``
     on); times start at 0 s at the first frame, as :attr:`Trial.times`.
 
+    A label is written with its runs of blanks (tabs, line breaks) made one space, an
+    empty one as ``M<position>``; where that makes it another label's name (``"L  ASI"``
+    beside ``"L ASI"``), it is written ``NAME_2`` (``_3`` ...) with a ``UserWarning``
+    naming each, so that distinct labels stay distinct (a label the trial itself has
+    twice is written twice, as it is).
+
     Examples
     --------
     >>> import mocapinterp, tempfile, os
@@ -161,6 +202,13 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if np.isinf(trial.points[:, columns]).any():
         raise ValueError("the points hold infinite coordinates, which a TRC file cannot")
     target = Path(path)
+    renamed = _trc_labels([trial.labels[c] for c in columns])[1]
+    if renamed:
+        shown = ", ".join(f"{s!r} as {n!r}" for s, n in renamed[:10])
+        more = f" and {len(renamed) - 10} more" if len(renamed) > 10 else ""
+        warn(f"{target}: renamed {len(renamed)} label{'s' if len(renamed) != 1 else ''} "
+             "that would be written as another's (a run of blanks is written as one space, "
+             f"an empty label as M<position>): {shown}{more}", UserWarning, stacklevel=2)
     write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
                      overwrite=overwrite, durable=check_bool("durable", durable))
     return target
