@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import subprocess
 import sys
 import textwrap
@@ -571,3 +572,34 @@ def test_a_rate_a_c3d_file_cannot_hold_is_refused_before_writing(tmp_path):
     with pytest.raises(ValueError, match="not a positive rate a C3D file"):
         mocapinterp.write(t, tmp_path / "r.c3d")
     assert not (tmp_path / "r.c3d").exists()
+
+
+@pytest.mark.parametrize("rate", [0.0, -50.0, float("nan"), float("inf"), 1e40, 1e-50])
+def test_a_rate_a_trc_file_cannot_hold_is_refused_before_writing(tmp_path, rate):
+    t = _trial(np.zeros((3, 1, 3)), rate=rate)
+    said = f"point rate {rate:g} Hz: not a positive rate a TRC file can hold"
+    with pytest.raises(C3DError, match=re.escape(said)):
+        write_trc(t, tmp_path / "r.trc")
+    assert not (tmp_path / "r.trc").exists()
+
+
+def test_a_missing_folder_is_one_line_as_for_c3d(tmp_path):
+    t = _trial(np.zeros((3, 1, 3)), rate=100.0)
+    for name in ("x.trc", "x.c3d"):
+        out = tmp_path / "nodir" / name
+        with pytest.raises(C3DError) as err:
+            mocapinterp.write(t, out)
+        assert str(err.value).startswith(f"{out}: cannot write: ")
+        assert "does not exist" in str(err.value) and "\n" not in str(err.value)
+    assert not (tmp_path / "nodir").exists()
+
+
+@pytest.mark.parametrize(("count", "said"), [
+    (8, ", ".join(f"D{i}" for i in range(8))),
+    (12, ", ".join(f"D{i:02d}" for i in range(10)) + " and 2 more"),
+])
+def test_every_name_used_twice_is_said_or_counted(tmp_path, count, said):
+    names = [f"D{i}" if count < 10 else f"D{i:02d}" for i in range(count)] * 2
+    back = read_trc(write_trc(_trial(np.zeros((2, len(names), 3)), names, rate=100.0),
+                              tmp_path / "d.trc"))
+    assert back.labels == names and back.warnings == [f"marker names used twice: {said}"]

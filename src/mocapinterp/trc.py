@@ -193,6 +193,9 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if not isinstance(trial, Trial):
         raise TypeError(f"trial must be a Trial, got {type(trial).__name__}")
     check_bool("overwrite", overwrite)
+    if not _holds_rate(float(trial.rate)):  # read_trc would refuse the file
+        raise C3DError(path, f"cannot write: point rate {float(trial.rate):g} Hz: not a "
+                             "positive rate a TRC file can hold")
     if decimals is None:
         decimals = max(0, round(6 + np.log10(mm_per_unit(trial.units))))
     decimals = check_int("decimals", decimals, minimum=0)
@@ -209,9 +212,21 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
         warn(f"{target}: renamed {len(renamed)} label{'s' if len(renamed) != 1 else ''} "
              "that would be written as another's (a run of blanks is written as one space, "
              f"an empty label as M<position>): {shown}{more}", UserWarning, stacklevel=2)
-    write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
-                     overwrite=overwrite, durable=check_bool("durable", durable))
+    durable = check_bool("durable", durable)
+    try:
+        write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
+                         overwrite=overwrite, durable=durable)
+    except OSError as exc:  # (a missing folder ...) one line, as the C3D writer says it
+        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
     return target
+
+
+def _holds_rate(rate: float) -> bool:
+    """Whether a TRC file's DataRate can be ``rate``: finite, positive, and so as a
+    float32 too (what a C3D file made from it holds)."""
+    if not (np.isfinite(rate) and 0 < rate < 3e38):
+        return False
+    return bool(np.float32(rate) > 0)
 
 
 def _number(text: str, what: str, path: str | os.PathLike) -> float:
@@ -513,8 +528,7 @@ def read_trc(path: str | os.PathLike) -> Trial:
     if "DataRate" not in header or "NumMarkers" not in header:
         raise C3DError(path, "not a TRC file: no DataRate or NumMarkers in its header")
     rate = _number(header["DataRate"], "DataRate", path)
-    rate32 = np.float32(rate) if np.isfinite(rate) and abs(rate) < 3e38 else np.float32(0)
-    if not (np.isfinite(rate) and rate > 0 and np.isfinite(rate32) and rate32 > 0):
+    if not _holds_rate(rate):
         raise C3DError(path, f"DataRate is {header['DataRate'].strip()}: not a positive rate "
                              "a file can hold")
     n_markers = _number(header["NumMarkers"], "NumMarkers", path)
@@ -544,7 +558,8 @@ def read_trc(path: str | os.PathLike) -> Trial:
                         f"markers; read {len(labels)}")
     if len(set(labels)) < len(labels):
         twice = sorted({s for s in labels if labels.count(s) > 1})
-        warnings.append(f"marker names used twice: {', '.join(twice[:5])}")
+        more = f" and {len(twice) - 10} more" if len(twice) > 10 else ""
+        warnings.append(f"marker names used twice: {', '.join(twice[:10])}{more}")
     m = len(labels)
     width = 2 + 3 * m
     if not first_line:  # no frames, only blank lines
