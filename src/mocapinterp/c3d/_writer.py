@@ -553,26 +553,6 @@ def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
     if tree.get("ANALOG", "UNITS") is None:
         _set_entries(tree, "ANALOG", "UNITS", ["V"] * n)
     return rounded
-    bad = ~ok
-    peak = np.nanmax(np.abs(analog[bad]), axis=1, initial=0.0)
-    scale = scale.astype(np.float64)
-    scale[bad] = np.float32(np.where(peak > 0, peak / 32000.0, 1.0) / gen)
-    offset = offset.astype(np.float64)
-    offset[bad] = 0.0
-    with np.errstate(all="ignore"):
-        rounded[bad] = np.rint(analog[bad] / (np.float32(scale[bad]) * gen)[:, None]
-                               + offset[bad][:, None])
-    for name, vals, ptype in (("SCALE", scale.astype(np.float32), 4),
-                              ("OFFSET", offset.astype(np.int16), 2)):
-        stored = _entries(tree, "ANALOG", name)
-        if stored is not None and len(stored) > n:  # entries past ANALOG:USED stay
-            vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
-        _set_entries(tree, "ANALOG", name, vals, ptype)
-    if tree.get("ANALOG", "UNITS") is None:
-        _set_entries(tree, "ANALOG", "UNITS", ["V"] * n)
-    if tree.get("ANALOG", "FORMAT") is None:
-        tree.set("ANALOG", Parameter.from_strings("FORMAT", ["SIGNED"]))
-    return rounded
 
 
 def _frame_major(analog_words: np.ndarray, F: int, ratio: int) -> np.ndarray:
