@@ -287,3 +287,11 @@ def test_write_checks_its_arguments_first(tmp_path, kwargs, error, match, suffix
     with pytest.raises(TypeError, match="trial must be a mocapinterp.Trial"):
         mocapinterp.write(None, tmp_path / f"y{suffix}")
     mocapinterp.write(t, out, overwrite=np.True_)  # numpy's booleans are booleans
+
+
+@pytest.mark.parametrize("suffix", [".c3d", ".trc"])
+def test_a_missing_folder_is_said_once(tmp_path, suffix):
+    out = tmp_path / "nowhere" / f"x{suffix}"
+    with pytest.raises(C3DError) as err:
+        mocapinterp.write(_trial(3, 1), out)
+    assert str(err.value) == f"{out}: cannot write: folder {out.parent} does not exist"

@@ -852,6 +852,8 @@ def write_trial_file(trial: Trial, path: str | os.PathLike,
     real = Path(os.path.realpath(target))
     if overwrite and real.exists() and not real.is_file():
         raise C3DError(path, f"is not a regular file ({_kind(real)}); refusing to replace it")
+    if not real.parent.is_dir():  # (said once, with the path: not in the OSError's words)
+        raise C3DError(path, f"cannot write: folder {target.parent} does not exist")
     try:
         atomic_write_bytes(chunks, target, overwrite=overwrite, durable=durable)
     except FileExistsError:
