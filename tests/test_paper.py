@@ -281,3 +281,16 @@ def test_paper_on_a_trial_too_short_for_the_cut_writes_nothing(trial, tmp_path):
     with pytest.raises(ValueError, match="inside a trial of 150 frames .it needs 202."):
         run_paper(short, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("method", ["cmp", "cmp-published"])
+@pytest.mark.parametrize("tiny", [5e-324, -5e-324, 1e-310])
+def test_cmp_through_its_knots_beside_a_subnormal_chord(method, tiny):
+    """hypothesis found it once the lengths were taken by hypot: a chord over a subnormal
+    denominator overflowed to inf, and 0 x inf made the whole segment NaN."""
+    from mocapinterp.interp._paper import paper_segments
+
+    pm1, p0, p1, p2 = np.array([[tiny, 0, 0], [1.0, 0, 0], [0, 0, 0], [0, 0, 0]])
+    got = paper_segments(method, pm1, p0, p1, p2, np.array([[0.0], [0.5], [1.0]]))
+    assert np.isfinite(got).all()
+    np.testing.assert_allclose(got[[0, 2]], [p0, p1], atol=1e-12)

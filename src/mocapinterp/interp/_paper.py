@@ -184,8 +184,10 @@ def cmp_tangents(pm1: np.ndarray, p0: np.ndarray, p1: np.ndarray, p2: np.ndarray
     z0 = den0 == 0
     z1 = den1 == 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        m0 = s0 / np.where(z0, 1.0, den0) * c0
-        m1 = s1 / np.where(z1, 1.0, den1) * c1
+        # the direction first (components at most 1), then its length: a chord over a
+        # subnormal denominator would overflow to inf (and 0 x inf to NaN)
+        m0 = s0 * (c0 / np.where(z0, 1.0, den0))
+        m1 = s1 * (c1 / np.where(z1, 1.0, den1))
     bad = np.nan if published else 0.0
     m0 = np.where(z0, bad, m0)
     m1 = np.where(z1, bad, m1)
