@@ -503,3 +503,81 @@ def test_batch_never_takes_its_outputs_as_inputs_nor_renames_them(tmp_path, samp
     assert (out / "walk.c3d").stat().st_mtime_ns == first
     assert sorted(p.name for p in out.iterdir()) == [
         "S02", "batch.json", "summary.csv", "walk.c3d", "walk.report.json"]
+
+
+# ---------------------------------------------- the session's own diff, reviewed (28th)
+def _statuses(out):
+    return {r["input"]: r["status"] for r in csv.DictReader((out / "summary.csv").open())}
+
+
+def test_resume_knows_its_inputs_however_they_are_spelled(tmp_path, sample_path, capsys,
+                                                          monkeypatch):
+    lab = tmp_path / "lab"
+    for sub in ("S01", "S02"):
+        (lab / sub).mkdir(parents=True)
+    shutil.copy(sample_path, lab / "S01" / "a.c3d")
+    shutil.copy(sample_path, lab / "S02" / "b.c3d")
+    monkeypatch.chdir(tmp_path)
+    args = ["--out-dir", "out", "--method", "cr", "--no-estimate", "--jobs", "1"]
+    assert main(["batch", "fill", "lab", "--recursive", *args]) == 0
+    monkeypatch.chdir(lab)  # the same batch from elsewhere, the inputs spelled otherwise
+    assert main(["batch", "fill", str(lab), "--recursive", "--out-dir", str(tmp_path / "out"),
+                 "--method", "cr", "--no-estimate", "--jobs", "1", "--resume"]) == 0
+    assert set(_statuses(tmp_path / "out").values()) == {"kept"}
+    assert sorted(os.listdir(tmp_path / "out")) == ["a.c3d", "a.report.json", "b.c3d",
+                                                    "b.report.json", "batch.json",
+                                                    "summary.csv"]
+
+
+def test_resume_gives_a_new_input_a_name_no_earlier_output_has(tmp_path, sample_path, capsys):
+    lab = tmp_path / "lab"
+    (lab / "S1").mkdir(parents=True)
+    shutil.copy(sample_path, lab / "S1" / "x.c3d")
+    out = tmp_path / "out"
+    args = ["--out-dir", str(out), "--method", "cr", "--no-estimate", "--jobs", "1"]
+    assert main(["batch", "fill", str(lab), "--recursive", *args]) == 0
+    shutil.copy(sample_path, lab / "x.c3d")  # added later, with the kept output's name
+    assert main(["batch", "fill", str(lab), "--recursive", *args, "--resume"]) == 0
+    st = _statuses(out)
+    assert st == {str(lab / "S1" / "x.c3d"): "kept", str(lab / "x.c3d"): "ok"}
+    assert (out / "x.c3d").exists() and (out / "x_2.c3d").exists()
+
+
+def test_a_resample_batch_recorded_before_analog_and_boundary_resumes(tmp_path, sample_path,
+                                                                       capsys):
+    out = tmp_path / "out"
+    args = ["batch", "resample", str(sample_path), "--out-dir", str(out), "--rate", "25"]
+    assert main(args) == 0
+    record = json.loads((out / "batch.json").read_text())
+    for key in ("analog", "boundary"):  # as the twenty-seventh session's code wrote it
+        del record["options"][key]
+    (out / "batch.json").write_text(json.dumps(record))
+    assert main([*args, "--resume"]) == 0
+    assert set(_statuses(out).values()) == {"kept"}
+
+
+def test_an_input_gone_before_a_resume_is_a_row_not_a_crash(tmp_path, sample_path):
+    from pathlib import Path
+
+    from mocapinterp.batch import run_batch
+
+    a, b = tmp_path / "a.c3d", tmp_path / "b.c3d"
+    shutil.copy(sample_path, a)
+    shutil.copy(sample_path, b)
+    opts = {"method": "cr", "estimate": False}
+    run_batch("fill", [a, b], Path(tmp_path / "out"), opts, jobs=1)
+    b.unlink()
+    rows = run_batch("fill", [a, b], Path(tmp_path / "out"), opts, jobs=1, resume=True)
+    assert [r["status"] for r in rows] == ["kept", "error"]
+    assert "no such file" in rows[1]["message"]
+
+
+def test_a_folder_and_a_link_to_it_are_one_set_of_inputs(tmp_path, sample_path, capsys):
+    src = tmp_path / "in"
+    src.mkdir()
+    shutil.copy(sample_path, src / "a.c3d")
+    (tmp_path / "link").symlink_to(src)
+    out = tmp_path / "out"
+    assert main(["batch", "fill", str(src), str(tmp_path / "link"), "--out-dir", str(out),
+                 "--method", "cr", "--no-estimate", "--jobs", "1"]) == 0
+    assert list(_statuses(out).values()) == ["ok"] and not (out / "in").exists()

@@ -83,6 +83,7 @@ def _collect(paths: list[str], recursive: bool, exclude: str | os.PathLike | Non
     """:func:`collect_inputs`'s files, each with the folder its output name is made from:
     the folder searched, or the folder of a file named."""
     out: list[tuple[Path, Path]] = []
+    real: set[str] = set()  # a file found twice (a folder and a link to it) is one input
     skip = Path(exclude).resolve() if exclude is not None else None
     for p in map(Path, paths):
         if p.is_dir():
@@ -99,7 +100,13 @@ def _collect(paths: list[str], recursive: bool, exclude: str | os.PathLike | Non
             raise FileNotFoundError(f"{p}: no such file or folder")
     if not out:
         raise FileNotFoundError(f"{', '.join(paths)}: no .c3d files found")
-    return out
+    kept = []
+    for q, root in out:
+        key = input_key(q)
+        if key not in real:
+            real.add(key)
+            kept.append((q, root))
+    return kept
 
 
 def output_names(inputs: list[Path], roots: list[Path] | None = None,
@@ -131,15 +138,39 @@ def output_names(inputs: list[Path], roots: list[Path] | None = None,
     # by stem: a.c3d and a.trc would share a report (and, with --trc, an output)
     names = [p.stem.lower() for p in inputs]
     used = {Path(v).stem.lower() for v in taken.values()}
+    # the earlier outputs' names, without ending and letter case: a new name is never
+    # one of them (lab/x.c3d added beside a kept x.c3d from lab/S1 is x_2.c3d)
+    given = {Path(v).with_suffix("").as_posix().lower() for v in taken.values()}
     out = []
     for src, name in zip(inputs, names, strict=True):
-        if str(src) in taken:
-            out.append(taken[str(src)])
-        elif names.count(name) == 1 and name not in used:
-            out.append(src.name)
+        key = input_key(src)
+        if key in taken or str(src) in taken:  # (a record of another spelling's time)
+            out.append(taken.get(key, taken.get(str(src))))
+            continue
+        if names.count(name) == 1 and name not in used:
+            new = src.name
         else:
-            out.append(Path(os.path.relpath(os.path.abspath(src), base)).as_posix())
+            new = Path(os.path.relpath(os.path.abspath(src), base)).as_posix()
+        stem, k = Path(new).with_suffix("").as_posix(), 2
+        while stem.lower() in given:  # (new names that collide among themselves, as
+            stem = f"{Path(new).with_suffix('').as_posix()}_{k}"  # a.c3d and a.trc of one
+            k += 1  # folder, are left for the caller to refuse)
+        out.append(stem + Path(new).suffix)
     return out
+
+
+def input_key(src: str | os.PathLike) -> str:
+    """How a batch's record names an input: its real path, so that the same file given
+    another way (from another folder, absolute or relative, through a link) is the same
+    input to ``--resume``.
+
+    Examples
+    --------
+    >>> import os
+    >>> input_key("a.c3d") == os.path.join(os.path.realpath("."), "a.c3d")
+    True
+    """
+    return os.path.realpath(src)
 
 
 def _one(task: tuple) -> dict:
@@ -269,11 +300,12 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
     # by input: its output's name, and its size and modification time (ns) when that
     # output was made from it (--resume redoes a trial when either differs)
     made = _check_record(out_dir, record, resume, force) if op != "info" else {}
+    made = {input_key(k): v for k, v in made.items()}  # (older records: as typed)
     taken = {k: v["output"] for k, v in made.items() if isinstance(v, dict)
              and isinstance(v.get("output"), str)}
     names = output_names(inputs, roots, taken)
     if trc:  # (a name taken before has its ending already)
-        names = [n if str(src) in taken else Path(n).with_suffix(".trc").as_posix()
+        names = [n if input_key(src) in taken else Path(n).with_suffix(".trc").as_posix()
                  for src, n in zip(inputs, names, strict=True)]
     dsts = [str(out_dir / n) if op != "info" else "" for n in names]
     seen: dict[str, Path] = {}
@@ -292,8 +324,8 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
             raise C3DError(dst, "is an input file; refusing to overwrite it")
     if op != "info":
         for src, n in zip(inputs, names, strict=True):
-            entry = made.get(str(src))
-            made[str(src)] = {**(entry if isinstance(entry, dict) else {}), "output": n}
+            entry = made.get(input_key(src))
+            made[input_key(src)] = {**(entry if isinstance(entry, dict) else {}), "output": n}
         _write_record(out_dir, {**record, "inputs": made})
     stats = []  # taken before the input is read: a change after that is seen next time
     for src, dst in zip(inputs, dsts, strict=True):
@@ -307,10 +339,10 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
             # done before, unless it failed then, its input changed since, or (fill) it
             # was stopped before it wrote the report, which follows the output
             redo = (old is not None and old.get("status") == "error") or \
-                _changed(st, made.get(str(src)), dst) or \
+                _changed(st, made.get(input_key(src)), dst) or \
                 (op == "fill" and not Path(dst).with_suffix(".report.json").exists())
             if not redo and st is not None:
-                made[str(src)].update(_stat_entry(st))
+                made[input_key(src)].update(_stat_entry(st))
                 rows.append({**(old or _row_from_report(dst, op)), "input": str(src),
                              "output": dst, "status": "kept",
                              "message": "output exists from an earlier run; not done again"})
@@ -328,7 +360,7 @@ def run_batch(op: str, inputs: list[Path], out_dir: Path, options: dict, *, jobs
         if op != "info":
             for st, row in zip(stats, done, strict=False):
                 if row["status"] == "ok" and st is not None:
-                    made[row["input"]].update(_stat_entry(st))
+                    made[input_key(row["input"])].update(_stat_entry(st))
             _write_record(out_dir, {**record, "inputs": made})
     for i, row in zip(todo, done, strict=True):
         rows[i] = row
@@ -371,6 +403,8 @@ def _changed(st: os.stat_result | None, entry: dict | None, dst: str) -> bool:
     differs from those recorded then (a file put back with an older time, by ``cp -p``,
     ``rsync -a`` or an archive, is seen too); without a record (a batch stopped before it
     made one), whether the input is newer than its output."""
+    if st is None:  # gone since it was found: done again, and its row says so
+        return True
     if isinstance(entry, dict) and {"size", "mtime_ns"} <= entry.keys():
         return (st.st_size, st.st_mtime_ns) != (entry["size"], entry["mtime_ns"])
     return st.st_mtime_ns > os.stat(dst).st_mtime_ns
@@ -409,6 +443,10 @@ def _check_record(out_dir: Path, record: dict, resume: bool, force: bool) -> dic
     except (OSError, ValueError):
         before = None
     made = before.pop("inputs", None) if isinstance(before, dict) else None
+    if isinstance(before, dict) and before.get("op") == "resample" and \
+            isinstance(before.get("options"), dict):  # a record from before --analog and
+        before["options"].setdefault("analog", "auto")  # --boundary: their defaults
+        before["options"].setdefault("boundary", "linear")
     same = before is not None and json.dumps(before, sort_keys=True) == text
     if resume:
         if before is None:
