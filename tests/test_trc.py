@@ -603,3 +603,18 @@ def test_every_name_used_twice_is_said_or_counted(tmp_path, count, said):
     back = read_trc(write_trc(_trial(np.zeros((2, len(names), 3)), names, rate=100.0),
                               tmp_path / "d.trc"))
     assert back.labels == names and back.warnings == [f"marker names used twice: {said}"]
+
+
+def test_a_coordinate_line_of_numbers_is_not_taken_for_a_frame(tmp_path):
+    """Line 5 with empty Frame# and Time cells and numbers after them is the coordinate
+    line (some writers number it 1 2 3), not a first frame (review of the session's diff)."""
+    p = tmp_path / "n.trc"
+    p.write_text("PathFileType\t4\t(X/Y/Z)\tn.trc\n"
+                 "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
+                 "OrigDataStartFrame\tOrigNumFrames\n"
+                 "100\t100\t3\t1\tmm\t100\t1\t3\n"
+                 "Frame#\tTime\tA\t\t\t\n"
+                 "\t\t1\t2\t3\n\n"
+                 "1\t0.00\t1.0\t2.0\t3.0\n2\t0.01\t1.1\t2.1\t3.1\n3\t0.02\t1.2\t2.2\t3.2\n")
+    t = mocapinterp.read_trc(p)
+    assert t.n_frames == 3 and t.points[0, 0].tolist() == [1.0, 2.0, 3.0]

@@ -295,3 +295,50 @@ def test_a_missing_folder_is_said_once(tmp_path, suffix):
     with pytest.raises(C3DError) as err:
         mocapinterp.write(_trial(3, 1), out)
     assert str(err.value) == f"{out}: cannot write: folder {out.parent} does not exist"
+
+
+# ---------------------------------------------- the session's own diff, reviewed (28th)
+@pytest.mark.parametrize("latin1", [False, True])
+def test_text_comes_back_in_the_encoding_it_was_read_in(tmp_path, latin1):
+    tree = ParameterTree()
+    tree.latin1 = latin1  # as read from a file whose text is Latin-1 (or UTF-8)
+    tree.set("POINT", Parameter.from_strings("DESCRIPTIONS", ["Größe", "µV", "°"]))
+    t = _trial(4, 3).replace(labels=["Größe", "µV", "°"], parameters=tree)
+    first, second = tmp_path / "1.c3d", tmp_path / "2.c3d"
+    back = _round(t, first)
+    assert back.labels == t.labels and back.parameters.latin1 == latin1
+    assert (b"Gr\xf6\xdfe" in first.read_bytes()) == latin1
+    assert ("Größe".encode() in first.read_bytes()) == (not latin1)
+    mocapinterp.write(back, second)
+    assert second.read_bytes() == first.read_bytes()
+
+
+def test_a_channel_of_a_shared_label_keeps_its_own_scale_when_another_is_dropped(tmp_path):
+    t = _trial(20, 1, analog=np.vstack([np.linspace(-1000.0, 1000.0, 40),  # a force
+                                        np.linspace(-0.6, 0.7, 40)]), analog_rate=200.0)
+    t = t.replace(analog_labels=["EMG", "EMG"])
+    t = _round(t, tmp_path / "i.c3d", storage="int")
+    r = t.replace(analog=t.analog[1:].copy(), analog_labels=["EMG"])  # the second kept
+    back = _round(r, tmp_path / "d.c3d")
+    assert np.abs(back.analog - r.analog).max() <= 0.7 / 32000 * (1 + 1e-5)
+
+
+def test_an_edited_float_channel_leaves_the_others_bit_for_bit(tmp_path, sample_path):
+    t = _round(mocapinterp.read(sample_path), tmp_path / "f.c3d", storage="float")
+    a = t.analog.copy()
+    a[0] *= 1.5
+    back = _round(t.replace(analog=a), tmp_path / "e.c3d")
+    np.testing.assert_array_equal(back.analog[1:], t.analog[1:])
+    np.testing.assert_allclose(back.analog[0], a[0], rtol=1e-6)
+    assert len(back.parameters.get("ANALOG", "SCALE").value) == \
+        len(t.parameters.get("ANALOG", "SCALE").value)  # entries past USED stay
+
+
+def test_a_sample_half_a_step_from_the_origin_on_every_axis_stays_valid(tmp_path):
+    t = _trial(4, 2)
+    p = t.points.copy()
+    p[3, 0] = [400.0, 0, 0]
+    step = float(np.float32(400 / 32000))  # the step the writer takes: exact halves
+    p[:3, 1] = [[0.5 * step] * 3, [-0.5 * step, 0.5 * step, -0.5 * step], [0.49 * step] * 3]
+    back = _round(t.replace(points=p), tmp_path / "h.c3d", storage="int")
+    assert not back.missing.any()

@@ -310,6 +310,8 @@ def _is_frame(line: str) -> bool:
     >>> _is_frame("1\t0.00\t1\t\t\t"), _is_frame("\t\tX1\tY1\tZ1"), _is_frame("")
     (True, False, False)
     """
+    if "\t" in line and not line.split("\t", 1)[0].strip():  # a frame's first cell is
+        return False  # its number; the coordinate line's is empty
     cells = line.split()
     try:
         return bool(cells) and all(isinstance(float(c), float) for c in cells)

@@ -41,25 +41,30 @@ def _s8(b: int) -> int:
     return b - 256 if b > 127 else b
 
 
-def text_bytes(s: str, limit: int | None = None) -> bytes:
-    """A string's bytes in a parameter section: Latin-1 where it can be (what older
-    files hold, byte for byte), else UTF-8 (what ezc3d reads); never a ``?`` in
-    place of a character. ``limit`` cuts it to that many bytes, on a character.
+def text_bytes(s: str, limit: int | None = None, latin1: bool = False) -> bytes:
+    """A string's bytes in a parameter section: UTF-8 (what ezc3d reads), or, for a
+    file whose text was Latin-1 (``latin1``: :attr:`ParameterTree.latin1`), Latin-1
+    where it can be, so that such a file's bytes come back as they were; never a
+    ``?`` in place of a character. ``limit`` cuts it to that many bytes, on a
+    character.
 
     Examples
     --------
-    >>> text_bytes("LASI"), text_bytes("Größe"), text_bytes("标记")
-    (b'LASI', b'Gr\\xf6\\xdfe', b'\\xe6\\xa0\\x87\\xe8\\xae\\xb0')
-    >>> text_bytes("标记", limit=4)
-    b'\\xe6\\xa0\\x87'
+    >>> text_bytes("LASI"), text_bytes("Größe"), text_bytes("Größe", latin1=True)
+    (b'LASI', b'Gr\\xc3\\xb6\\xc3\\x9fe', b'Gr\\xf6\\xdfe')
+    >>> text_bytes("标记", latin1=True), text_bytes("标记", limit=4)
+    (b'\\xe6\\xa0\\x87\\xe8\\xae\\xb0', b'\\xe6\\xa0\\x87')
     """
-    try:
-        b = s.encode("latin-1")
-    except UnicodeEncodeError:
-        b = s.encode("utf-8")
-        if limit is not None and len(b) > limit:
-            return b[:limit].decode("utf-8", "ignore").encode("utf-8")
-    return b if limit is None else b[:limit]
+    if latin1:
+        try:
+            b = s.encode("latin-1")
+            return b if limit is None else b[:limit]
+        except UnicodeEncodeError:
+            pass
+    b = s.encode("utf-8")
+    if limit is not None and len(b) > limit:
+        return b[:limit].decode("utf-8", "ignore").encode("utf-8")
+    return b
 
 
 def bytes_text(b: bytes) -> str:
@@ -228,6 +233,9 @@ class ParameterTree:
 
     def __init__(self) -> None:
         self.groups: dict[str, Group] = {}
+        #: True when read from a file whose text is Latin-1 (bytes that are not UTF-8):
+        #: its text is written back as Latin-1 (see :func:`text_bytes`)
+        self.latin1 = False
 
     def __getitem__(self, name: str) -> Group:
         return self.groups[name.upper()]
@@ -264,6 +272,7 @@ class ParameterTree:
     def copy(self) -> ParameterTree:
         """A deep copy."""
         new = ParameterTree()
+        new.latin1 = self.latin1
         for g in self.groups.values():
             ng = Group(g.name, g.id, g.description, g.locked)
             for p in g.params.values():
@@ -385,7 +394,7 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
         if gid < 0:
             if body + 1 > bound:
                 raise ParameterSectionError(f"group {name} runs past its record")
-            desc = _description(buf, body, bound, f"group {name}", warn)
+            desc = _description(buf, body, bound, f"group {name}", warn, tree)
             g = Group(name, -gid, desc, locked)
             if name in tree.groups:
                 warn.append(f"group {name} appears twice; kept the first")
@@ -421,7 +430,9 @@ def parse_parameters(buf: bytes, start: int, processor: str, *, limit: int | Non
                     f"parameter {name} has dimensions {_dims_text(dims)}: "
                     f"{_count_text(math.prod(dims[1:]))} strings of length 0")
             value = _decode_value(buf[dstart:dend], ptype, dims, processor)
-            desc = _description(buf, dend, bound, f"parameter {name}", warn)
+            if ptype == -1 and not tree.latin1:
+                tree.latin1 = _latin1(bytes(buf[dstart:dend]))
+            desc = _description(buf, dend, bound, f"parameter {name}", warn, tree)
             rec_end = dend
             pending.append((gid, Parameter(name, ptype, dims, value, desc, locked)))
         if rec_end > limit and not overflow_noted:
@@ -486,7 +497,8 @@ def _count_text(n: int) -> str:
     return str(n) if n < 10**15 else f"about 10^{len(str(n)) - 1}"
 
 
-def _description(buf: bytes, at: int, bound: int, what: str, warn: list[str]) -> str:
+def _description(buf: bytes, at: int, bound: int, what: str, warn: list[str],
+                 tree: ParameterTree | None = None) -> str:
     """The description (length byte, then text) at ``at``, cut at ``bound``."""
     if at >= bound:
         warn.append(f"{what} has no description byte; read it as empty")
@@ -496,7 +508,21 @@ def _description(buf: bytes, at: int, bound: int, what: str, warn: list[str]) ->
     if end > bound:
         warn.append(f"{what}: description runs into the next record; cut it short")
         end = bound
-    return bytes_text(bytes(buf[at + 1:end])).rstrip(" \x00")
+    raw = bytes(buf[at + 1:end])
+    if tree is not None and not tree.latin1:
+        tree.latin1 = _latin1(raw)
+    return bytes_text(raw).rstrip(" \x00")
+
+
+def _latin1(b: bytes) -> bool:
+    """Whether text bytes are Latin-1: not ASCII, and not UTF-8."""
+    if b.isascii():
+        return False
+    try:
+        b.decode("utf-8")
+    except UnicodeDecodeError:
+        return True
+    return False
 
 
 def _decode_value(data: bytes, ptype: int, dims: tuple[int, ...], processor: str) -> object:
@@ -518,12 +544,13 @@ def _decode_value(data: bytes, ptype: int, dims: tuple[int, ...], processor: str
 
 
 # ----------------------------------------------------------------- serialising
-def _encode_value(p: Parameter, processor: str) -> tuple[tuple[int, ...], bytes]:
+def _encode_value(p: Parameter, processor: str, latin1: bool = False
+                  ) -> tuple[tuple[int, ...], bytes]:
     if p.type == -1:
         strings = list(p.value)
         dims = tuple(p.dims)
         width = dims[0] if dims else max([len(s) for s in strings] + [0])
-        enc = [text_bytes(s) for s in strings]
+        enc = [text_bytes(s, latin1=latin1) for s in strings]
         if any(len(e) > width for e in enc):
             width = max(len(e) for e in enc)
         n = len(strings)
@@ -562,15 +589,15 @@ def serialize_parameters(tree: ParameterTree, processor: str, processor_code: in
     records: list[bytes] = []
     for g in tree:
         name = g.name.encode("ascii", "replace")[:127]
-        desc = text_bytes(g.description, 255)
+        desc = text_bytes(g.description, 255, tree.latin1)
         nl = -len(name) if g.locked else len(name)
         body = bytes([len(desc)]) + desc
         records.append(np.int8(nl).tobytes() + np.int8(-g.id).tobytes() + name
                        + np.array([2 + len(body)], i16).tobytes() + body)
         for p in g.params.values():
             pname = p.name.encode("ascii", "replace")[:127]
-            pdesc = text_bytes(p.description, 255)
-            dims, data = _encode_value(p, processor)
+            pdesc = text_bytes(p.description, 255, tree.latin1)
+            dims, data = _encode_value(p, processor, tree.latin1)
             body = (np.int8(p.type).tobytes() + bytes([len(dims)]) + bytes(dims) + data
                     + bytes([len(pdesc)]) + pdesc)
             if 2 + len(body) > 32767:

@@ -366,6 +366,9 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     if p_idx is not None:
         _remap_entries(tree, "POINT", ("DESCRIPTIONS",), p_idx, {})
     a_idx = None
+    used_a = tree.get("ANALOG", "USED")  # the file's channel count, before it is set
+    a_moved = n_a != (int(used_a.scalar() or 0) if used_a is not None and used_a.type != -1
+                      else n_a)  # channels dropped or added: by position, scales may not fit
     if n_a:
         same_rows = isinstance(trial._raw_analog, tuple) and trial._raw_analog[1] is trial.analog
         a_idx = _labels_param(tree, "ANALOG", "LABELS", trial.analog_labels, same_rows)
@@ -439,10 +442,9 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
             frame_major = raw[0]
             analog_words = None
         elif storage == "int":
-            analog_words = _int_analog_words(tree, trial, unsigned, a_idx)
+            analog_words = _int_analog_words(tree, trial, unsigned, a_idx, a_moved)
         else:
-            _float_analog_scaling(tree, n_a)
-            analog_words = trial.analog  # SCALE 1, OFFSET 0, GEN_SCALE 1: the values
+            analog_words = _float_analog_words(tree, trial, a_idx)
     else:
         analog_words = np.zeros((0, 0))
         frame_major = None
@@ -490,17 +492,53 @@ def _integral(words: np.ndarray, unsigned: bool) -> bool:
                 and w.min(initial=0) >= lo and w.max(initial=0) <= hi)
 
 
-def _float_analog_scaling(tree: ParameterTree, n: int) -> None:
-    """Float analog words that are the values themselves: SCALE 1, OFFSET 0, GEN_SCALE 1."""
-    _set_entries(tree, "ANALOG", "SCALE", np.ones(n, np.float32), 4)
-    _set_entries(tree, "ANALOG", "OFFSET", np.zeros(n, np.int16), 2)
-    tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(1.0), 4))
+def _float_analog_words(tree: ParameterTree, trial: Trial, new: np.ndarray | None
+                        ) -> np.ndarray:
+    """Float analog words (channels x samples), each channel with its ``SCALE`` and
+    ``OFFSET`` set in ``tree``: the stored ones where they are usable (a channel left as
+    it was then gets its own float32 words back exactly), else scale 1 and offset 0 (the
+    word is the value); a new channel (``new`` -1) gets those too."""
+    analog = trial.analog
+    n = analog.shape[0]
+    have = "SCALE" in tree.group("ANALOG")
+    scale, offset, gen = _reader_scaling(tree, n, [])
+    if not (gen and np.isfinite(gen)) or not have:
+        gen = 1.0
+    stored_gen = tree.get("ANALOG", "GEN_SCALE")
+    if stored_gen is None or stored_gen.scalar() != gen:
+        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(gen), 4))
+    scale = scale.astype(np.float64)
+    offset = offset.astype(np.float64)
+    bad = ~(np.isfinite(scale) & (scale != 0) & np.isfinite(offset))
+    if new is not None:
+        bad |= new < 0
+    if not have:
+        bad[:] = True
+    scale[bad], offset[bad] = 1.0, 0.0
+    if bad.any():
+        _set_per_channel(tree, n, scale, offset)
     if tree.get("ANALOG", "UNITS") is None:
         _set_entries(tree, "ANALOG", "UNITS", ["V"] * n)
+    with np.errstate(all="ignore"):
+        return analog / (scale * gen)[:, None] + offset[:, None]
+
+
+def _set_per_channel(tree: ParameterTree, n: int, scale: np.ndarray,
+                     offset: np.ndarray) -> None:
+    """Store ``SCALE`` and ``OFFSET`` for the first ``n`` channels; stored entries past
+    them (channels beyond ``ANALOG:USED``) stay."""
+    for name, vals, ptype in (("SCALE", scale.astype(np.float32), 4),
+                              # (an UNSIGNED file's offsets are read as unsigned too)
+                              ("OFFSET", np.where(offset > 32767, offset - 65536, offset)
+                               .astype(np.int16), 2)):
+        stored = _entries(tree, "ANALOG", name)
+        if stored is not None and len(stored) > n:
+            vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
+        _set_entries(tree, "ANALOG", name, vals, ptype)
 
 
 def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
-                      new: np.ndarray | None) -> np.ndarray:
+                      new: np.ndarray | None, moved: bool = False) -> np.ndarray:
     """Integer analog words (channels x samples, whole numbers as floats), each
     channel with its ``SCALE`` and ``OFFSET``, set in ``tree``.
 
@@ -509,8 +547,11 @@ def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
     otherwise it gets its own step, its peak / 32,000 with offset 0, so no value is
     clipped and a channel added in volts is not rounded to a whole volt. ``new``
     (the stored entry of each channel, -1 for a new one) says which channels have no
-    stored scale at all. Since every word is made anew, an ``UNSIGNED`` file becomes
-    ``SIGNED`` (each offset less 32,768: the same word - offset), which every reader
+    stored scale at all; with it, or ``moved`` (channels dropped or added), a stored
+    scale is kept only where the words come out whole (it is then the channel's own:
+    two channels of one label cannot be told apart by it). Since every word is made
+    anew, an ``UNSIGNED`` file becomes ``SIGNED`` (each offset less 32,768: the same
+    word - offset), which every reader
     takes the same way, and ``GEN_SCALE`` is stored as the magnitude it is read as
     (ezc3d flips the signs of a negative one, as in Dance.c3d).
     """
@@ -529,7 +570,8 @@ def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
         ok = np.isfinite(words).all(axis=1) & (scale != 0)
         ok &= (rounded.min(axis=1, initial=0) >= -32768) & \
             (rounded.max(axis=1, initial=0) <= 32767)
-        if trial.format.storage != "int" or "SCALE" not in tree.group("ANALOG"):
+        if trial.format.storage != "int" or "SCALE" not in tree.group("ANALOG") or \
+                new is not None or moved:
             ok &= (np.abs(words - rounded) <= 1e-6 * np.maximum(1.0, np.abs(rounded))).all(
                 axis=1)
     if new is not None:
@@ -542,12 +584,7 @@ def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
         with np.errstate(all="ignore"):
             rounded[bad] = np.rint(analog[bad] / (scale[bad] * gen)[:, None])
     if bad.any() or unsigned:
-        for name, vals, ptype in (("SCALE", scale.astype(np.float32), 4),
-                                  ("OFFSET", offset.astype(np.int16), 2)):
-            stored = _entries(tree, "ANALOG", name)
-            if stored is not None and len(stored) > n:  # entries past ANALOG:USED stay
-                vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
-            _set_entries(tree, "ANALOG", name, vals, ptype)
+        _set_per_channel(tree, n, scale, offset)
     if unsigned or tree.get("ANALOG", "FORMAT") is None:
         tree.set("ANALOG", Parameter.from_strings("FORMAT", ["SIGNED"]))
     if tree.get("ANALOG", "UNITS") is None:
@@ -677,7 +714,7 @@ def _encode_frames(trial: Trial, raw4: np.ndarray | None, frame_major: np.ndarra
         if storage == "int":
             coords = np.rint(p / scale)
             coords[frame, marker] = 0.0
-            _off_origin(coords, p, total, 1.5 * scale)
+            _off_origin(coords, p, total, 1.5 * scale * (1 + 1e-9))
             if coords.size and np.abs(coords).max() > 32767:
                 raise ValueError("a coordinate exceeds the 16-bit range at this scale; "
                                  "write as float")
@@ -703,7 +740,7 @@ def _off_origin(coords: np.ndarray, p: np.ndarray, total: np.ndarray, near: floa
     most one step instead of half, and the sample stays valid. ``total`` is x + y + z
     per sample: only where it is within ``near`` (1.5 steps) can all three round to 0.
     """
-    close = np.abs(total) < near  # NaN (missing) is never near
+    close = np.abs(total) <= near  # NaN (missing) is never near
     if close.any():  # rarely: only then the (slower) search for them
         f, m = np.nonzero(close)
         at0 = (coords[f, m] == 0).all(axis=1)
