@@ -381,12 +381,6 @@ def _resample_analog(analog: np.ndarray, old_rate: float, new_rate: float, n: in
     return out
 
 
-def _analog_covered(n_samples: int, old_rate: float, new_rate: float) -> int:
-    """How many samples at ``new_rate`` (from time 0) lie within a recording of
-    ``n_samples`` at ``old_rate`` (up to its last sample's time)."""
-    return int(math.floor((n_samples - 1) * new_rate / old_rate + KNOT_TOLERANCE)) + 1
-
-
 def _events_moved(trial: Trial, new_rate: float) -> tuple[int, Any, Any, float]:
     """The first frame number at ``new_rate`` and the parameters and header with the
     events moved, so that every event keeps its time relative to the first sample.
@@ -566,7 +560,8 @@ def resample(trial: Trial, *, frames: int | None = None, rate: float | None = No
         else:
             k = max(1, math.ceil(ratio - KNOT_TOLERANCE))
             new_ana_rate = k * new_rate
-            cover = _analog_covered(n_ana, ana_rate, new_ana_rate) // k
+            # the analog samples at the new rate within the recording, in whole frames
+            cover = _rate_count(n_ana, ana_rate, new_ana_rate) // k
         if n_new > cover:
             # The last frames' analog samples would lie after the last recorded one:
             # drop those frames rather than invent analog data.
