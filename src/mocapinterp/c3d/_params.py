@@ -297,6 +297,31 @@ class ParameterTree:
             k += 1
         return out
 
+    def entries(self, group: str, name: str) -> list[str] | np.ndarray | None:
+        """A parameter's values with its ``NAME2``, ``NAME3`` ... continuations (the
+        C3D way past 255 entries): strings for a character parameter, else one flat
+        array of the stored type; None when it is absent.
+
+        Examples
+        --------
+        >>> tree = ParameterTree()
+        >>> tree.set("ANALOG", Parameter.from_numbers("SCALE", [1.0, 2.0]))
+        >>> tree.set("ANALOG", Parameter.from_numbers("SCALE2", [3.0]))
+        >>> tree.entries("ANALOG", "SCALE").tolist(), tree.entries("ANALOG", "OFFSET")
+        ([1.0, 2.0, 3.0], None)
+        """
+        p = self.get(group, name)
+        if p is None:
+            return None
+        if p.type == -1:
+            return self.strings(group, name)
+        vals = [np.asarray(p.value).ravel()]
+        k = 2
+        while (q := self.get(group, f"{name}{k}")) is not None and q.type != -1:
+            vals.append(np.asarray(q.value).ravel())
+            k += 1
+        return np.concatenate(vals)
+
     def equals(self, other: ParameterTree) -> bool:
         """Same groups and parameters (names, types, values)."""
         return not self.differences(other)

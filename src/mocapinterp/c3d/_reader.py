@@ -365,12 +365,8 @@ def _decode_points(pw: np.ndarray, storage: str, scale: float, analog_job=None
 def _analog_scaling(tree: ParameterTree, n: int, warn: list[str]) -> tuple[np.ndarray, ...]:
     def per_channel(name: str, default: float) -> np.ndarray:
         p = tree.get("ANALOG", name)
-        vals = np.asarray(p.value, np.float64).ravel() if p is not None and p.type != -1 \
-            else np.zeros(0)
-        k = 2
-        while (q := tree.get("ANALOG", f"{name}{k}")) is not None and q.type != -1:
-            vals = np.concatenate([vals, np.asarray(q.value, np.float64).ravel()])
-            k += 1
+        vals = np.asarray(tree.entries("ANALOG", name), np.float64) \
+            if p is not None and p.type != -1 else np.zeros(0)
         if vals.size < n:
             if n and p is not None:
                 warn.append(f"ANALOG:{name} has {vals.size} values for {n} channels; "

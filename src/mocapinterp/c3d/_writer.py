@@ -194,21 +194,6 @@ def _set_entries(tree: ParameterTree, group: str, name: str, values: list | np.n
         tree.set(group, p)
 
 
-def _entries(tree: ParameterTree, group: str, name: str) -> list | np.ndarray | None:
-    """A per-entry parameter's values with its continuations (None when absent)."""
-    p = tree.get(group, name)
-    if p is None:
-        return None
-    if p.type == -1:
-        return tree.strings(group, name)
-    vals = [np.asarray(p.value).ravel()]
-    k = 2
-    while (q := tree.get(group, f"{name}{k}")) is not None and q.type != -1:
-        vals.append(np.asarray(q.value).ravel())
-        k += 1
-    return np.concatenate(vals)
-
-
 def _labels_param(tree: ParameterTree, group: str, name: str, labels: list[str],
                   same_entries: bool = False) -> np.ndarray | None:
     """Keep the stored labels when the trial's labels are their first entries; else
@@ -242,7 +227,7 @@ def _remap_entries(tree: ParameterTree, group: str, names: Iterable[str], idx: n
     """Make the per-entry parameters ``names`` follow relabelled entries: entry ``i``
     takes the stored entry ``idx[i]`` (``fills[name]`` where that is -1 or absent)."""
     for name in names:
-        vals = _entries(tree, group, name)
+        vals = tree.entries(group, name)
         if vals is None:
             continue
         fill = fills.get(name, "")
@@ -502,11 +487,7 @@ def _float_analog_words(tree: ParameterTree, trial: Trial, new: np.ndarray | Non
     n = analog.shape[0]
     have = "SCALE" in tree.group("ANALOG")
     scale, offset, gen = _reader_scaling(tree, n, [])
-    if not (gen and np.isfinite(gen)) or not have:
-        gen = 1.0
-    stored_gen = tree.get("ANALOG", "GEN_SCALE")
-    if stored_gen is None or stored_gen.scalar() != gen:
-        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(gen), 4))
+    gen = _usable_gen(tree, gen if have else 1.0)
     scale = scale.astype(np.float64)
     offset = offset.astype(np.float64)
     bad = ~(np.isfinite(scale) & (scale != 0) & np.isfinite(offset))
@@ -523,6 +504,17 @@ def _float_analog_words(tree: ParameterTree, trial: Trial, new: np.ndarray | Non
         return analog / (scale * gen)[:, None] + offset[:, None]
 
 
+def _usable_gen(tree: ParameterTree, gen: float) -> float:
+    """``GEN_SCALE`` as the words are made with: ``gen`` (the magnitude the reader takes),
+    or 1 where that is 0 or not finite; stored so where the file says otherwise (ezc3d
+    flips the signs of a negative one)."""
+    gen = gen if gen and np.isfinite(gen) else 1.0
+    stored = tree.get("ANALOG", "GEN_SCALE")
+    if stored is None or stored.scalar() != gen:
+        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(gen), 4))
+    return gen
+
+
 def _set_per_channel(tree: ParameterTree, n: int, scale: np.ndarray,
                      offset: np.ndarray) -> None:
     """Store ``SCALE`` and ``OFFSET`` for the first ``n`` channels; stored entries past
@@ -531,7 +523,7 @@ def _set_per_channel(tree: ParameterTree, n: int, scale: np.ndarray,
                               # (an UNSIGNED file's offsets are read as unsigned too)
                               ("OFFSET", np.where(offset > 32767, offset - 65536, offset)
                                .astype(np.int16), 2)):
-        stored = _entries(tree, "ANALOG", name)
+        stored = tree.entries("ANALOG", name)
         if stored is not None and len(stored) > n:
             vals = np.concatenate([vals, np.asarray(stored[n:]).astype(vals.dtype)])
         _set_entries(tree, "ANALOG", name, vals, ptype)
@@ -558,10 +550,7 @@ def _int_analog_words(tree: ParameterTree, trial: Trial, unsigned: bool,
     analog = trial.analog
     n = analog.shape[0]
     scale, offset, gen = _reader_scaling(tree, n, [])
-    gen = gen if gen and np.isfinite(gen) else 1.0
-    stored_gen = tree.get("ANALOG", "GEN_SCALE")
-    if stored_gen is None or stored_gen.scalar() != gen:
-        tree.set("ANALOG", Parameter.from_numbers("GEN_SCALE", np.float32(gen), 4))
+    gen = _usable_gen(tree, gen)
     scale = scale.astype(np.float64)
     offset = offset.astype(np.float64) - (32768.0 if unsigned else 0.0)
     with np.errstate(all="ignore"):
