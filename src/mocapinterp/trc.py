@@ -213,11 +213,8 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
              "that would be written as another's (a run of blanks is written as one space, "
              f"an empty label as M<position>): {shown}{more}", UserWarning, stacklevel=2)
     durable = check_bool("durable", durable)
-    try:
-        write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
-                         overwrite=overwrite, durable=durable)
-    except OSError as exc:  # (a missing folder ...) one line, as the C3D writer says it
-        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
+    write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
+                     overwrite=overwrite, durable=durable)
     return target
 
 

@@ -68,11 +68,11 @@ def atomic_write_bytes(data_chunks: _BytesLike | Iterable[_BytesLike | Iterator[
             raise FileExistsError(f"{path}: exists (use --force / overwrite=True to replace "
                                   "it)")
         if not target.is_file():  # a rename would put a file in place of a device or pipe
-            raise OSError(f"{path}: is not a regular file ({_kind(target)}); refusing to "
-                          "replace it")
+            raise _Unwritable(path, f"is not a regular file ({_kind(target)}); refusing to "
+                                    "replace it")
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
-        raise FileNotFoundError(f"{target}: folder {folder} does not exist")
+        raise _NoFolder(target, f"folder {folder} does not exist")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
     try:
         # mkstemp makes the file private (0600); give it the mode a plain open() would
@@ -116,6 +116,19 @@ def atomic_write_bytes(data_chunks: _BytesLike | Iterable[_BytesLike | Iterator[
         except OSError:
             pass
         raise
+
+
+class _Unwritable(OSError):
+    """A target :func:`atomic_write_bytes` refuses before writing: ``what`` says why,
+    without the path (``str`` has it first, as the command line prints it)."""
+
+    def __init__(self, path: str | os.PathLike, what: str) -> None:
+        super().__init__(f"{os.fspath(path)}: {what}")
+        self.what = what
+
+
+class _NoFolder(_Unwritable, FileNotFoundError):
+    """The target's folder does not exist (a :class:`FileNotFoundError`, as before)."""
 
 
 def _kind(path: Path) -> str:
@@ -856,8 +869,6 @@ def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None
         raise
     except ValueError as exc:  # from data encoded while it is written
         raise C3DError(path, f"cannot write: {exc}") from None
-    except OSError as exc:
-        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
 
 
 def write_trial_file(trial: Trial, path: str | os.PathLike,
@@ -865,8 +876,8 @@ def write_trial_file(trial: Trial, path: str | os.PathLike,
                      overwrite: bool, durable: bool = True) -> None:
     """Write a file made from ``trial`` (C3D or TRC: ``chunks`` as for
     :func:`atomic_write_bytes`) atomically: never onto the trial's own source file
-    unless ``overwrite``, and an existing file only with it, each refusal a
-    :class:`C3DError` naming ``path``."""
+    unless ``overwrite``, and an existing file only with it, each refusal (and any
+    failure of the file system) a :class:`C3DError` naming ``path``."""
     target = Path(path)
     if trial.source and target.exists() and not overwrite:
         try:
@@ -875,12 +886,12 @@ def write_trial_file(trial: Trial, path: str | os.PathLike,
                                      "(use --force / overwrite=True)")
         except OSError:
             pass
-    real = Path(os.path.realpath(target))
-    if overwrite and real.exists() and not real.is_file():
-        raise C3DError(path, f"is not a regular file ({_kind(real)}); refusing to replace it")
-    if not real.parent.is_dir():  # (said once, with the path: not in the OSError's words)
-        raise C3DError(path, f"cannot write: folder {target.parent} does not exist")
     try:
         atomic_write_bytes(chunks, target, overwrite=overwrite, durable=durable)
     except FileExistsError:
         raise C3DError(path, "exists (use --force / overwrite=True to replace it)") from None
+    except _Unwritable as exc:  # said once, with the path
+        raise C3DError(path, f"cannot write: folder {target.parent} does not exist"
+                       if isinstance(exc, _NoFolder) else exc.what) from None
+    except OSError as exc:
+        raise C3DError(path, f"cannot write: {exc.strerror or exc}") from None
