@@ -11,6 +11,7 @@ import os
 
 from . import c3d, trc
 from ._validate import check_trial
+from .c3d._writer import first_frame_written as c3d_first_frame
 from .trial import Trial
 
 __all__ = ["read", "read_info", "write"]
@@ -51,6 +52,23 @@ def read_info(path: str | os.PathLike) -> dict:
     (26, 450, 12)
     """
     return trc.read_trc_info(path) if is_trc(path) else c3d.read_info(path)
+
+
+def first_frame_written(trial: Trial, path: str | os.PathLike) -> int:
+    """The first frame number of the file :func:`write` makes of ``trial`` at ``path``,
+    as it reads back (without reading it): a TRC file keeps the trial's; a C3D file
+    numbers from 1 (:func:`mocapinterp.c3d._writer.first_frame_written`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = Trial(np.zeros((3, 1, 3)), np.ones((3, 1)), ["M"], 100.0, first_frame=0)
+    >>> first_frame_written(t, "x.trc"), first_frame_written(t, "x.c3d")
+    (0, 1)
+    """
+    if is_trc(path):
+        return int(trial.first_frame) if trial.n_frames else 1
+    return c3d_first_frame(trial)
 
 
 def write(trial: Trial, path: str | os.PathLike, *, processor: str | None = None,

@@ -176,7 +176,7 @@ def input_key(src: str | os.PathLike) -> str:
 def _one(task: tuple) -> dict:
     """Process one input (in a worker process); never raises."""
     op, src, dst, options, force, force_report, storage = task  # force: of the output
-    from ._files import read, read_info, write  # C3D, or TRC for a name ending in .trc
+    from ._files import first_frame_written, read, write  # C3D, or TRC (.trc)
     from .fill import fill, report_text
 
     row = {"input": src, "output": "", "status": "ok", "message": ""}
@@ -201,7 +201,7 @@ def _one(task: tuple) -> dict:
             # the report's frame numbers are those of the file written (a C3D file numbers
             # its frames from 1 to 65535), as fill's are; it is written once the output
             # is there, so a --resume redoes an output without its report
-            first = read_info(dst)["first_frame"]
+            first = first_frame_written(out, dst)
             for r in report:
                 r.first_frame = first
             atomic_write_bytes(report_text(report).encode(),

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import __version__
-from ._files import is_trc, read, read_info, write
+from ._files import first_frame_written, is_trc, read, read_info, write
 from ._json import json_ready
 from ._validate import check_labels
 from .c3d import C3DError, atomic_write_bytes
@@ -373,7 +373,7 @@ def cmd_fill(args: argparse.Namespace) -> int:
     _save(out, args)
     # the report's frame numbers are those of the file written (a C3D file numbers its
     # frames from 1 to 65535: a TRC input's first frame 0 is 1 there)
-    first = read_info(args.output)["first_frame"]
+    first = first_frame_written(out, args.output)
     for r in report:
         r.first_frame = first
     # every file is written before anything is printed: a closed stdout (`| head`)
@@ -460,8 +460,9 @@ def cmd_convert(args: argparse.Namespace) -> int:
     else:
         write(t, args.output, overwrite=args.force, storage=args.storage,
               processor=args.processor)
-        fmt = read_info(args.output)
-        what = f"C3D, {fmt['processor']} {fmt['storage']}"
+        # what the writer took (the input's, where not asked): no need to read it back
+        what = (f"C3D, {args.processor or t.format.processor} "
+                f"{args.storage or t.format.storage}")
     print(f"{args.output}: {t.n_frames} frames of {t.n_markers} points from {args.file} "
           f"({what})")
     return 0

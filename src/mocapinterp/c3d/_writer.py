@@ -291,6 +291,13 @@ def _analog_rate32(rate32: np.float32, ratio: int) -> np.float32:
     return a32
 
 
+def first_frame_written(trial: Trial) -> int:
+    """The number a C3D file written from ``trial`` gives its first frame, as it reads
+    back: 1 or more (frame 0 of a TRC file becomes 1; past 65,535 the 32-bit
+    ``TRIAL`` fields keep it), and 1 for a trial without frames."""
+    return max(int(trial.first_frame), 1) if trial.n_frames else 1
+
+
 def _set_int(tree: ParameterTree, group: str, name: str, value: int) -> None:
     old = tree.get(group, name)
     if old is not None and old.type == 4:
@@ -403,7 +410,7 @@ def encode(trial: Trial, *, processor: str | None = None, storage: str | None = 
     _set_int(tree, "POINT", "FRAMES", min(F, 65535))
     if F > 65535 or tree.get("POINT", "LONG_FRAMES") is not None:
         _set_float(tree, "POINT", "LONG_FRAMES", F)
-    first = max(trial.first_frame, 1)
+    first = first_frame_written(trial)
     last = first + max(F, 1) - 1
     if F > 65535 or last > 65535 or tree.get("TRIAL", "ACTUAL_START_FIELD") is not None or \
             tree.get("TRIAL", "ACTUAL_END_FIELD") is not None:
