@@ -33,7 +33,7 @@ from warnings import warn
 
 import numpy as np
 
-from ._validate import check_bool, check_int, check_labels
+from ._validate import check_bool, check_int, check_labels, check_trial
 from .c3d import C3DError
 from .c3d._writer import write_trial_file
 from .trial import Trial, mm_per_unit
@@ -92,9 +92,10 @@ def _trc_labels(labels: Sequence[str]) -> tuple[list[str], list[tuple[str, str]]
     return names, renamed
 
 
-def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
-                decimals: int = 6) -> Iterator[bytes]:
-    """The TRC file of ``trial``'s markers ``columns``, as pieces of bytes.
+def _trc_blocks(trial: Trial, columns: Sequence[int], name: str, decimals: int = 6,
+                labels: Sequence[str] | None = None) -> Iterator[bytes]:
+    """The TRC file of ``trial``'s markers ``columns``, as pieces of bytes (``labels``:
+    the names written, :func:`_trc_labels`' when not given).
 
     Examples
     --------
@@ -113,7 +114,8 @@ def _trc_blocks(trial: Trial, columns: Sequence[int], name: str,
     2|0.020000|6.0|7.0|8.0||||
     """
     n, m = trial.n_frames, len(columns)
-    labels = _trc_labels([trial.labels[c] for c in columns])[0]
+    if labels is None:
+        labels = _trc_labels([trial.labels[c] for c in columns])[0]
     rate = np.format_float_positional(float(trial.rate), trim="-")  # exact, shortest
     values = [rate, rate, str(n), str(m), " ".join(str(trial.units).split()) or "mm", rate,
               str(trial.first_frame), str(n)]
@@ -190,8 +192,7 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     >>> bool(np.allclose(back.points, trial.points, atol=5e-7, equal_nan=True))
     True
     """
-    if not isinstance(trial, Trial):
-        raise TypeError(f"trial must be a Trial, got {type(trial).__name__}")
+    check_trial("trial", trial)
     check_bool("overwrite", overwrite)
     if not _holds_rate(float(trial.rate)):  # read_trc would refuse the file
         raise C3DError(path, f"cannot write: point rate {float(trial.rate):g} Hz: not a "
@@ -205,7 +206,7 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
     if np.isinf(trial.points[:, columns]).any():
         raise ValueError("the points hold infinite coordinates, which a TRC file cannot")
     target = Path(path)
-    renamed = _trc_labels([trial.labels[c] for c in columns])[1]
+    names, renamed = _trc_labels([trial.labels[c] for c in columns])
     if renamed:
         shown = ", ".join(f"{s!r} as {n!r}" for s, n in renamed[:10])
         more = f" and {len(renamed) - 10} more" if len(renamed) > 10 else ""
@@ -213,7 +214,7 @@ def write_trc(trial: Trial, path: str | os.PathLike, *, markers: Sequence[str] |
              "that would be written as another's (a run of blanks is written as one space, "
              f"an empty label as M<position>): {shown}{more}", UserWarning, stacklevel=2)
     durable = check_bool("durable", durable)
-    write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals),
+    write_trial_file(trial, target, _trc_blocks(trial, columns, target.name, decimals, names),
                      overwrite=overwrite, durable=durable)
     return target
 
@@ -348,6 +349,16 @@ def _frames(body: str, sep: str | None, width: int | None = None) -> np.ndarray:
                       usecols=None if width is None else range(width))
 
 
+def _lines(body: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``body``'s bytes, and where each line starts and ends (its line break, or the
+    end of the text for a last line without one), found for all lines at once."""
+    raw = np.frombuffer(body.encode(), dtype=np.uint8)
+    ends = np.flatnonzero(raw == 10)
+    if ends.size == 0 or ends[-1] != raw.size - 1:
+        ends = np.append(ends, raw.size)  # the last line, without its line break
+    return raw, np.concatenate([[0], ends[:-1] + 1]).astype(ends.dtype), ends
+
+
 def _cells(body: str, sep: str | None) -> np.ndarray:
     r"""How many cells each line of ``body`` has up to its last one that is not blank
     (0 for a blank line), counted for all lines at once with numpy.
@@ -359,11 +370,7 @@ def _cells(body: str, sep: str | None) -> np.ndarray:
     >>> _cells(" 1  2 3 \n\n4", None).tolist()
     [3, 0, 1]
     """
-    raw = np.frombuffer(body.encode(), dtype=np.uint8)
-    ends = np.flatnonzero(raw == 10)
-    if ends.size == 0 or ends[-1] != raw.size - 1:
-        ends = np.append(ends, raw.size)  # the last line, without its line break
-    starts = np.concatenate([[0], ends[:-1] + 1]).astype(ends.dtype)
+    raw, starts, ends = _lines(body)
     tab = raw == 9
     blanks = np.flatnonzero(tab | (raw == 32))
     new_run = np.concatenate([[True], np.diff(blanks) != 1])
@@ -450,11 +457,7 @@ def _pad_rows(body: str, width: int) -> str:
     >>> _pad_rows("1\t0\t1\t2\t3\t4\t5\t6\n2\t0.1\t1\t2\t3\n\n3\t0.2\t1\t2", 8).replace("\t", "|")
     '1|0|1|2|3|4|5|6\n2|0.1|1|2|3|||\n\n3|0.2|1|2'
     """
-    raw = np.frombuffer(body.encode(), dtype=np.uint8)
-    ends = np.flatnonzero(raw == 10)
-    if ends.size == 0 or ends[-1] != raw.size - 1:
-        ends = np.append(ends, raw.size)  # the last line, without its line break
-    starts = np.concatenate([[0], ends[:-1] + 1])
+    raw, starts, ends = _lines(body)
     tabs = np.concatenate([[0], np.cumsum(raw == 9)])
     text = np.concatenate([[0], np.cumsum(~np.isin(raw, (9, 10, 13, 32)))])
     blank = text[ends] == text[starts]
