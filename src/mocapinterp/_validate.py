@@ -80,8 +80,10 @@ def check_coordinates(name: str, points: np.ndarray, labels: list[str]) -> None:
                          "missing sample is NaN")
 
 
-def check_callable(name: str, value: object, *, allow_none: bool = False) -> None:
-    """``value`` must be callable (or None with ``allow_none``; TypeError otherwise).
+def check_callable(name: str, value: object, *, allow_none: bool = False,
+                   signature: str = "(done, total)") -> None:
+    """``value`` must be callable (or None with ``allow_none``; TypeError otherwise, which
+    shows it called with ``signature``).
 
     >>> check_callable("progress", print, allow_none=True)
     >>> check_callable("progress", 5, allow_none=True)
@@ -92,7 +94,7 @@ def check_callable(name: str, value: object, *, allow_none: bool = False) -> Non
     if value is None and allow_none:
         return
     if not callable(value):
-        raise TypeError(f"{name} must be a function {name}(done, total)"
+        raise TypeError(f"{name} must be a function {name}{signature}"
                         f"{' or None' if allow_none else ''}, got {value!r}")
 
 

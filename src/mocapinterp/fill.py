@@ -151,7 +151,7 @@ def register_filler(name: str, func: Filler, *, multi_marker: bool, description:
     """
     if not isinstance(name, str) or not name.strip():
         raise TypeError(f"name must be a method name (a non-empty string), got {name!r}")
-    check_callable("func", func)
+    check_callable("func", func, signature="(points, gaps, *, rate, labels)")
     multi_marker = check_bool("multi_marker", multi_marker)
     if extrapolates is not None:
         extrapolates = check_bool("extrapolates", extrapolates)
