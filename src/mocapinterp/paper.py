@@ -267,10 +267,10 @@ def compare(trial: Trial | str | os.PathLike | None, marker: str, frames: Sequen
 
 # ------------------------------------------------------------------------ run_paper
 def _atomic_text(path: Path, text: str) -> None:
+    from .c3d import atomic_write_bytes
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    atomic_write_bytes(text.encode("utf-8"), path, overwrite=True)
 
 
 def _csv_text(header: Sequence[str], rows: Sequence[Sequence]) -> str:

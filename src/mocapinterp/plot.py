@@ -14,6 +14,7 @@ Missing samples (NaN) are not drawn, as in the paper.
 
 from __future__ import annotations
 
+import io
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -76,15 +77,15 @@ def check_figure_path(path: str | os.PathLike) -> None:
 
 
 def _save(fig, path: str | os.PathLike) -> Path:
+    """Save ``fig`` to ``path`` atomically (:func:`~mocapinterp.c3d.atomic_write_bytes`,
+    as every other output: drawn into memory, then written and renamed into place)."""
+    from .c3d import atomic_write_bytes
+
     check_figure_path(path)
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    try:
-        fig.savefig(tmp, dpi=110, format=path.suffix.lower().lstrip("."))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=110, format=path.suffix.lower().lstrip("."))
+    atomic_write_bytes(buf.getbuffer(), path, overwrite=True)
     return path
 
 
